@@ -1,0 +1,124 @@
+"""The ``gtm-gym`` command line.
+
+Subcommands are registered in :data:`SUBCOMMANDS`: each entry is a function
+that adds its parser to the argparse sub-parsers and sets ``func`` (the
+handler, called with the parsed namespace, returning an exit code). A handler
+reports a user error by raising :class:`CLIError` (or ``ValueError`` /
+``OSError``): ``main`` prints one line ``gtm-gym: error: ...`` to stderr and
+returns 2, with no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Callable, Sequence
+
+PROG = "gtm-gym"
+RESERVED_NAMES = ("seed",)
+
+
+class CLIError(Exception):
+    """A user error: printed as one line on stderr, exit code 2."""
+
+
+# ------------------------------------------------------------------ import-gtmpw
+def _add_import_gtmpw(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "import-gtmpw",
+        help="import the aerodynamic model of a GTMpw checkout under a name",
+        description=(
+            "Read fullenvelope_xzm.m and fullenvelope_yln.m of a GTMpw checkout (2018 "
+            "private/ or 2019 +aero/+pkg/private/ layout, or a folder holding the two "
+            "files) and store the polynomials as a named aero model in the data folder "
+            "($GTM_GYM_DATA_DIR, else $XDG_DATA_HOME/gtm_gym). Load it with "
+            "gtm_gym.aero.load(NAME)."
+        ),
+    )
+    p.add_argument("path", metavar="PATH", help="GTMpw checkout or folder with the listings")
+    p.add_argument("--name", required=True, help="name to store the model under")
+    p.add_argument("--force", action="store_true", help="replace an existing model of that name")
+    p.set_defaults(func=_import_gtmpw)
+
+
+def _import_gtmpw(args: argparse.Namespace) -> int:
+    from gtm_gym.aero.gtmpw import find_listings, parse_gtmpw
+    from gtm_gym.aero.model import check_name, user_table_path
+
+    name = check_name(args.name)
+    if name.lower() in RESERVED_NAMES:
+        raise CLIError(f"the name {name!r} is reserved for the built-in model; choose another")
+    if name.endswith(".csv"):  # load() would read such a name as a file path
+        raise CLIError(f"the name {name!r} must not end in '.csv'")
+    target = user_table_path(name)
+    if target.exists() and not args.force:
+        raise CLIError(f"aero model {name!r} already exists ({target}); use --force to replace it")
+    xzm, _ = find_listings(args.path)
+    table = parse_gtmpw(args.path)
+    table.save(target)  # atomic: a temporary file renamed into place
+    print(
+        f"stored aero model {name!r}: {table.n_terms} terms (max degree {table.max_degree}), "
+        f"alpha0 = {table.alpha0_rad!r} rad ({math.degrees(table.alpha0_rad):.3f} deg)\n"
+        f"  from {xzm.parent}\n"
+        f"  to   {target}"
+    )
+    return 0
+
+
+# --------------------------------------------------------------------- list-aero
+def _add_list_aero(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "list-aero",
+        help="list the aero model names gtm_gym.aero.load accepts",
+        description="Print the names gtm_gym.aero.load accepts, one per line.",
+    )
+    p.set_defaults(func=_list_aero)
+
+
+def _list_aero(args: argparse.Namespace) -> int:
+    from gtm_gym.aero import available
+
+    for name in available():
+        print(name)
+    return 0
+
+
+#: Functions that each add one subcommand; extend this to add commands.
+SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
+    _add_import_gtmpw,
+    _add_list_aero,
+]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every registered subcommand."""
+    parser = argparse.ArgumentParser(
+        prog=PROG, description="Stall and upset recovery environments for NASA's GTM."
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for add in SUBCOMMANDS:
+        add(sub)
+    return parser
+
+
+def _one_line(message: str) -> str:
+    return " ".join(str(message).split()) or "unknown error"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code (0 ok, 2 error)."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # --help (0) or a usage error (2, already printed by argparse)
+        return e.code if isinstance(e.code, int) else 2
+    try:
+        return int(args.func(args))
+    except (CLIError, ValueError, OSError) as e:
+        print(f"{PROG}: error: {_one_line(str(e))}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
