@@ -1,0 +1,31 @@
+"""GTM flight dynamics: parameters, equations of motion, actuators, integration, trim.
+
+Physics only: nothing here imports Gymnasium.
+"""
+
+from gtm_gym.dynamics.kernels import FC, FO, FS, LC, LO, LS
+from gtm_gym.dynamics.models import (
+    DEFAULT_DT_S,
+    DEFAULT_METHOD,
+    FullModel,
+    LongitudinalModel,
+    NonFiniteStateError,
+    quaternion_from_euler,
+)
+from gtm_gym.dynamics.parameters import Parameters
+
+__all__ = [
+    "DEFAULT_DT_S",
+    "DEFAULT_METHOD",
+    "FC",
+    "FO",
+    "FS",
+    "LC",
+    "LO",
+    "LS",
+    "FullModel",
+    "LongitudinalModel",
+    "NonFiniteStateError",
+    "Parameters",
+    "quaternion_from_euler",
+]

@@ -1,0 +1,415 @@
+"""Python front ends of the compiled equations of motion: FullModel and LongitudinalModel.
+
+Both are thin: they hold the aero tables, the parameter array and the
+actuator/integrator settings, and call :mod:`gtm_gym.dynamics.kernels` on
+batches (leading axes are flattened and restored). Nothing here validates in
+a hot path; environments call the kernels directly.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gtm_gym import aero as aero_pkg
+from gtm_gym.aero.model import AeroModel, LongitudinalAeroModel
+from gtm_gym.dynamics import kernels as K
+from gtm_gym.dynamics.kernels import FC, FO, FO_NAMES, FS, LC, LO, LO_NAMES, LS, QUAT, RATES, VEL
+from gtm_gym.dynamics.parameters import Parameters
+
+METHODS = {"rk4": K.RK4, "ros2": K.ROS2}
+DEFAULT_DT_S = 0.005  # physics step, chosen in benchmarks/integration.py (see README)
+DEFAULT_METHOD = "ros2"
+
+
+class NonFiniteStateError(FloatingPointError):
+    """The integrator produced a non-finite state (raised by ``step(..., check=True)``)."""
+
+
+def _batch(a: np.ndarray, n: int) -> tuple[np.ndarray, tuple[int, ...]]:
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    if a.shape[-1] != n:
+        raise ValueError(f"last axis must have {n} entries, got shape {a.shape}")
+    lead = a.shape[:-1]
+    return a.reshape(-1, n), lead
+
+
+def _method(method: str) -> int:
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    return METHODS[method]
+
+
+def _check_step(dt: float, n_sub: int) -> None:
+    if not (math.isfinite(dt) and 0.0 < dt <= 0.1):
+        raise ValueError(f"dt must be in (0, 0.1] s, got {dt}")
+    if int(n_sub) != n_sub or n_sub < 1:
+        raise ValueError(f"n_sub must be an integer >= 1, got {n_sub}")
+
+
+def quaternion_from_euler(phi, theta, psi) -> np.ndarray:
+    """Unit quaternion (scalar first) of the ZYX Euler angles, body -> north-east-down."""
+    cr, sr = np.cos(np.multiply(phi, 0.5)), np.sin(np.multiply(phi, 0.5))
+    cp, sp = np.cos(np.multiply(theta, 0.5)), np.sin(np.multiply(theta, 0.5))
+    cy, sy = np.cos(np.multiply(psi, 0.5)), np.sin(np.multiply(psi, 0.5))
+    return np.stack(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ],
+        axis=-1,
+    )
+
+
+class _Model:
+    n_state: int
+    n_controls: int
+
+    def __init__(
+        self,
+        aero,
+        params: Parameters | None,
+        surface_lag: bool,
+        engine_lag: bool,
+        method: str,
+        dt: float,
+    ) -> None:
+        self.params = params if params is not None else Parameters.seed()
+        if not isinstance(self.params, Parameters):
+            raise TypeError(f"params must be a Parameters, got {type(self.params).__name__}")
+        self.par = self.params.as_array()
+        self.aero = aero
+        self.surface_lag = bool(surface_lag)
+        self.engine_lag = bool(engine_lag)
+        self.method = method
+        self.method_id = _method(method)
+        _check_step(dt, 1)
+        self.dt = float(dt)
+
+    @property
+    def _flags(self) -> tuple[bool, bool]:
+        return (not self.surface_lag, not self.engine_lag)
+
+    def simulate(
+        self, state: np.ndarray, controls, duration_s: float, dt: float | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Integrate with constant controls (array) or ``controls(t, state)``.
+
+        Returns (times (n+1,), states (n+1, ..., n_state)); controls are held
+        over each step of ``dt`` (default: the model's physics step).
+        """
+        dt = self.dt if dt is None else dt
+        n = int(round(duration_s / dt))
+        x = np.array(state, dtype=np.float64)
+        out = np.empty((n + 1,) + x.shape)
+        out[0] = x
+        for k in range(n):
+            u = controls(k * dt, x) if callable(controls) else controls
+            x = self.step(x, u, dt)
+            out[k + 1] = x
+        return np.arange(n + 1) * dt, out
+
+
+class FullModel(_Model):
+    """6-DoF rigid-body GTM: quaternion attitude, body velocity and rates, actuator states.
+
+    State (18, :class:`~gtm_gym.dynamics.kernels.FS`): north, east, altitude (m);
+    u, v, w (m/s, body); q0..q3 (body -> NED); p, q, r (rad/s); xi, eta, zeta
+    actual deflections (rad); two engine-lag states. Controls (4, ``FC``):
+    xi, eta, zeta (rad), thrust_n (N); with the actuator lags on they are
+    commands, with them off they act directly (clipped to the limits).
+    """
+
+    n_state = FS.N
+    n_controls = FC.N
+
+    def __init__(
+        self,
+        aero: AeroModel | str | None = None,
+        params: Parameters | None = None,
+        *,
+        surface_lag: bool = True,
+        engine_lag: bool = True,
+        method: str = DEFAULT_METHOD,
+        dt: float = DEFAULT_DT_S,
+    ) -> None:
+        if aero is None or isinstance(aero, str):
+            aero = aero_pkg.load(aero or "seed")
+        if not isinstance(aero, AeroModel):
+            raise TypeError(f"aero must be an AeroModel or a name, got {type(aero).__name__}")
+        super().__init__(aero, params, surface_lag, engine_lag, method, dt)
+        self.dints, self.dvals = aero.rate_derivative_kernel
+
+    # ---------------------------------------------------------------- states
+    def state(
+        self,
+        V,
+        alpha,
+        beta=0.0,
+        phi=0.0,
+        theta=None,
+        psi=0.0,
+        p=0.0,
+        q=0.0,
+        r=0.0,
+        altitude=1000.0,
+        north=0.0,
+        east=0.0,
+        xi=0.0,
+        eta=0.0,
+        zeta=0.0,
+        thrust_n=None,
+    ) -> np.ndarray:
+        """A state (or a broadcast batch) from airspeed, aerodynamic angles and attitude.
+
+        ``theta`` defaults to alpha (level flight path when wings are level);
+        actuators start at the given deflections, the engine settled at
+        ``thrust_n`` (default idle).
+        """
+        if theta is None:
+            theta = alpha
+        if thrust_n is None:
+            thrust_n = self.params.thrust_idle_n
+        args = np.broadcast_arrays(
+            *(np.asarray(a, dtype=np.float64) for a in (
+                V, alpha, beta, phi, theta, psi, p, q, r, altitude, north, east, xi, eta, zeta,
+                thrust_n,
+            ))
+        )  # fmt: skip
+        V, alpha, beta, phi, theta, psi, p, q, r, alt, north, east, xi, eta, zeta, T = args
+        x = np.zeros(V.shape + (FS.N,))
+        x[..., FS.NORTH] = north
+        x[..., FS.EAST] = east
+        x[..., FS.ALT] = alt
+        x[..., FS.U] = V * np.cos(alpha) * np.cos(beta)
+        x[..., FS.V] = V * np.sin(beta)
+        x[..., FS.W] = V * np.sin(alpha) * np.cos(beta)
+        x[..., QUAT] = quaternion_from_euler(phi, theta, psi)
+        x[..., FS.P] = p
+        x[..., FS.Q] = q
+        x[..., FS.R] = r
+        x[..., FS.XI] = xi
+        x[..., FS.ETA] = eta
+        x[..., FS.ZETA] = zeta
+        x[..., FS.ENG1] = T / self.params.engine_a0
+        return x
+
+    def controls(self, xi=0.0, eta=0.0, zeta=0.0, thrust_n=0.0) -> np.ndarray:
+        b = np.broadcast_arrays(
+            *(np.asarray(a, dtype=np.float64) for a in (xi, eta, zeta, thrust_n))
+        )
+        return np.stack(b, axis=-1)
+
+    # ---------------------------------------------------------------- physics
+    def derivatives(self, state: np.ndarray, controls: np.ndarray) -> np.ndarray:
+        """Time derivative of the state (same shape), batched over leading axes."""
+        X, lead = _batch(state, FS.N)
+        U, _ = _batch(np.broadcast_to(controls, lead + (FC.N,)), FC.N)
+        XD = np.empty_like(X)
+        si, ei = self._flags
+        K.full_rhs_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.aero.alpha0,
+                         self.aero.blend_width_rad, si, ei, XD)  # fmt: skip
+        return XD.reshape(lead + (FS.N,))
+
+    def outputs(self, state: np.ndarray, controls: np.ndarray | None = None) -> dict:
+        """Derived quantities (names of :class:`~gtm_gym.dynamics.kernels.FO`), SI and rad."""
+        X, lead = _batch(state, FS.N)
+        if controls is None:
+            controls = np.zeros(FC.N)
+        U, _ = _batch(np.broadcast_to(controls, lead + (FC.N,)), FC.N)
+        OUT = np.empty((X.shape[0], FO.N))
+        si, ei = self._flags
+        K.full_outputs_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.aero.alpha0,
+                             self.aero.blend_width_rad, si, ei, OUT)  # fmt: skip
+        OUT = OUT.reshape(lead + (FO.N,))
+        return {name: OUT[..., i] for i, name in enumerate(FO_NAMES)}
+
+    def step(self, state: np.ndarray, controls: np.ndarray, dt: float | None = None,
+             n_sub: int = 1, check: bool = False) -> np.ndarray:  # fmt: skip
+        """A new state after ``n_sub`` integrator steps of ``dt`` with controls held.
+
+        With ``check=True`` a non-finite result raises :class:`NonFiniteStateError`.
+        """
+        dt = self.dt if dt is None else float(dt)
+        _check_step(dt, n_sub)
+        X, lead = _batch(np.array(state, dtype=np.float64), FS.N)
+        X = X.copy()
+        U, _ = _batch(np.broadcast_to(controls, lead + (FC.N,)), FC.N)
+        si, ei = self._flags
+        K.full_step_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.dints, self.dvals,
+                          self.aero.alpha0, self.aero.blend_width_rad, si, ei, dt, int(n_sub),
+                          self.method_id)  # fmt: skip
+        if check and not np.all(np.isfinite(X)):
+            raise NonFiniteStateError("the integrated state is not finite")
+        return X.reshape(lead + (FS.N,))
+
+    def air_path_rates(self, state: np.ndarray, controls: np.ndarray) -> dict:
+        """Time derivatives of V, alpha, beta, gamma, chi, mu, phi, theta, psi, p, q, r.
+
+        Derived exactly (no finite differences) from the rigid-body derivative.
+        """
+        x = np.asarray(state, dtype=np.float64)
+        xd = self.derivatives(x, controls)
+        o = self.outputs(x, controls)
+        u, v, w = x[..., FS.U], x[..., FS.V], x[..., FS.W]
+        ud, vd, wd = xd[..., FS.U], xd[..., FS.V], xd[..., FS.W]
+        V = o["V"]
+        Vd = (u * ud + v * vd + w * wd) / V
+        alpha_d = (u * wd - w * ud) / (u * u + w * w)
+        beta_d = (vd * V - v * Vd) / (V * np.sqrt(u * u + w * w))
+        R = _rotation(x[..., QUAT])
+        omega = x[..., RATES]
+        omega_d = xd[..., RATES]
+        # earth-frame velocity and acceleration
+        vb = x[..., VEL]
+        vbd = xd[..., VEL]
+        ve = np.einsum("...ij,...j->...i", R, vb)
+        ae = np.einsum("...ij,...j->...i", R, vbd + np.cross(omega, vb))
+        gamma_d = -(ae[..., 2] * V - ve[..., 2] * Vd) / (V * V * np.cos(o["gamma"]))
+        h2 = ve[..., 0] ** 2 + ve[..., 1] ** 2
+        chi_d = (ve[..., 0] * ae[..., 1] - ve[..., 1] * ae[..., 0]) / h2
+        # mu = atan2(y_a . e_d, z_a . e_d) with y_a, z_a the air-path axes in NED
+        a, b = o["alpha"], o["beta"]
+        ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
+        ya = np.stack([-ca * sb, cb, -sa * sb], axis=-1)
+        za = np.stack([-sa, np.zeros_like(a), ca], axis=-1)
+        dya = np.stack([sa * sb, np.zeros_like(a), -ca * sb], axis=-1) * alpha_d[..., None] + (
+            np.stack([-ca * cb, -sb, -sa * cb], axis=-1) * beta_d[..., None]
+        )
+        dza = np.stack([-ca, np.zeros_like(a), -sa], axis=-1) * alpha_d[..., None]
+        Yd = np.einsum("...j,...j->...", R[..., 2, :], ya)
+        Zd = np.einsum("...j,...j->...", R[..., 2, :], za)
+        # d/dt (R y) = R (omega x y + dy/dt)
+        Ydd = np.einsum("...j,...j->...", R[..., 2, :], np.cross(omega, ya) + dya)
+        Zdd = np.einsum("...j,...j->...", R[..., 2, :], np.cross(omega, za) + dza)
+        mu_d = (Zd * Ydd - Yd * Zdd) / (Yd * Yd + Zd * Zd)
+        phi, theta = o["phi"], o["theta"]
+        p, q, r = omega[..., 0], omega[..., 1], omega[..., 2]
+        phi_d = p + (q * np.sin(phi) + r * np.cos(phi)) * np.tan(theta)
+        theta_d = q * np.cos(phi) - r * np.sin(phi)
+        psi_d = (q * np.sin(phi) + r * np.cos(phi)) / np.cos(theta)
+        return {
+            "V": Vd, "alpha": alpha_d, "beta": beta_d, "gamma": gamma_d, "chi": chi_d,
+            "mu": mu_d, "phi": phi_d, "theta": theta_d, "psi": psi_d,
+            "p": omega_d[..., 0], "q": omega_d[..., 1], "r": omega_d[..., 2],
+        }  # fmt: skip
+
+
+def _rotation(quat: np.ndarray) -> np.ndarray:
+    q0, q1, q2, q3 = (quat[..., i] for i in range(4))
+    return np.stack(
+        [
+            np.stack(
+                [1 - 2 * (q2**2 + q3**2), 2 * (q1 * q2 - q0 * q3), 2 * (q1 * q3 + q0 * q2)], -1
+            ),
+            np.stack(
+                [2 * (q1 * q2 + q0 * q3), 1 - 2 * (q1**2 + q3**2), 2 * (q2 * q3 - q0 * q1)], -1
+            ),
+            np.stack(
+                [2 * (q1 * q3 - q0 * q2), 2 * (q2 * q3 + q0 * q1), 1 - 2 * (q1**2 + q2**2)], -1
+            ),
+        ],
+        axis=-2,
+    )
+
+
+class LongitudinalModel(_Model):
+    """Longitudinal GTM of report Section III: eqs. 102-105.
+
+    State (9, :class:`~gtm_gym.dynamics.kernels.LS`): V (m/s), gamma (rad),
+    q (rad/s), theta (rad), altitude (m), horizontal distance (m), elevator
+    actuator (rad), two engine-lag states. Controls (2, ``LC``): eta (rad),
+    thrust_n (N). Default aero: the Section III fit (no pitch-rate terms);
+    a 6-DoF :class:`AeroModel` is used in symmetric flight (beta = p = r = 0,
+    xi = zeta = 0), which then equals :class:`FullModel` in symmetric flight.
+    """
+
+    n_state = LS.N
+    n_controls = LC.N
+
+    def __init__(
+        self,
+        aero: AeroModel | LongitudinalAeroModel | str | None = None,
+        params: Parameters | None = None,
+        *,
+        surface_lag: bool = True,
+        engine_lag: bool = True,
+        method: str = DEFAULT_METHOD,
+        dt: float = DEFAULT_DT_S,
+    ) -> None:
+        if aero is None:
+            aero = aero_pkg.load_longitudinal()
+        elif isinstance(aero, str):
+            aero = aero_pkg.load(aero)
+        if isinstance(aero, AeroModel):
+            self.six_dof = True
+            self.dints, self.dvals = aero.rate_derivative_kernel
+        elif isinstance(aero, LongitudinalAeroModel):
+            self.six_dof = False
+            self.dints, self.dvals = aero.ints, aero.vals  # unused: no rate terms
+        else:
+            raise TypeError(f"aero must be an aero model or a name, got {type(aero).__name__}")
+        super().__init__(aero, params, surface_lag, engine_lag, method, dt)
+
+    def state(self, V, alpha, gamma=0.0, q=0.0, altitude=1000.0, x=0.0, eta=0.0,
+              thrust_n=None) -> np.ndarray:  # fmt: skip
+        """A state (or broadcast batch); theta = alpha + gamma (eq. 105)."""
+        if thrust_n is None:
+            thrust_n = self.params.thrust_idle_n
+        V, alpha, gamma, q, alt, xx, eta, T = np.broadcast_arrays(
+            *(np.asarray(a, dtype=np.float64) for a in (V, alpha, gamma, q, altitude, x, eta,
+                                                        thrust_n))
+        )  # fmt: skip
+        s = np.zeros(V.shape + (LS.N,))
+        s[..., LS.V] = V
+        s[..., LS.GAMMA] = gamma
+        s[..., LS.Q] = q
+        s[..., LS.THETA] = alpha + gamma
+        s[..., LS.ALT] = alt
+        s[..., LS.X] = xx
+        s[..., LS.ETA] = eta
+        s[..., LS.ENG1] = T / self.params.engine_a0
+        return s
+
+    def controls(self, eta=0.0, thrust_n=0.0) -> np.ndarray:
+        b = np.broadcast_arrays(np.asarray(eta, dtype=float), np.asarray(thrust_n, dtype=float))
+        return np.stack(b, axis=-1)
+
+    def derivatives(self, state: np.ndarray, controls: np.ndarray) -> np.ndarray:
+        X, lead = _batch(state, LS.N)
+        U, _ = _batch(np.broadcast_to(controls, lead + (LC.N,)), LC.N)
+        XD = np.empty_like(X)
+        si, ei = self._flags
+        K.long_rhs_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.aero.alpha0,
+                         self.aero.blend_width_rad, self.six_dof, si, ei, XD)  # fmt: skip
+        return XD.reshape(lead + (LS.N,))
+
+    def outputs(self, state: np.ndarray, controls: np.ndarray | None = None) -> dict:
+        X, lead = _batch(state, LS.N)
+        if controls is None:
+            controls = np.zeros(LC.N)
+        U, _ = _batch(np.broadcast_to(controls, lead + (LC.N,)), LC.N)
+        OUT = np.empty((X.shape[0], LO.N))
+        si, ei = self._flags
+        K.long_outputs_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.aero.alpha0,
+                             self.aero.blend_width_rad, self.six_dof, si, ei, OUT)  # fmt: skip
+        OUT = OUT.reshape(lead + (LO.N,))
+        return {name: OUT[..., i] for i, name in enumerate(LO_NAMES)}
+
+    def step(self, state: np.ndarray, controls: np.ndarray, dt: float | None = None,
+             n_sub: int = 1, check: bool = False) -> np.ndarray:  # fmt: skip
+        dt = self.dt if dt is None else float(dt)
+        _check_step(dt, n_sub)
+        X, lead = _batch(np.array(state, dtype=np.float64), LS.N)
+        X = X.copy()
+        U, _ = _batch(np.broadcast_to(controls, lead + (LC.N,)), LC.N)
+        si, ei = self._flags
+        K.long_step_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.dints, self.dvals,
+                          self.aero.alpha0, self.aero.blend_width_rad, self.six_dof, si, ei, dt,
+                          int(n_sub), self.method_id)  # fmt: skip
+        if check and not np.all(np.isfinite(X)):
+            raise NonFiniteStateError("the integrated state is not finite")
+        return X.reshape(lead + (LS.N,))
