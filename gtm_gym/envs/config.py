@@ -1,0 +1,219 @@
+"""Environment configuration: defaults, validation, YAML loading.
+
+Every keyword argument of the environments is a key here. Unknown keys,
+wrong types and out-of-range values are refused at construction with a
+message naming the key and what is allowed.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+from collections.abc import Mapping
+from importlib import resources
+from typing import Any
+
+import yaml
+
+REWARD_TERMS = (
+    "alpha_excess", "flight_path", "attitude", "altitude_loss", "load_factor",
+    "control_effort", "control_rate", "success", "failure",
+)  # fmt: skip
+
+REWARD_PRESETS: dict[str, dict[str, float]] = {
+    # per-second weights for the shaping terms, per-event for success/failure
+    "dense": {
+        "alpha_excess": 1.0, "flight_path": 1.0, "attitude": 0.5, "altitude_loss": 1.0,
+        "load_factor": 2.0, "control_effort": 0.05, "control_rate": 0.1,
+        "success": 10.0, "failure": 10.0,
+    },
+    "sparse": {
+        "alpha_excess": 0.0, "flight_path": 0.0, "attitude": 0.0, "altitude_loss": 0.0,
+        "load_factor": 0.0, "control_effort": 0.0, "control_rate": 0.0,
+        "success": 1.0, "failure": 1.0,
+    },
+}  # fmt: skip
+
+DEFAULTS: dict[str, Any] = {
+    "aero": "seed",
+    "params": "seed",
+    "scenario": "mixed",
+    "curriculum": 1.0,
+    "reward": "dense",
+    "reward_weights": {},
+    "observation": "full",
+    "action_mode": "absolute",
+    "agent_hz": 20.0,
+    "physics_hz": 200.0,
+    "integrator": "ros2",
+    "max_episode_seconds": 30.0,
+    "surface_lag": True,
+    "engine_lag": True,
+    "blend_width_deg": 0.0,
+    "success": {
+        "alpha_max_deg": 12.0,
+        "bank_max_deg": 10.0,
+        "gamma_min_deg": -5.0,
+        "rate_max_dps": 15.0,
+        "speed_min_factor": 1.1,
+        "hold_s": 3.0,
+    },
+    "failure": {
+        "altitude_floor_m": 300.0,
+        "nz_min": -1.0,
+        "nz_max": 2.5,
+        "overspeed_mps": 75.0,
+    },
+    "delta_surface_rate_dps": 120.0,
+    "delta_throttle_rate": 1.0,
+    "render_mode": None,
+}
+
+_NUMBER_RANGES: dict[str, tuple[float, float]] = {
+    "curriculum": (0.0, 1.0),
+    "agent_hz": (1.0, 100.0),
+    "physics_hz": (20.0, 2000.0),
+    "max_episode_seconds": (1.0, 600.0),
+    "blend_width_deg": (0.0, 10.0),
+    "delta_surface_rate_dps": (1.0, 300.0),
+    "delta_throttle_rate": (0.01, 10.0),
+    "success.alpha_max_deg": (-5.0, 30.0),
+    "success.bank_max_deg": (0.0, 90.0),
+    "success.gamma_min_deg": (-45.0, 45.0),
+    "success.rate_max_dps": (0.1, 180.0),
+    "success.speed_min_factor": (0.5, 3.0),
+    "success.hold_s": (0.0, 60.0),
+    "failure.altitude_floor_m": (-1e5, 1e5),
+    "failure.nz_min": (-10.0, 1.0),
+    "failure.nz_max": (1.0, 10.0),
+    "failure.overspeed_mps": (10.0, 300.0),
+}
+_CHOICES: dict[str, tuple] = {
+    "params": ("seed", "gtm_design"),
+    "observation": ("full", "sensor"),
+    "action_mode": ("absolute", "delta"),
+    "integrator": ("ros2", "rk4"),
+    "render_mode": (None, "rgb_array", "human"),
+}
+_BOOLS = ("surface_lag", "engine_lag")
+
+
+class ConfigError(ValueError):
+    """An environment argument that is unknown, of the wrong type or out of range."""
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def load_config_file(path: str | os.PathLike) -> dict:
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = yaml.safe_load(f)
+    except OSError as e:
+        raise ConfigError(f"config: cannot read {path}: {e}") from e
+    except yaml.YAMLError as e:
+        raise ConfigError(f"config: {path} is not valid YAML: {e}") from e
+    if data is None:
+        return {}
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"config: {path} must hold a mapping of arguments, got {type(data)}")
+    return dict(data)
+
+
+def resolve(config: str | os.PathLike | Mapping | None, kwargs: Mapping[str, Any]) -> dict:
+    """Defaults, then ``config`` (YAML path or mapping), then keyword arguments; validated."""
+    merged = copy.deepcopy(DEFAULTS)
+    layers = []
+    if config is not None:
+        if isinstance(config, Mapping):
+            layers.append(dict(config))
+        elif isinstance(config, (str, os.PathLike)):
+            layers.append(load_config_file(config))
+        else:
+            raise ConfigError(f"config must be a YAML path or a mapping, got {type(config)}")
+    layers.append(dict(kwargs))
+    for layer in layers:
+        for key, value in layer.items():
+            if key not in DEFAULTS:
+                raise ConfigError(
+                    f"unknown argument {key!r}; allowed: {', '.join(sorted(DEFAULTS))}"
+                )
+            if isinstance(DEFAULTS[key], dict) and key != "reward_weights":
+                if not isinstance(value, Mapping):
+                    raise ConfigError(f"{key} must be a mapping, got {value!r}")
+                for sub, v in value.items():
+                    if sub not in DEFAULTS[key]:
+                        raise ConfigError(
+                            f"unknown argument {key}.{sub}; allowed: "
+                            f"{', '.join(sorted(DEFAULTS[key]))}"
+                        )
+                    merged[key][sub] = v
+            else:
+                merged[key] = value
+    validate(merged)
+    return merged
+
+
+def validate(cfg: dict) -> None:
+    for key, (lo, hi) in _NUMBER_RANGES.items():
+        head, _, sub = key.partition(".")
+        v = cfg[head][sub] if sub else cfg[head]
+        if not _is_number(v) or not math.isfinite(v) or not (lo <= v <= hi):
+            raise ConfigError(f"{key} must be a number in [{lo}, {hi}], got {v!r}")
+    for key, choices in _CHOICES.items():
+        if cfg[key] not in choices:
+            raise ConfigError(f"{key} must be one of {choices}, got {cfg[key]!r}")
+    for key in _BOOLS:
+        if not isinstance(cfg[key], bool):
+            raise ConfigError(f"{key} must be true or false, got {cfg[key]!r}")
+    for key in ("aero", "scenario"):
+        if not isinstance(cfg[key], str) or not cfg[key]:
+            raise ConfigError(f"{key} must be a non-empty string, got {cfg[key]!r}")
+    reward = cfg["reward"]
+    if isinstance(reward, str):
+        if reward not in REWARD_PRESETS:
+            raise ConfigError(f"reward must be one of {tuple(REWARD_PRESETS)} or a mapping")
+    elif isinstance(reward, Mapping):
+        _check_weights("reward", reward)
+    else:
+        raise ConfigError(f"reward must be a preset name or a mapping, got {reward!r}")
+    if not isinstance(cfg["reward_weights"], Mapping):
+        raise ConfigError("reward_weights must be a mapping of term -> weight")
+    _check_weights("reward_weights", cfg["reward_weights"])
+    ratio = cfg["physics_hz"] / cfg["agent_hz"]
+    if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        raise ConfigError(
+            f"physics_hz ({cfg['physics_hz']}) must be an integer multiple of agent_hz "
+            f"({cfg['agent_hz']})"
+        )
+    steps = cfg["max_episode_seconds"] * cfg["agent_hz"]
+    if abs(steps - round(steps)) > 1e-6:
+        raise ConfigError("max_episode_seconds * agent_hz must be a whole number of steps")
+    if cfg["failure"]["nz_min"] >= cfg["failure"]["nz_max"]:
+        raise ConfigError("failure.nz_min must be < failure.nz_max")
+
+
+def _check_weights(name: str, weights: Mapping) -> None:
+    for term, w in weights.items():
+        if term not in REWARD_TERMS:
+            raise ConfigError(f"{name}: unknown reward term {term!r}; allowed: {REWARD_TERMS}")
+        if not _is_number(w) or not math.isfinite(w) or w < 0:
+            raise ConfigError(f"{name}.{term} must be a finite number >= 0, got {w!r}")
+
+
+def reward_weights(cfg: dict) -> dict[str, float]:
+    reward = cfg["reward"]
+    base = (
+        dict(REWARD_PRESETS[reward]) if isinstance(reward, str) else {t: 0.0 for t in REWARD_TERMS}
+    )
+    if not isinstance(reward, str):
+        base.update(reward)
+    base.update(cfg["reward_weights"])
+    return {t: float(base[t]) for t in REWARD_TERMS}
+
+
+def packaged(name: str) -> str:
+    """Path of a file shipped in ``gtm_gym/envs/`` (works from an installed wheel)."""
+    return str(resources.files("gtm_gym.envs").joinpath(name))

@@ -1,0 +1,616 @@
+"""GTMStallRecovery-v0 and GTMStallRecoveryLongitudinal-v0: the environments."""
+
+from __future__ import annotations
+
+import functools
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+
+from gtm_gym import aero as aero_pkg
+from gtm_gym.dynamics import FullModel, LongitudinalModel, Parameters
+from gtm_gym.dynamics.kernels import FC, FS, LC, LS
+from gtm_gym.envs import config as config_mod
+from gtm_gym.envs import core
+from gtm_gym.envs.core import CF, END, END_NAMES, EP, FULL, LONGITUDINAL, OBS_LAYOUT, TERM_NAMES, G
+from gtm_gym.envs.scenarios import InitialCondition, Sampler
+
+G_NAMES = (
+    "V_mps", "alpha_rad", "beta_rad", "gamma_rad", "phi_rad", "theta_rad", "p_rad_s",
+    "q_rad_s", "r_rad_s", "phat", "qhat", "rhat", "altitude_m", "nz_g", "vertical_speed_mps",
+    "xi_rad", "eta_rad", "zeta_rad", "thrust_n", "psi_rad", "north_m", "east_m",
+)  # fmt: skip
+STATE_KEYS = ("V", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "altitude", "xi",
+              "eta", "zeta", "throttle")  # fmt: skip
+MAX_DRAWS = 200
+# Longitudinal environments use the 6-DoF table in symmetric flight; this name selects the
+# separate Section III fit of the report instead (it has no pitch damping).
+REPORT_LONGITUDINAL = "report-longitudinal"
+
+
+@functools.lru_cache(maxsize=16)
+def _params(name: str) -> Parameters:
+    return Parameters.gtm_design() if name == "gtm_design" else Parameters.seed()
+
+
+@functools.lru_cache(maxsize=16)
+def _aero(name: str, blend_width_rad: float):
+    if name == REPORT_LONGITUDINAL:
+        return aero_pkg.load_longitudinal(blend_width_rad=blend_width_rad)
+    return aero_pkg.load(name, blend_width_rad=blend_width_rad)
+
+
+@functools.lru_cache(maxsize=16)
+def _stall_speed(aero_name: str, params_name: str) -> float:
+    """1-g stall speed from the model's maximum C_L at eta = 0 (alpha 0..30 deg)."""
+    alpha = np.radians(np.linspace(0.0, 30.0, 601))
+    model = _aero(aero_name, 0.0)
+    c = model.coefficients(alpha)
+    if c.shape[-1] == 3:
+        cl = c[..., 0]
+    else:
+        cl = c[..., 0] * np.sin(alpha) - c[..., 2] * np.cos(alpha)
+    return _params(params_name).stall_speed(float(cl.max()))
+
+
+@functools.lru_cache(maxsize=512)
+def _top_equilibrium(aero_name: str, params_name: str, blend_width_rad: float, eta_deg: float,
+                     throttle: float) -> tuple[float, float, float] | None:  # fmt: skip
+    """The highest-alpha symmetric equilibrium above alpha0, or None (cached per process)."""
+    from gtm_gym.dynamics.trim import equilibria
+
+    params = _params(params_name)
+    model = FullModel(_aero(aero_name, blend_width_rad), params)
+    thrust = params.thrust_idle_n + throttle * (params.thrust_max_n - params.thrust_idle_n)
+    eqs = [
+        q for q in equilibria(model, math.radians(eta_deg), thrust) if q.alpha > model.aero.alpha0
+    ]
+    if not eqs:
+        return None
+    top = max(eqs, key=lambda q: q.alpha)
+    return (float(top.alpha), float(top.V), float(top.gamma))
+
+
+class _Setup:
+    """Everything both the single and the vector env derive from a configuration."""
+
+    def __init__(self, variant: str, config, kwargs: dict) -> None:
+        self.variant = variant
+        self.kind = FULL if variant == "full" else LONGITUDINAL
+        self.cfg = cfg = config_mod.resolve(config, kwargs)
+        if variant == "full" and cfg["aero"] == REPORT_LONGITUDINAL:
+            raise config_mod.ConfigError(
+                f"aero={REPORT_LONGITUDINAL!r} is only for the longitudinal environment"
+            )
+        try:
+            aero = _aero(cfg["aero"], math.radians(cfg["blend_width_deg"]))
+        except ValueError as e:
+            raise config_mod.ConfigError(f"aero: {e}") from e
+        params = _params(cfg["params"])
+        model_cls = FullModel if self.kind == FULL else LongitudinalModel
+        self.model = model_cls(
+            aero, params, surface_lag=cfg["surface_lag"], engine_lag=cfg["engine_lag"],
+            method=cfg["integrator"], dt=1.0 / cfg["physics_hz"],
+        )  # fmt: skip
+        self.params = params
+        self.n_sub = int(round(cfg["physics_hz"] / cfg["agent_hz"]))
+        self.dt_agent = 1.0 / cfg["agent_hz"]
+        self.max_steps = int(round(cfg["max_episode_seconds"] * cfg["agent_hz"]))
+        self.stall_speed_mps = _stall_speed(cfg["aero"], cfg["params"])
+        self.n_act = 4 if self.kind == FULL else 2
+        obs_mode = core.OBS_FULL if cfg["observation"] == "full" else core.OBS_SENSOR
+        self.obs_names = OBS_LAYOUT[(self.kind, obs_mode)]
+        self.n_state = FS.N if self.kind == FULL else LS.N
+        self.n_ctrl = FC.N if self.kind == FULL else LC.N
+        self.cfg_array = self._cfg_array(obs_mode)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(self.n_act,), dtype=np.float32)
+        self.observation_space = spaces.Box(
+            -np.inf, np.inf, shape=(len(self.obs_names),), dtype=np.float32
+        )
+        self.weights = config_mod.reward_weights(cfg)
+        m = self.model
+        self.kernel_args = (
+            m.par, m.aero.ints, m.aero.vals, m.dints, m.dvals, m.aero.alpha0,
+            m.aero.blend_width_rad, getattr(m, "six_dof", True), not m.surface_lag,
+            not m.engine_lag,
+        )  # fmt: skip
+
+    def _cfg_array(self, obs_mode: int) -> np.ndarray:
+        cfg = self.cfg
+        s, f = cfg["success"], cfg["failure"]
+        env = self.model.aero.envelope
+        a = np.zeros(CF.N)
+        a[CF.KIND] = self.kind
+        a[CF.OBS_MODE] = obs_mode
+        a[CF.ACTION_MODE] = core.ACTION_DELTA if cfg["action_mode"] == "delta" else 0
+        a[CF.MAX_STEPS] = self.max_steps
+        a[CF.DT_AGENT] = self.dt_agent
+        a[CF.S_ALPHA] = math.radians(s["alpha_max_deg"])
+        a[CF.S_BANK] = math.radians(s["bank_max_deg"])
+        a[CF.S_GAMMA] = math.radians(s["gamma_min_deg"])
+        a[CF.S_RATE] = math.radians(s["rate_max_dps"])
+        a[CF.S_SPEED] = s["speed_min_factor"] * self.stall_speed_mps
+        a[CF.S_HOLD] = s["hold_s"]
+        a[CF.F_ALT_FLOOR] = f["altitude_floor_m"]
+        a[CF.F_NZ_MIN] = f["nz_min"]
+        a[CF.F_NZ_MAX] = f["nz_max"]
+        a[CF.F_OVERSPEED] = f["overspeed_mps"]
+        a[CF.E_ALPHA_MIN : CF.E_ALPHA_MIN + 6] = env.as_array()
+        a[CF.W0 : CF.W0 + 9] = [config_mod.reward_weights(cfg)[t] for t in TERM_NAMES]
+        a[CF.DELTA_SURFACE_RATE] = math.radians(cfg["delta_surface_rate_dps"])
+        a[CF.DELTA_THROTTLE_RATE] = cfg["delta_throttle_rate"]
+        return a
+
+    # ------------------------------------------------------------ initial states
+    def thrust(self, throttle: float) -> float:
+        p = self.params
+        return p.thrust_idle_n + throttle * (p.thrust_max_n - p.thrust_idle_n)
+
+    def equilibrium(self, eta: float, throttle: float) -> tuple[float, float, float]:
+        """(alpha, V, gamma) of the highest-alpha equilibrium, interpolated on a 1-deg eta grid."""
+        lo = math.floor(math.degrees(eta))
+        rows = [
+            _top_equilibrium(
+                self.cfg["aero"],
+                self.cfg["params"],
+                self.model.aero.blend_width_rad,
+                float(d),
+                round(throttle, 6),
+            )  # fmt: skip
+            for d in (lo, lo + 1)
+        ]
+        if any(r is None for r in rows):
+            raise ValueError(f"no high-alpha equilibrium near eta = {math.degrees(eta):.1f} deg")
+        w = math.degrees(eta) - lo
+        return tuple((1.0 - w) * a + w * b for a, b in zip(rows[0], rows[1], strict=True))
+
+    def build(self, ic: InitialCondition) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(state, commands, unit actions of the held commands) for an initial condition."""
+        p = self.params
+        thrust = self.thrust(ic.throttle)
+        if self.kind == FULL:
+            x = self.model.state(ic.V, ic.alpha, ic.beta, ic.phi, ic.theta, ic.psi, ic.p, ic.q,
+                                 ic.r, altitude=ic.altitude, xi=ic.xi, eta=ic.eta, zeta=ic.zeta,
+                                 thrust_n=thrust)  # fmt: skip
+            u = np.array([ic.xi, ic.eta, ic.zeta, thrust])
+            lims = [(p.xi_min_rad, p.xi_max_rad), (p.eta_min_rad, p.eta_max_rad),
+                    (p.zeta_min_rad, p.zeta_max_rad)]  # fmt: skip
+            surf = [ic.xi, ic.eta, ic.zeta]
+        else:
+            gamma = ic.theta - ic.alpha
+            x = self.model.state(ic.V, ic.alpha, gamma, ic.q, altitude=ic.altitude, eta=ic.eta,
+                                 thrust_n=thrust)  # fmt: skip
+            u = np.array([ic.eta, thrust])
+            lims = [(p.eta_min_rad, p.eta_max_rad)]
+            surf = [ic.eta]
+        a = [(s / hi if s >= 0 else -s / lo) for s, (lo, hi) in zip(surf, lims, strict=True)]
+        a.append(2.0 * ic.throttle - 1.0)
+        return x, u, np.clip(np.array(a), -1.0, 1.0)
+
+    def initial_condition_from(self, state: dict) -> InitialCondition:
+        if not isinstance(state, dict):
+            raise ValueError(f"options['state'] must be a dict of {STATE_KEYS}")
+        unknown = set(state) - set(STATE_KEYS)
+        if unknown:
+            raise ValueError(
+                f"options['state']: unknown keys {sorted(unknown)}; allowed {STATE_KEYS}"
+            )
+        d = {"V": 35.0, "alpha": 0.05, "beta": 0.0, "phi": 0.0, "theta": None, "psi": 0.0,
+             "p": 0.0, "q": 0.0, "r": 0.0, "altitude": 1000.0, "xi": 0.0, "eta": 0.0,
+             "zeta": 0.0, "throttle": 0.3}  # fmt: skip
+        d.update(state)
+        if d["theta"] is None:
+            d["theta"] = d["alpha"]
+        for k, v in d.items():
+            if not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"options['state'][{k!r}] must be a finite number, got {v!r}")
+        if not 0.0 <= d["throttle"] <= 1.0:
+            raise ValueError(f"options['state']['throttle'] must be in [0, 1], got {d['throttle']}")
+        if d["V"] <= 0:
+            raise ValueError(f"options['state']['V'] must be > 0 m/s, got {d['V']}")
+        return InitialCondition(scenario="custom", **{k: float(v) for k, v in d.items()})
+
+
+def _metrics(ep: np.ndarray, g: np.ndarray, code: int, n_act: int) -> dict:
+    t = float(ep[EP.T])
+    return {
+        "recovered": bool(code == END.SUCCESS),
+        "time_to_recover_s": float(ep[EP.T_RECOVER]) if code == END.SUCCESS else float("nan"),
+        "altitude_loss_m": float(ep[EP.ALT0] - ep[EP.ALT_MIN]),
+        "peak_alpha_deg": math.degrees(ep[EP.PEAK_ALPHA]),
+        "nz_min": float(ep[EP.NZ_MIN]),
+        "nz_max": float(ep[EP.NZ_MAX]),
+        "control_activity": float(ep[EP.ACTIVITY]) / max(t, 1e-9) / n_act,
+        "duration_s": t,
+        "termination_reason": END_NAMES[code],
+    }
+
+
+_DOC = """Stall and upset recovery of NASA's Generic Transport Model (GTM T2, 5.5 % scale, 26 kg).
+
+    ## Description
+    The aircraft starts in an upset drawn from a named scenario (deep stall, stall, nose high,
+    nose low, high bank, steep spiral, or a mixture) and the agent must recover it to steady,
+    wings-level flight and hold it. The physics is the piecewise polynomial aerodynamic model
+    of Cunis, Burlion and Condomines (2018) with rigid-body equations of motion
+    (:mod:`gtm_gym.dynamics`), integrated with a semi-implicit ROS2 step at ``physics_hz``.
+
+    ## Action Space
+    ``Box(-1, 1, (4,), float32)`` (full): aileron, elevator, rudder, throttle;
+    ``Box(-1, 1, (2,), float32)`` (longitudinal): elevator, throttle. Surfaces map 0 -> 0 deg
+    and +-1 -> the limits (aileron +-20 deg, elevator -30..+20 deg, rudder +-30 deg; negative
+    elevator pitches nose up); throttle -1 -> idle (7.8 N), +1 -> full (136.3 N). With
+    ``action_mode="delta"`` actions are command rates (surfaces up to ``delta_surface_rate_dps``,
+    throttle ``delta_throttle_rate`` of the range per second). Commands pass through the
+    actuator model (5 Hz servos rate-limited at 300 deg/s, engine lag) unless switched off.
+    A non-finite action or a wrong shape raises ``ValueError``; finite actions outside the
+    box are clipped.
+
+    ## Observation Space
+    ``Box(-inf, inf, float32)``; ``observation="full"`` (default) or ``"sensor"`` (no alpha,
+    beta, gamma). Full 6-DoF order (18): V: (V - 40) / 20 m/s; alpha, beta, gamma (rad);
+    sin/cos phi, sin/cos theta; p, q, r (rad/s); altitude change since reset / 100 m;
+    vertical speed / 20 m/s; nz - 1 (g); actual aileron, elevator, rudder (the action scale)
+    and thrust (-1 idle .. 1 full). Sensor (15): the same without alpha, beta, gamma.
+    Longitudinal full (11): V, alpha, gamma, sin/cos theta, q, altitude change, vertical
+    speed, nz, elevator, thrust; sensor (9) without alpha and gamma.
+    ``info["flight"]`` holds the physical state in SI units (names with units).
+
+    ## Rewards
+    A sum of named terms, ``info["reward_terms"]`` each step; weights from ``reward``
+    (preset ``"dense"`` default, or ``"sparse"``: success/failure only) and
+    ``reward_weights``. Shaping terms are per second of flight (times the agent step):
+    ``alpha_excess`` -w (alpha - success alpha)+ / 10 deg; ``flight_path`` -w (success gamma -
+    gamma)+ / 30 deg; ``attitude`` -w |bank| / 180 deg; ``altitude_loss`` -w (new altitude
+    lost, m) / 100; ``load_factor`` -w by g beyond 0.5 g inside the failure limits;
+    ``control_effort`` -w mean(a^2); ``control_rate`` -w mean((a - a_prev)^2) (per step);
+    ``success`` +w once; ``failure`` -w once.
+
+    ## Starting State
+    Drawn by the scenario (``scenario``; YAML files in ``gtm_gym/envs/scenarios``) from the
+    environment's generator; redrawn until it lies inside the model's valid envelope and
+    the failure limits. ``reset(options={"scenario": name, "state": {...}, "curriculum": c})``
+    switches scenario, starts from an exact state (keys V, alpha, beta, phi, theta, psi, p,
+    q, r in SI/rad, altitude m, xi, eta, zeta rad, throttle 0..1) or scales severity (0..1).
+
+    ## Episode End
+    Terminated on success: alpha < 12 deg, |bank| < 10 deg, gamma > -5 deg, |p|, |q|, |r| <
+    15 deg/s and V >= 1.1 x the 1-g stall speed, held for 3 s (``success``); or on failure:
+    altitude below ``failure.altitude_floor_m`` (300 m), leaving the aero data's envelope
+    (alpha -5..85 deg, |beta| 45 deg, |p_hat| 0.107, |q_hat| 0.0075, |r_hat| 0.112), load factor
+    outside [-1, 2.5] g, V above ``failure.overspeed_mps`` (75 m/s), or a non-finite state.
+    Truncated (not terminated) after ``max_episode_seconds`` (30 s).
+    ``info["termination_reason"]`` is always present ("running" until the end); the last step
+    carries ``info["episode_metrics"]``: recovered, time_to_recover_s, altitude_loss_m,
+    peak_alpha_deg, nz_min, nz_max, control_activity (mean |delta a| per second per channel),
+    duration_s, termination_reason.
+
+    ## Arguments
+    ``gym.make("GTMStallRecovery-v0", **kwargs)`` or ``config=`` (a YAML path or dict with the
+    same keys; keyword arguments win): ``aero`` ("seed" or a name imported with
+    ``gtm-gym import-gtmpw``), ``params`` ("seed" | "gtm_design"), ``scenario``, ``curriculum``,
+    ``reward``, ``reward_weights``, ``observation``, ``action_mode``, ``agent_hz`` (20),
+    ``physics_hz`` (200, an integer multiple of agent_hz), ``integrator`` ("ros2" | "rk4"),
+    ``max_episode_seconds``, ``surface_lag``, ``engine_lag``, ``blend_width_deg`` (smooth
+    blend of the aero pieces), ``success`` and ``failure`` mappings (keys as above),
+    ``delta_surface_rate_dps``, ``delta_throttle_rate``, ``render_mode``. Unknown keys, wrong
+    types and out-of-range values raise ``gtm_gym.envs.config.ConfigError`` naming the key.
+
+    ## Vectorized environment
+    ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` gives
+    :class:`GTMStallRecoveryVectorEnv`: all aircraft in one compiled call, autoreset mode
+    SAME_STEP (a finished env's last observation is in ``infos["final_obs"]``, its info in
+    ``infos["final_info"]``, and the returned observation starts the next episode). Env i
+    reset with seed s equals a single env reset with seed s + i.
+    ``gtm_gym.envs.sb3.SB3VecEnv`` adapts it to Stable-Baselines3.
+
+    ## Version History
+    * v0: initial release.
+"""
+
+
+class GTMStallRecoveryEnv(gym.Env):
+    __doc__ = _DOC
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
+    variant = "full"
+
+    def __init__(self, config=None, **kwargs: Any) -> None:
+        self._setup = s = _Setup(self.variant, config, kwargs)
+        self.config = s.cfg
+        self.render_mode = s.cfg["render_mode"]
+        self.metadata = dict(self.metadata, render_fps=int(round(s.cfg["agent_hz"])))
+        self.action_space = s.action_space
+        self.observation_space = s.observation_space
+        self.observation_names = s.obs_names
+        self.dt = s.dt_agent
+        self._sampler = Sampler(s.cfg["scenario"], self.variant, s.equilibrium)
+        self._curriculum = s.cfg["curriculum"]
+        self._X = np.zeros((1, s.n_state))
+        self._U = np.zeros((1, s.n_ctrl))
+        self._A = np.zeros((1, s.n_act))
+        self._A_prev = np.zeros((1, s.n_act))
+        self._EP = np.zeros((1, EP.N))
+        self._G = np.zeros((1, G.N))
+        self._OBS = np.zeros((1, len(s.obs_names)), dtype=np.float32)
+        self._REW = np.zeros(1)
+        self._TERMS = np.zeros((1, len(TERM_NAMES)))
+        self._CODE = np.zeros(1, dtype=np.int64)
+        self._needs_reset = True
+        self._scenario_name = s.cfg["scenario"]
+        self._ic: InitialCondition | None = None
+        self._renderer = None
+
+    # --------------------------------------------------------------- gym API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        s = self._setup
+        options = dict(options or {})
+        unknown = set(options) - {"scenario", "state", "curriculum"}
+        if unknown:
+            raise ValueError(f"reset options: unknown keys {sorted(unknown)}; "
+                             "allowed scenario, state, curriculum")  # fmt: skip
+        if "scenario" in options:
+            self._sampler = Sampler(options["scenario"], self.variant, s.equilibrium)
+            self._scenario_name = options["scenario"]
+        if "curriculum" in options:
+            c = options["curriculum"]
+            if not isinstance(c, (int, float)) or not 0.0 <= c <= 1.0:
+                raise ValueError(f"options['curriculum'] must be in [0, 1], got {c!r}")
+            self._curriculum = float(c)
+        if "state" in options:
+            ic = s.initial_condition_from(options["state"])
+            code = self._start(ic)
+            if code != END.RUNNING:
+                raise ValueError(
+                    "options['state'] starts outside the valid envelope or limits: "
+                    f"{END_NAMES[code]}"
+                )
+        else:
+            for _ in range(MAX_DRAWS):
+                ic = self._sampler.sample(self.np_random, self._curriculum)
+                if self._start(ic) == END.RUNNING:
+                    break
+            else:
+                raise RuntimeError(
+                    f"scenario {self._scenario_name!r}: no valid draw in {MAX_DRAWS}"
+                )
+        self._needs_reset = False
+        info = self._info(END.RUNNING)
+        info["scenario"] = ic.scenario
+        info["initial_condition"] = ic.as_dict()
+        return self._OBS[0].copy(), info
+
+    def _start(self, ic: InitialCondition) -> int:
+        s = self._setup
+        x, u, a = s.build(ic)
+        self._X[0] = x
+        self._U[0] = u
+        self._A_prev[0] = a
+        self._ic = ic
+        self._TERMS[:] = 0.0
+        return core.observe(s.kind, self._X, self._U, *s.kernel_args[:3], *s.kernel_args[5:],
+                            s.cfg_array, self._EP, self._G, self._OBS, True)  # fmt: skip
+
+    def step(self, action):
+        if self._needs_reset:
+            raise RuntimeError("call reset() before step() (the episode has ended or not started)")
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (self._setup.n_act,):
+            raise ValueError(f"action must have shape ({self._setup.n_act},), got {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError(f"action must be finite, got {a}")
+        np.clip(a, -1.0, 1.0, out=self._A[0])
+        s = self._setup
+        core.env_step(s.kind, self._X, self._U, self._A, self._A_prev, *s.kernel_args,
+                      s.model.dt, s.n_sub, s.model.method_id, s.cfg_array, self._EP, self._G,
+                      self._OBS, self._REW, self._TERMS, self._CODE)  # fmt: skip
+        code = int(self._CODE[0])
+        terminated = code != END.RUNNING and code != END.TIME_LIMIT
+        truncated = code == END.TIME_LIMIT
+        info = self._info(code)
+        if terminated or truncated:
+            self._needs_reset = True
+            info["episode_metrics"] = _metrics(self._EP[0], self._G[0], code, s.n_act)
+        if self.render_mode == "human":
+            self.render()
+        return self._OBS[0].copy(), float(self._REW[0]), terminated, truncated, info
+
+    def _info(self, code: int) -> dict:
+        return {
+            "termination_reason": END_NAMES[code],
+            "time_s": float(self._EP[0, EP.T]),
+            "flight": dict(zip(G_NAMES, self._G[0].tolist(), strict=True)),
+            "reward_terms": dict(zip(TERM_NAMES, self._TERMS[0].tolist(), strict=True)),
+        }
+
+    # -------------------------------------------------------------- state I/O
+    def get_state(self) -> dict:
+        """Everything needed to continue this episode exactly (a deep copy)."""
+        return {
+            "X": self._X.copy(), "U": self._U.copy(), "A_prev": self._A_prev.copy(),
+            "EP": self._EP.copy(), "G": self._G.copy(), "OBS": self._OBS.copy(),
+            "rng": self.np_random.bit_generator.state, "needs_reset": self._needs_reset,
+            "scenario": self._scenario_name, "curriculum": self._curriculum,
+        }  # fmt: skip
+
+    def set_state(self, state: dict) -> None:
+        """Restore a state from :meth:`get_state`; the continuation is bit-identical."""
+        for key in ("X", "U", "A_prev", "EP", "G", "OBS"):
+            arr = getattr(self, f"_{key}")
+            value = np.asarray(state[key], dtype=arr.dtype)
+            if value.shape != arr.shape:
+                raise ValueError(f"set_state: {key} has shape {value.shape}, expected {arr.shape}")
+            arr[...] = value
+        if state["scenario"] != self._scenario_name:
+            self._sampler = Sampler(state["scenario"], self.variant, self._setup.equilibrium)
+            self._scenario_name = state["scenario"]
+        self.np_random.bit_generator.state = state["rng"]
+        self._needs_reset = bool(state["needs_reset"])
+        self._curriculum = float(state["curriculum"])
+
+    # -------------------------------------------------------------- rendering
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode=...")
+            return None
+        if self._renderer is None:
+            from gtm_gym.envs.render import Renderer
+
+            self._renderer = Renderer(self.render_mode, self.variant)
+        return self._renderer.render(self._G[0], self._EP[0])
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+class GTMStallRecoveryLongitudinalEnv(GTMStallRecoveryEnv):
+    __doc__ = _DOC
+    variant = "longitudinal"
+
+
+class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
+    """N aircraft stepped in one compiled call; see :class:`GTMStallRecoveryEnv`.
+
+    Autoreset mode SAME_STEP: when env i ends, ``infos["final_obs"][i]`` and
+    ``infos["final_info"]`` hold its last observation and info, and ``obs[i]``
+    is the first observation of its next episode (drawn from env i's own
+    generator). Env i reset with seed s equals a single env reset with seed s + i.
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+    variant = "full"
+
+    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, config=None,
+                 **kwargs: Any) -> None:  # fmt: skip
+        if not isinstance(num_envs, int) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if kwargs.get("render_mode") is not None:
+            raise ValueError("the vector env does not render; use a single env or RerunRecorder")
+        if max_episode_steps is not None:
+            agent_hz = kwargs.get("agent_hz", config_mod.DEFAULTS["agent_hz"])
+            kwargs["max_episode_seconds"] = max_episode_steps / agent_hz
+        self._setup = s = _Setup(self.variant, config, kwargs)
+        self.config = s.cfg
+        self.num_envs = n = num_envs
+        self.single_action_space = s.action_space
+        self.single_observation_space = s.observation_space
+        self.action_space = batch_space(s.action_space, n)
+        self.observation_space = batch_space(s.observation_space, n)
+        self.observation_names = s.obs_names
+        self.render_mode = None
+        self._X = np.zeros((n, s.n_state))
+        self._U = np.zeros((n, s.n_ctrl))
+        self._A = np.zeros((n, s.n_act))
+        self._A_prev = np.zeros((n, s.n_act))
+        self._EP = np.zeros((n, EP.N))
+        self._G = np.zeros((n, G.N))
+        self._OBS = np.zeros((n, len(s.obs_names)), dtype=np.float32)
+        self._REW = np.zeros(n)
+        self._TERMS = np.zeros((n, len(TERM_NAMES)))
+        self._CODE = np.zeros(n, dtype=np.int64)
+        self._rngs = [seeding.np_random(None)[0] for _ in range(n)]
+        self._sampler = Sampler(s.cfg["scenario"], self.variant, s.equilibrium)
+        self._curriculum = s.cfg["curriculum"]
+        self._end_names = np.array(END_NAMES)
+        self._started = False
+
+    def _reset_one(self, i: int) -> dict:
+        s = self._setup
+        sl = slice(i, i + 1)
+        for _ in range(MAX_DRAWS):
+            ic = self._sampler.sample(self._rngs[i], self._curriculum)
+            x, u, a = s.build(ic)
+            self._X[i] = x
+            self._U[i] = u
+            self._A_prev[i] = a
+            code = core.observe(s.kind, self._X[sl], self._U[sl], *s.kernel_args[:3],
+                                *s.kernel_args[5:], s.cfg_array, self._EP[sl], self._G[sl],
+                                self._OBS[sl], True)  # fmt: skip
+            if code == END.RUNNING:
+                return {"scenario": ic.scenario}
+        raise RuntimeError(f"no valid draw in {MAX_DRAWS}")
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            seeds = (
+                list(seed)
+                if isinstance(seed, (list, tuple))
+                else [seed + i for i in range(self.num_envs)]
+            )
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed list must have {self.num_envs} entries")
+            self._rngs = [seeding.np_random(int(sd))[0] for sd in seeds]
+        options = dict(options or {})
+        unknown = set(options) - {"scenario", "curriculum"}
+        if unknown:
+            raise ValueError(
+                f"reset options: unknown keys {sorted(unknown)}; allowed scenario, curriculum"
+            )
+        if "scenario" in options:
+            self._sampler = Sampler(options["scenario"], self.variant, self._setup.equilibrium)
+        if "curriculum" in options:
+            c = options["curriculum"]
+            if not isinstance(c, (int, float)) or not 0.0 <= c <= 1.0:
+                raise ValueError(f"options['curriculum'] must be in [0, 1], got {c!r}")
+            self._curriculum = float(c)
+        self._TERMS[:] = 0.0
+        for i in range(self.num_envs):
+            self._reset_one(i)
+        self._started = True
+        return self._OBS.copy(), {}
+
+    def step(self, actions):
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        s = self._setup
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (self.num_envs, s.n_act):
+            raise ValueError(f"actions must have shape ({self.num_envs}, {s.n_act}), got {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError("actions must be finite")
+        np.clip(a, -1.0, 1.0, out=self._A)
+        core.env_step(s.kind, self._X, self._U, self._A, self._A_prev, *s.kernel_args,
+                      s.model.dt, s.n_sub, s.model.method_id, s.cfg_array, self._EP, self._G,
+                      self._OBS, self._REW, self._TERMS, self._CODE)  # fmt: skip
+        code = self._CODE
+        terminated = (code != END.RUNNING) & (code != END.TIME_LIMIT)
+        truncated = code == END.TIME_LIMIT
+        infos: dict = {
+            "termination_reason": self._end_names[code],
+            "reward_terms": {t: self._TERMS[:, k].copy() for k, t in enumerate(TERM_NAMES)},
+        }
+        done = np.flatnonzero(terminated | truncated)
+        if done.size:
+            final_obs = self._OBS.copy()
+            metrics = [_metrics(self._EP[i], self._G[i], int(code[i]), s.n_act) for i in done]
+            infos["final_obs"] = final_obs
+            infos["_final_obs"] = terminated | truncated
+            final_info: dict = {"episode_metrics": {}}
+            for key in metrics[0]:
+                col = np.zeros(self.num_envs, dtype=object)
+                for i, m in zip(done, metrics, strict=True):
+                    col[i] = m[key]
+                final_info["episode_metrics"][key] = col
+            final_info["_episode_metrics"] = terminated | truncated
+            infos["final_info"] = final_info
+            infos["_final_info"] = terminated | truncated
+            for i in done:
+                self._reset_one(int(i))
+        return self._OBS.copy(), self._REW.copy(), terminated, truncated, infos
+
+    def close_extras(self, **kwargs: Any) -> None:
+        pass
+
+
+class GTMStallRecoveryLongitudinalVectorEnv(GTMStallRecoveryVectorEnv):
+    __doc__ = GTMStallRecoveryVectorEnv.__doc__
+    variant = "longitudinal"

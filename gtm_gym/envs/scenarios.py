@@ -1,0 +1,213 @@
+"""Upset scenarios: named initial-state distributions read from YAML files.
+
+A scenario file (``gtm_gym/envs/scenarios/<name>.yaml``) says what it draws:
+
+- ``draw``: each key a ``[low, high]`` uniform range or a constant. Keys:
+  ``V_mps, alpha_deg, beta_deg, phi_deg, bank_abs_deg, bank_sign, theta_deg,
+  gamma_deg, psi_deg, p_dps, q_dps, r_dps, xi_deg, eta_deg, zeta_deg,
+  throttle, altitude_m, perturb_alpha_deg, perturb_V_mps``;
+- ``mild``: the value each range shrinks to at ``curriculum = 0`` (severity
+  scales linearly up to the full range at 1);
+- ``equilibrium``: start in the model's highest-alpha equilibrium for a drawn
+  held elevator and throttle (``deep_stall``);
+- ``mixture``: an equal mixture of other scenarios;
+- ``variants``: which environments accept it (``full``, ``longitudinal``).
+
+Draws use only the generator passed in, in a fixed key order, so a seed
+fixes the state. Draws outside the model's valid envelope or the failure
+limits are redrawn (bounded), so every initial state is valid.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from typing import Any
+
+import numpy as np
+import yaml
+
+DRAW_KEYS = (
+    "V_mps", "alpha_deg", "beta_deg", "phi_deg", "bank_abs_deg", "bank_sign", "theta_deg",
+    "gamma_deg", "psi_deg", "p_dps", "q_dps", "r_dps", "xi_deg", "eta_deg", "zeta_deg",
+    "throttle", "altitude_m", "perturb_alpha_deg", "perturb_V_mps",
+)  # fmt: skip
+DEFAULT_DRAW = {
+    "V_mps": 35.0, "alpha_deg": 5.0, "beta_deg": 0.0, "psi_deg": 0.0, "p_dps": 0.0,
+    "q_dps": 0.0, "r_dps": 0.0, "xi_deg": 0.0, "eta_deg": 0.0, "zeta_deg": 0.0,
+    "throttle": 0.3, "altitude_m": 1000.0, "perturb_alpha_deg": 0.0, "perturb_V_mps": 0.0,
+}  # fmt: skip
+
+
+class ScenarioError(ValueError):
+    """A scenario name or file that cannot be used."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str
+    variants: tuple[str, ...]
+    draw: dict[str, Any] = field(default_factory=dict)
+    mild: dict[str, float] = field(default_factory=dict)
+    equilibrium: dict[str, Any] | None = None
+    mixture: tuple[str, ...] = ()
+
+
+def _scenario_dir():
+    return resources.files("gtm_gym.envs").joinpath("scenarios")
+
+
+def available() -> list[str]:
+    return sorted(p.name[:-5] for p in _scenario_dir().iterdir() if p.name.endswith(".yaml"))
+
+
+@functools.cache
+def load(name: str) -> Scenario:
+    """The shipped scenario ``name`` (or a path to a YAML file of the same form)."""
+    if name.endswith((".yaml", ".yml")):
+        path_text = open(name, encoding="utf-8").read()
+        where = name
+    else:
+        ref = _scenario_dir().joinpath(f"{name}.yaml")
+        if not ref.is_file():
+            raise ScenarioError(f"unknown scenario {name!r}; available: {', '.join(available())}")
+        path_text = ref.read_text(encoding="utf-8")
+        where = f"scenario {name}"
+    data = yaml.safe_load(path_text) or {}
+    allowed = {"name", "description", "variants", "draw", "mild", "equilibrium", "mixture"}
+    extra = set(data) - allowed
+    if extra:
+        raise ScenarioError(f"{where}: unknown keys {sorted(extra)}; allowed {sorted(allowed)}")
+    draw = dict(data.get("draw") or {})
+    for key, value in draw.items():
+        if key not in DRAW_KEYS:
+            raise ScenarioError(f"{where}: unknown draw key {key!r}; allowed {DRAW_KEYS}")
+        ok = isinstance(value, (int, float)) or (
+            isinstance(value, list) and len(value) == 2 and value[0] <= value[1]
+        )
+        if not ok:
+            raise ScenarioError(f"{where}: draw.{key} must be a number or [low, high]")
+    return Scenario(
+        name=str(data.get("name", name)),
+        description=str(data.get("description", "")).strip(),
+        variants=tuple(data.get("variants", ("full", "longitudinal"))),
+        draw=draw,
+        mild=dict(data.get("mild") or {}),
+        equilibrium=data.get("equilibrium"),
+        mixture=tuple(data.get("mixture") or ()),
+    )
+
+
+def for_variant(name: str, variant: str) -> Scenario:
+    sc = load(name)
+    if variant not in sc.variants:
+        ok = [n for n in available() if variant in load(n).variants]
+        raise ScenarioError(
+            f"scenario {name!r} is not available for the {variant} environment; "
+            f"available: {', '.join(ok)}"
+        )
+    return sc
+
+
+def _uniform(rng: np.random.Generator, spec, mild, curriculum: float) -> float:
+    if isinstance(spec, list):
+        lo, hi = float(spec[0]), float(spec[1])
+        if mild is not None:
+            lo = mild + curriculum * (lo - mild)
+            hi = mild + curriculum * (hi - mild)
+        return float(rng.uniform(lo, hi))
+    return float(spec)
+
+
+@dataclass
+class InitialCondition:
+    """Physical initial state (SI units, rad) and held controls."""
+
+    V: float
+    alpha: float
+    beta: float
+    phi: float
+    theta: float
+    psi: float
+    p: float
+    q: float
+    r: float
+    altitude: float
+    xi: float
+    eta: float
+    zeta: float
+    throttle: float
+    scenario: str
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+class Sampler:
+    """Draws initial conditions of one scenario for one environment variant.
+
+    ``equilibrium_fn(eta_rad, throttle) -> (alpha, V, gamma)`` supplies the
+    high-alpha equilibria for ``equilibrium`` scenarios (cached per call site).
+    """
+
+    def __init__(self, name: str, variant: str, equilibrium_fn=None) -> None:
+        self.scenario = for_variant(name, variant)
+        self.variant = variant
+        self.equilibrium_fn = equilibrium_fn
+        if self.scenario.mixture:
+            self.parts = [
+                for_variant(n, variant)
+                for n in self.scenario.mixture
+                if variant in load(n).variants
+            ]
+        else:
+            self.parts = [self.scenario]
+
+    def sample(self, rng: np.random.Generator, curriculum: float = 1.0) -> InitialCondition:
+        sc = (
+            self.parts[int(rng.integers(len(self.parts)))] if len(self.parts) > 1 else self.parts[0]
+        )
+        d = {}
+        for key in DRAW_KEYS:
+            spec = sc.draw.get(key, DEFAULT_DRAW.get(key))
+            if spec is None:
+                continue
+            if key == "bank_sign":
+                d[key] = float(rng.choice([-1.0, 1.0])) if isinstance(spec, list) else float(spec)
+                continue
+            d[key] = _uniform(rng, spec, sc.mild.get(key), curriculum)
+        rad = math.radians
+        longitudinal = self.variant == "longitudinal"
+        if sc.equilibrium is not None:
+            eq = sc.equilibrium
+            eta = rad(_uniform(rng, eq["eta_deg"], None, curriculum))
+            throttle = _uniform(rng, eq.get("throttle", 0.0), None, curriculum)
+            alpha, V, gamma = self.equilibrium_fn(eta, throttle)
+            alpha += rad(d["perturb_alpha_deg"])
+            V += d["perturb_V_mps"]
+            theta = alpha + gamma
+            d["eta_deg"] = math.degrees(eta)
+            d["throttle"] = throttle
+        else:
+            V = d["V_mps"]
+            alpha = rad(d["alpha_deg"])
+            if "theta_deg" in d:
+                theta = rad(d["theta_deg"])
+            else:
+                theta = alpha + rad(d.get("gamma_deg", 0.0))
+        phi = rad(d.get("phi_deg", 0.0))
+        if "bank_abs_deg" in d:
+            phi = rad(d["bank_abs_deg"]) * d.get("bank_sign", 1.0)
+            phi = math.atan2(math.sin(phi), math.cos(phi))
+        ic = InitialCondition(
+            V=V, alpha=alpha, beta=rad(d["beta_deg"]), phi=phi, theta=theta,
+            psi=rad(d["psi_deg"]), p=rad(d["p_dps"]), q=rad(d["q_dps"]), r=rad(d["r_dps"]),
+            altitude=d["altitude_m"], xi=rad(d["xi_deg"]), eta=rad(d["eta_deg"]),
+            zeta=rad(d["zeta_deg"]), throttle=d["throttle"], scenario=sc.name,
+        )  # fmt: skip
+        if longitudinal:
+            ic.beta = ic.phi = ic.psi = ic.p = ic.r = ic.xi = ic.zeta = 0.0
+        return ic
