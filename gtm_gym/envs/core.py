@@ -350,13 +350,19 @@ def env_step(kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, s
              CODE):  # fmt: skip
     """One agent step for every aircraft of the batch.
 
-    Inputs: actions ``A`` (n, n_act), already validated and clipped to [-1, 1];
+    Inputs: actions ``A`` (n, n_act), clipped here to [-1, 1] in place; if any
+    is non-finite nothing is stepped and -1 is returned (the caller raises).
     ``A_prev`` the previous actions (updated here). Outputs written in place:
     ``GQ`` flight quantities, ``OBS`` observations, ``REW`` rewards, ``TERMS``
     reward terms, ``CODE`` outcome (:class:`END`; TIME_LIMIT means truncated).
     """
     n = X.shape[0]
     n_act = A.shape[1]
+    for i in range(n):
+        for j in range(n_act):
+            if not math.isfinite(A[i, j]):
+                return -1
+            A[i, j] = _clip(A[i, j], -1.0, 1.0)
     st = np.empty(STEP_SCRATCH)
     out = np.empty(OUT_SIZE)
     wk = np.empty(WORK_SIZE)
@@ -441,6 +447,7 @@ def env_step(kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, s
                 OBS[i, k] = 0.0  # the observation stays finite; the episode ends here
         else:
             write_observation(kind, g, ep, par, cfg, OBS[i])
+    return 0
 
 
 @njit(cache=True, nogil=True)

@@ -175,9 +175,7 @@ class _Setup:
         p = self.params
         thrust = self.thrust(ic.throttle)
         if self.kind == FULL:
-            x = self.model.state(ic.V, ic.alpha, ic.beta, ic.phi, ic.theta, ic.psi, ic.p, ic.q,
-                                 ic.r, altitude=ic.altitude, xi=ic.xi, eta=ic.eta, zeta=ic.zeta,
-                                 thrust_n=thrust)  # fmt: skip
+            x = _full_state(ic, thrust, p.engine_a0)
             u = np.array([ic.xi, ic.eta, ic.zeta, thrust])
             lims = [(p.xi_min_rad, p.xi_max_rad), (p.eta_min_rad, p.eta_max_rad),
                     (p.zeta_min_rad, p.zeta_max_rad)]  # fmt: skip
@@ -215,6 +213,27 @@ class _Setup:
         if d["V"] <= 0:
             raise ValueError(f"options['state']['V'] must be > 0 m/s, got {d['V']}")
         return InitialCondition(scenario="custom", **{k: float(v) for k, v in d.items()})
+
+
+def _full_state(ic: InitialCondition, thrust: float, engine_a0: float) -> np.ndarray:
+    """FullModel.state for one aircraft without numpy broadcasting (resets are frequent)."""
+    x = np.zeros(FS.N)
+    ca, sa, cb, sb = math.cos(ic.alpha), math.sin(ic.alpha), math.cos(ic.beta), math.sin(ic.beta)
+    x[FS.ALT] = ic.altitude
+    x[FS.U] = ic.V * ca * cb
+    x[FS.V] = ic.V * sb
+    x[FS.W] = ic.V * sa * cb
+    cr, sr = math.cos(0.5 * ic.phi), math.sin(0.5 * ic.phi)
+    cp, sp = math.cos(0.5 * ic.theta), math.sin(0.5 * ic.theta)
+    cy, sy = math.cos(0.5 * ic.psi), math.sin(0.5 * ic.psi)
+    x[FS.Q0] = cr * cp * cy + sr * sp * sy
+    x[FS.Q1] = sr * cp * cy - cr * sp * sy
+    x[FS.Q2] = cr * sp * cy + sr * cp * sy
+    x[FS.Q3] = cr * cp * sy - sr * sp * cy
+    x[FS.P], x[FS.Q], x[FS.R] = ic.p, ic.q, ic.r
+    x[FS.XI], x[FS.ETA], x[FS.ZETA] = ic.xi, ic.eta, ic.zeta
+    x[FS.ENG1] = thrust / engine_a0
+    return x
 
 
 def _metrics(ep: np.ndarray, g: np.ndarray, code: int, n_act: int) -> dict:
@@ -401,15 +420,15 @@ class GTMStallRecoveryEnv(gym.Env):
         if self._needs_reset:
             raise RuntimeError("call reset() before step() (the episode has ended or not started)")
         a = np.asarray(action, dtype=np.float64)
-        if a.shape != (self._setup.n_act,):
-            raise ValueError(f"action must have shape ({self._setup.n_act},), got {a.shape}")
-        if not np.isfinite(a).all():
-            raise ValueError(f"action must be finite, got {a}")
-        np.clip(a, -1.0, 1.0, out=self._A[0])
         s = self._setup
-        core.env_step(s.kind, self._X, self._U, self._A, self._A_prev, *s.kernel_args,
-                      s.model.dt, s.n_sub, s.model.method_id, s.cfg_array, self._EP, self._G,
-                      self._OBS, self._REW, self._TERMS, self._CODE)  # fmt: skip
+        if a.shape != (s.n_act,):
+            raise ValueError(f"action must have shape ({s.n_act},), got {a.shape}")
+        self._A[0] = a
+        # the kernel checks finiteness and clips before it changes anything
+        if core.env_step(s.kind, self._X, self._U, self._A, self._A_prev, *s.kernel_args,
+                         s.model.dt, s.n_sub, s.model.method_id, s.cfg_array, self._EP, self._G,
+                         self._OBS, self._REW, self._TERMS, self._CODE) < 0:  # fmt: skip
+            raise ValueError(f"action must be finite, got {a}")
         code = int(self._CODE[0])
         terminated = code != END.RUNNING and code != END.TIME_LIMIT
         truncated = code == END.TIME_LIMIT
@@ -575,12 +594,11 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.num_envs, s.n_act):
             raise ValueError(f"actions must have shape ({self.num_envs}, {s.n_act}), got {a.shape}")
-        if not np.isfinite(a).all():
+        self._A[...] = a
+        if core.env_step(s.kind, self._X, self._U, self._A, self._A_prev, *s.kernel_args,
+                         s.model.dt, s.n_sub, s.model.method_id, s.cfg_array, self._EP, self._G,
+                         self._OBS, self._REW, self._TERMS, self._CODE) < 0:  # fmt: skip
             raise ValueError("actions must be finite")
-        np.clip(a, -1.0, 1.0, out=self._A)
-        core.env_step(s.kind, self._X, self._U, self._A, self._A_prev, *s.kernel_args,
-                      s.model.dt, s.n_sub, s.model.method_id, s.cfg_array, self._EP, self._G,
-                      self._OBS, self._REW, self._TERMS, self._CODE)  # fmt: skip
         code = self._CODE
         terminated = (code != END.RUNNING) & (code != END.TIME_LIMIT)
         truncated = code == END.TIME_LIMIT

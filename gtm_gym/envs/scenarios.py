@@ -29,6 +29,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from gtm_gym.envs.config import ConfigError
+
 DRAW_KEYS = (
     "V_mps", "alpha_deg", "beta_deg", "phi_deg", "bank_abs_deg", "bank_sign", "theta_deg",
     "gamma_deg", "psi_deg", "p_dps", "q_dps", "r_dps", "xi_deg", "eta_deg", "zeta_deg",
@@ -41,8 +43,8 @@ DEFAULT_DRAW = {
 }  # fmt: skip
 
 
-class ScenarioError(ValueError):
-    """A scenario name or file that cannot be used."""
+class ScenarioError(ConfigError):
+    """A scenario name or file that cannot be used (a ConfigError, so a ValueError)."""
 
 
 @dataclass(frozen=True)
@@ -112,6 +114,17 @@ def for_variant(name: str, variant: str) -> Scenario:
     return sc
 
 
+def _scaled(u: float, spec, mild, curriculum: float) -> float:
+    """A uniform draw ``u`` in [0, 1) mapped to the (curriculum-scaled) range ``spec``."""
+    if isinstance(spec, list):
+        lo, hi = float(spec[0]), float(spec[1])
+        if mild is not None:
+            lo = mild + curriculum * (lo - mild)
+            hi = mild + curriculum * (hi - mild)
+        return lo + u * (hi - lo)
+    return float(spec)
+
+
 def _uniform(rng: np.random.Generator, spec, mild, curriculum: float) -> float:
     if isinstance(spec, list):
         lo, hi = float(spec[0]), float(spec[1])
@@ -171,14 +184,16 @@ class Sampler:
             self.parts[int(rng.integers(len(self.parts)))] if len(self.parts) > 1 else self.parts[0]
         )
         d = {}
-        for key in DRAW_KEYS:
+        # one draw of uniforms in a fixed key order (a single generator call is ~10x cheaper)
+        u = rng.random(len(DRAW_KEYS))
+        for key, uk in zip(DRAW_KEYS, u, strict=True):
             spec = sc.draw.get(key, DEFAULT_DRAW.get(key))
             if spec is None:
                 continue
             if key == "bank_sign":
-                d[key] = float(rng.choice([-1.0, 1.0])) if isinstance(spec, list) else float(spec)
+                d[key] = (1.0 if uk >= 0.5 else -1.0) if isinstance(spec, list) else float(spec)
                 continue
-            d[key] = _uniform(rng, spec, sc.mild.get(key), curriculum)
+            d[key] = _scaled(uk, spec, sc.mild.get(key), curriculum)
         rad = math.radians
         longitudinal = self.variant == "longitudinal"
         if sc.equilibrium is not None:
