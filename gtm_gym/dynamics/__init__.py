@@ -13,6 +13,14 @@ from gtm_gym.dynamics.models import (
     quaternion_from_euler,
 )
 from gtm_gym.dynamics.parameters import Parameters
+from gtm_gym.dynamics.trim import (
+    TrimError,
+    TrimResult,
+    eigenvalues,
+    equilibria,
+    linearize,
+    trim_level,
+)
 
 __all__ = [
     "DEFAULT_DT_S",
@@ -27,5 +35,11 @@ __all__ = [
     "LongitudinalModel",
     "NonFiniteStateError",
     "Parameters",
+    "TrimError",
+    "TrimResult",
+    "eigenvalues",
+    "equilibria",
+    "linearize",
     "quaternion_from_euler",
+    "trim_level",
 ]
