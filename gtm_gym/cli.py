@@ -84,10 +84,119 @@ def _list_aero(args: argparse.Namespace) -> int:
     return 0
 
 
+# ------------------------------------------------------------------------ replay
+def _add_replay(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "replay",
+        help="open a .rrd recording in the rerun viewer, or record one episode of a policy",
+        description=(
+            "gtm-gym replay FILE.rrd opens the recording in the rerun viewer (needs a display; "
+            "without one it prints how to view the file and exits 0). "
+            "gtm-gym replay --policy POLICY -o OUT.rrd runs one episode and records it with "
+            "gtm_gym.rerun.RerunRecorder; POLICY is 'idle' (zero actions), 'baseline', a run "
+            "directory or a model.zip (the last three need the agents package of the "
+            "repository, loaded through agents.evaluate.resolve_policy)."
+        ),
+    )
+    p.add_argument("file", nargs="?", metavar="FILE.rrd", help="recording to open")
+    p.add_argument("--policy", help="idle | baseline | RUN_DIR | MODEL.zip: record an episode")
+    p.add_argument("--env", default="GTMStallRecovery-v0", help="environment id")
+    p.add_argument("--scenario", default=None, help="scenario name (default: the env's)")
+    p.add_argument("--seed", type=int, default=0, help="reset seed (default 0)")
+    p.add_argument("-o", "--output", default=None, help="output .rrd (default replay.rrd)")
+    p.add_argument("--no-view", action="store_true", help="do not open the viewer afterwards")
+    p.set_defaults(func=_replay)
+
+
+def _has_display() -> bool:
+    import os
+
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def _view(path: str) -> int:
+    import subprocess
+    from pathlib import Path
+
+    if not Path(path).is_file():
+        raise CLIError(f"no such recording: {path}")
+    if not _has_display():
+        print(
+            f"no display found ($DISPLAY/$WAYLAND_DISPLAY unset); to view the recording run\n"
+            f"  rerun {path}\n"
+            "on a machine with a display (pip install rerun-sdk==0.41.* provides `rerun`)."
+        )
+        return 0
+    subprocess.Popen([sys.executable, "-m", "rerun", str(path)])
+    return 0
+
+
+def _policy_fn(policy: str, env_id: str, n_act: int):
+    import numpy as np
+
+    if policy == "idle":
+        return lambda obs: np.zeros(n_act)
+    import os
+
+    try:
+        if os.getcwd() not in sys.path:  # the agents package lives at the repository root
+            sys.path.append(os.getcwd())
+        from agents.evaluate import resolve_policy
+    except ImportError as e:
+        raise CLIError(
+            f"--policy {policy!r} needs the repository's agents package ({e}); "
+            "run from the repository root, or use --policy idle"
+        ) from e
+    predict, normalizer, _ = resolve_policy(policy, env_id)
+
+    def act(obs):
+        o = obs[None, :]
+        if normalizer is not None:
+            o = normalizer(o)
+        return np.asarray(predict(o), dtype=np.float64).reshape(-1, n_act)[0]
+
+    return act
+
+
+def _replay(args: argparse.Namespace) -> int:
+    if args.policy is None:
+        if args.file is None:
+            raise CLIError("give a FILE.rrd to open, or --policy to record an episode")
+        return _view(args.file)
+    if args.file is not None:
+        raise CLIError("give either FILE.rrd or --policy, not both")
+    import gymnasium as gym
+
+    import gtm_gym  # noqa: F401  (registers the environments)
+    from gtm_gym.rerun import RerunRecorder
+
+    out = args.output or "replay.rrd"
+    if not out.endswith(".rrd"):
+        raise CLIError(f"the output must end in .rrd, got {out!r}")
+    try:
+        base = gym.make(args.env)
+    except gym.error.Error as e:
+        raise CLIError(str(e)) from e
+    env = RerunRecorder(base, out)
+    act = _policy_fn(args.policy, args.env, env.action_space.shape[0])
+    options = {"scenario": args.scenario} if args.scenario else None
+    obs, info = env.reset(seed=args.seed, options=options)
+    steps = 0
+    while True:
+        obs, _, terminated, truncated, info = env.step(act(obs))
+        steps += 1
+        if terminated or truncated:
+            break
+    env.close()
+    print(f"recorded {steps} steps ({info['termination_reason']}) to {out}")
+    return 0 if args.no_view or not _has_display() else _view(out)
+
+
 #: Functions that each add one subcommand; extend this to add commands.
 SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     _add_import_gtmpw,
     _add_list_aero,
+    _add_replay,
 ]
 
 

@@ -211,7 +211,7 @@ def data_dir() -> Path:
 
 
 def check_name(name: str) -> str:
-    if not isinstance(name, str) or not _NAME_RE.match(name):
+    if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
         raise ValueError(
             f"aero model name must match {_NAME_RE.pattern} (letters, digits, _ . -), got {name!r}"
         )

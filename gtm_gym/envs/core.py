@@ -131,6 +131,8 @@ OBS_LAYOUT = {
 # Observation scaling: obs = (value - offset) / scale
 V_OFFSET, V_SCALE = 40.0, 20.0
 ALT_SCALE, VS_SCALE = 100.0, 20.0
+# |flight quantity| (SI) beyond which a state counts as non-finite (diverged)
+DIVERGED = 1e6
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -295,7 +297,8 @@ def _outcome(g, x, cfg):
         if not math.isfinite(x[k]):
             return END.NON_FINITE
     for k in range(G.N):
-        if not math.isfinite(g[k]):
+        # a diverged integration can stay finite in float64 yet overflow the float32 observation
+        if not math.isfinite(g[k]) or abs(g[k]) > DIVERGED:
             return END.NON_FINITE
     if g[G.ALT] < cfg[CF.F_ALT_FLOOR]:
         return END.ALTITUDE_FLOOR

@@ -558,7 +558,8 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
         raise RuntimeError(f"no valid draw in {MAX_DRAWS}")
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+        # VectorEnv.reset seeds its own generator and accepts only an int
+        super().reset(seed=seed[0] if isinstance(seed, (list, tuple)) and seed else seed)
         if seed is not None:
             seeds = (
                 list(seed)

@@ -1,0 +1,92 @@
+"""Environment throughput: steps per second with random actions, resets included.
+
+Run: ``.venv/bin/python benchmarks/env.py [--seconds 5] [--repeats 3] [--num-envs 1024]``.
+Prints a Markdown table: the registered single envs (with Gymnasium's default wrappers), the
+unwrapped env, the native vector env (env-steps per second) and ``Pendulum-v1`` as a reference
+measured in the same run. Each figure is the best of ``--repeats`` runs of ``--seconds``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import gtm_gym  # noqa: F401  (registers the ids)
+
+
+def _single_rate(env, seconds: float, seed: int) -> float:
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    acts = rng.uniform(-1.0, 1.0, size=(4096, *env.action_space.shape)).astype(np.float32)
+    n = 0
+    t0 = time.perf_counter()
+    deadline = t0 + seconds
+    while True:
+        for k in range(256):
+            _, _, term, trunc, _ = env.step(acts[(n + k) % 4096])
+            if term or trunc:
+                env.reset()
+        n += 256
+        if time.perf_counter() >= deadline:
+            break
+    return n / (time.perf_counter() - t0)
+
+
+def _vector_rate(venv, seconds: float, seed: int) -> float:
+    venv.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    acts = rng.uniform(-1.0, 1.0, size=(16, *venv.action_space.shape)).astype(np.float32)
+    n = 0
+    t0 = time.perf_counter()
+    deadline = t0 + seconds
+    while time.perf_counter() < deadline:
+        venv.step(acts[n % 16])  # autoreset SAME_STEP: resets are inside step
+        n += 1
+    return n * venv.num_envs / (time.perf_counter() - t0)
+
+
+def best(fn, make, seconds: float, repeats: int) -> float:
+    env = make()
+    fn(env, 0.2, 0)  # warm-up (numba cache load, first resets)
+    rate = max(fn(env, seconds, r + 1) for r in range(repeats))
+    env.close()
+    return rate
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=5.0)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--num-envs", type=int, default=1024)
+    args = ap.parse_args()
+    s, r, n = args.seconds, args.repeats, args.num_envs
+
+    def vec(env_id):
+        return lambda: gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+
+    rows = [
+        ("`gym.make('GTMStallRecovery-v0')`", "steps/s",
+         best(_single_rate, lambda: gym.make("GTMStallRecovery-v0"), s, r)),
+        ("`gym.make('GTMStallRecoveryLongitudinal-v0')`", "steps/s",
+         best(_single_rate, lambda: gym.make("GTMStallRecoveryLongitudinal-v0"), s, r)),
+        ("`GTMStallRecovery-v0` unwrapped", "steps/s",
+         best(_single_rate, lambda: gym.make("GTMStallRecovery-v0").unwrapped, s, r)),
+        (f"`GTMStallRecovery-v0` vector env, {n} aircraft", "env-steps/s",
+         best(_vector_rate, vec("GTMStallRecovery-v0"), s, r)),
+        (f"`GTMStallRecoveryLongitudinal-v0` vector env, {n} aircraft", "env-steps/s",
+         best(_vector_rate, vec("GTMStallRecoveryLongitudinal-v0"), s, r)),
+        ("`gym.make('Pendulum-v1')` (reference)", "steps/s",
+         best(_single_rate, lambda: gym.make("Pendulum-v1"), s, r)),
+    ]  # fmt: skip
+    print(f"best of {r} runs of {s:g} s, random actions, resets included\n")
+    print("| environment | unit | rate |")
+    print("|---|---|---:|")
+    for name, unit, rate in rows:
+        print(f"| {name} | {unit} | {rate:,.0f} |")
+
+
+if __name__ == "__main__":
+    main()
