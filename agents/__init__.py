@@ -1,0 +1,1 @@
+"""Training, evaluation and baseline controllers for gtm_gym (``pip install gtm-gym[train]``)."""

@@ -1,0 +1,462 @@
+"""Evaluate a policy (a training run, a model.zip or the classical baseline) on fixed upsets.
+
+    gtm-eval --policy runs/longitudinal_ppo-20260101-120000 \\
+             --suite configs/benchmarks/longitudinal.yaml --out results/
+
+Every episode is reset with its own seed, so a (policy, suite) pair gives the same numbers
+every time. Observation normalisation saved beside the model (``vecnormalize.pkl``) is
+applied with ``training=False``. Prints per scenario: success rate, altitude loss (mean,
+95th percentile), time to recover, peak load factor, failures by reason; writes
+``results.json``, ``results.md`` and PNG plots (trajectories, a recoverability map).
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import math
+import os
+import pickle
+import sys
+import tempfile
+import zipfile
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import yaml
+
+import gtm_gym  # noqa: F401  (registers the environments)
+
+EXIT_BAD_MODEL = 2
+
+
+class PolicyLoadError(RuntimeError):
+    """A model or normalisation file that is missing or cannot be read."""
+
+
+# --------------------------------------------------------------------------- file helpers
+def atomic_write(path: str | os.PathLike, write: Callable[[Any], None], mode: str = "w") -> None:
+    """Write ``path`` through ``write(fileobj)`` into a temp file, then ``os.replace`` it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as f:
+            write(f)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    atomic_write(path, lambda f: f.write(text), "w")
+
+
+def variant_of(env_id: str) -> str:
+    return "longitudinal" if "Longitudinal" in env_id else "full"
+
+
+# --------------------------------------------------------------------------- policies
+class ObsNormalizer:
+    """A snapshot of a ``VecNormalize``'s observation statistics, applied without updating
+    them (what ``VecNormalize.normalize_obs`` does with ``training=False``)."""
+
+    def __init__(self, vecnormalize) -> None:
+        rms = vecnormalize.obs_rms
+        self.mean = np.array(rms.mean, dtype=np.float64)
+        self.std = np.sqrt(np.array(rms.var, dtype=np.float64) + vecnormalize.epsilon)
+        self.clip = float(vecnormalize.clip_obs)
+        self.enabled = bool(vecnormalize.norm_obs)
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        if not self.enabled:
+            return obs
+        return np.clip((obs - self.mean) / self.std, -self.clip, self.clip).astype(np.float32)
+
+
+def load_vecnormalize(path: str | os.PathLike):
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            vn = pickle.load(f)
+    except OSError as e:
+        raise PolicyLoadError(f"cannot read normalisation file {path}: {e}") from e
+    except Exception as e:  # unpickling errors come in many types
+        raise PolicyLoadError(f"normalisation file {path} is corrupt: {e}") from e
+    if not hasattr(vn, "normalize_obs"):
+        raise PolicyLoadError(f"normalisation file {path} does not hold a VecNormalize")
+    vn.training = False
+    return vn
+
+
+ALGOS = ("ppo", "sac", "td3")
+
+
+def _algo_class(name: str):
+    import stable_baselines3 as sb3
+
+    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[name]
+
+
+def load_model(path: str | os.PathLike, algo: str | None = None):
+    """An SB3 model from a zip (the algorithm from the run's config.yaml or tried in turn)."""
+    path = Path(path)
+    if not path.is_file():
+        raise PolicyLoadError(f"model file not found: {path}")
+    if not zipfile.is_zipfile(path):
+        raise PolicyLoadError(f"model file {path} is corrupt (not a zip archive)")
+    if algo is None:
+        cfg = path.parent / "config.yaml"
+        if cfg.is_file():
+            algo = (yaml.safe_load(cfg.read_text()) or {}).get("algo")
+    names = [algo] if algo else list(ALGOS)
+    errors = []
+    for name in names:
+        try:
+            return _algo_class(name).load(str(path), device="cpu")
+        except Exception as e:  # noqa: BLE001
+            errors.append(f"{name}: {e}")
+    raise PolicyLoadError(f"cannot load model file {path}: {'; '.join(errors)}")
+
+
+def resolve_policy(policy, env_id: str, env_kwargs: dict | None = None):
+    """``(predict, normalizer, description)`` for a run dir, a model.zip, "baseline" or a model.
+
+    ``predict(obs_batch) -> actions`` is deterministic.
+    """
+    if isinstance(policy, str) and policy == "baseline":
+        from agents.baseline import BaselinePolicy
+
+        env = gym.make(env_id, **(env_kwargs or {}))
+        names = env.unwrapped.observation_names
+        env.close()
+        bp = BaselinePolicy(names, variant_of(env_id))
+        return (lambda o: bp.predict(o, deterministic=True)[0]), None, "baseline"
+    if hasattr(policy, "predict"):
+        return (lambda o: policy.predict(o, deterministic=True)[0]), None, type(policy).__name__
+    path = Path(policy)
+    if path.is_dir():
+        best = path / "best_model.zip"
+        path = best if best.is_file() else path / "model.zip"
+    model = load_model(path)
+    norm = None
+    candidates = (
+        [path.parent / "best_vecnormalize.pkl", path.parent / "vecnormalize.pkl"]
+        if path.name == "best_model.zip"
+        else [path.parent / "vecnormalize.pkl"]
+    )
+    for vn_path in candidates:
+        if vn_path.is_file():
+            norm = ObsNormalizer(load_vecnormalize(vn_path))
+            break
+    return (lambda o: model.predict(o, deterministic=True)[0]), norm, str(path)
+
+
+# --------------------------------------------------------------------------- rollouts
+def run_episodes(
+    predict: Callable[[np.ndarray], np.ndarray],
+    env_id: str,
+    scenario: str | None,
+    seeds: Sequence[int],
+    env_kwargs: dict | None = None,
+    normalizer: Callable[[np.ndarray], np.ndarray] | None = None,
+    states: Sequence[dict] | None = None,
+    record: bool = False,
+) -> list[dict]:
+    """One episode per seed (or per initial ``states`` entry), policies batched in lockstep.
+
+    Returns the env's ``episode_metrics`` per episode plus ``seed``, ``scenario``,
+    ``return``; with ``record`` also ``trajectory`` (time, altitude, alpha, V arrays).
+    """
+    kwargs = dict(env_kwargs or {})
+    if scenario is not None:
+        kwargs["scenario"] = scenario
+    n = len(seeds) if states is None else len(states)
+    envs = [gym.make(env_id, **kwargs).unwrapped for _ in range(n)]
+    results: list[dict | None] = [None] * n
+    first = []
+    active = []
+    for k, env in enumerate(envs):
+        seed = int(seeds[k]) if states is None else (int(seeds[k]) if seeds else 0)
+        try:
+            opts = {"state": states[k]} if states is not None else None
+            obs, info = env.reset(seed=seed, options=opts)
+        except ValueError as e:  # a grid state outside the valid envelope
+            results[k] = {"recovered": False, "termination_reason": "invalid_start",
+                          "error": str(e), "seed": seed}  # fmt: skip
+            first.append(np.zeros(env.observation_space.shape, np.float32))
+            continue
+        first.append(obs)
+        active.append(k)
+    obs = np.stack(first).astype(np.float32)
+    returns = np.zeros(n)
+    traj: dict[int, list] = {k: [] for k in active}
+
+    def _rec(k, env):
+        f = env._G[0]  # noqa: SLF001 (the env's flight quantities, SI units)
+        traj[k].append((env._EP[0, 0], f[12], math.degrees(f[1]), f[0]))  # noqa: SLF001
+
+    if record:
+        for k in active:
+            _rec(k, envs[k])
+    while active:
+        x = obs[active]
+        if normalizer is not None:
+            x = normalizer(x)
+        actions = np.asarray(predict(x), dtype=np.float64).reshape(len(active), -1)
+        still = []
+        for a, k in zip(actions, active, strict=True):
+            o, r, term, trunc, info = envs[k].step(a)
+            obs[k] = o
+            returns[k] += r
+            if record:
+                _rec(k, envs[k])
+            if term or trunc:
+                m = dict(info["episode_metrics"])
+                m.update(seed=int(seeds[k]) if seeds else 0, scenario=scenario,
+                         **{"return": float(returns[k])})  # fmt: skip
+                if record:
+                    t = np.asarray(traj[k])
+                    m["trajectory"] = {"t": t[:, 0], "altitude_m": t[:, 1],
+                                       "alpha_deg": t[:, 2], "V_mps": t[:, 3]}  # fmt: skip
+                results[k] = m
+            else:
+                still.append(k)
+        active = still
+    for env in envs:
+        env.close()
+    return results  # type: ignore[return-value]
+
+
+def evaluate(
+    policy,
+    env_id: str,
+    scenario: str,
+    seeds: Iterable[int],
+    env_kwargs: dict | None = None,
+) -> list[dict]:
+    """One ``episode_metrics`` dict per seed, deterministic.
+
+    ``policy``: a run directory, a model.zip path, ``"baseline"`` or an object with
+    ``predict``. Normalisation statistics beside the model are applied (training=False).
+    """
+    predict, norm, _ = resolve_policy(policy, env_id, env_kwargs)
+    return run_episodes(predict, env_id, scenario, list(seeds), env_kwargs, norm)
+
+
+# --------------------------------------------------------------------------- summaries
+def summarize(results: list[dict]) -> dict:
+    rec = np.array([bool(m["recovered"]) for m in results])
+    alt = np.array([m.get("altitude_loss_m", np.nan) for m in results], dtype=float)
+    ttr = np.array([m.get("time_to_recover_s", np.nan) for m in results], dtype=float)
+    nz = np.array([m.get("nz_max", np.nan) for m in results], dtype=float)
+    ret = np.array([m.get("return", np.nan) for m in results], dtype=float)
+    failures = collections.Counter(m["termination_reason"] for m in results if not m["recovered"])
+
+    def _f(x):
+        return None if x is None or not np.isfinite(x) else float(x)
+
+    return {
+        "episodes": len(results),
+        "success_rate": float(rec.mean()) if len(rec) else 0.0,
+        "altitude_loss_mean_m": _f(np.nanmean(alt)) if np.isfinite(alt).any() else None,
+        "altitude_loss_p95_m": _f(np.nanpercentile(alt, 95)) if np.isfinite(alt).any() else None,
+        "time_to_recover_mean_s": _f(np.nanmean(ttr[rec])) if rec.any() else None,
+        "peak_load_factor_g": _f(np.nanmax(nz)) if np.isfinite(nz).any() else None,
+        "mean_return": _f(np.nanmean(ret)) if np.isfinite(ret).any() else None,
+        "failures": dict(failures),
+    }
+
+
+def _fmt(x, spec=".1f"):
+    return "-" if x is None else format(x, spec)
+
+
+def markdown(policy_desc: str, suite: dict, summaries: dict[str, dict]) -> str:
+    lines = [
+        f"# Evaluation of `{policy_desc}`",
+        "",
+        f"env: `{suite['env_id']}`, env_kwargs: `{suite.get('env_kwargs') or {}}`",
+        "",
+        "| scenario | episodes | success | alt loss mean (m) | alt loss p95 (m) "
+        "| time to recover (s) | peak nz (g) | failures |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, s in summaries.items():
+        fails = ", ".join(f"{k}: {v}" for k, v in sorted(s["failures"].items())) or "-"
+        lines.append(
+            f"| {name} | {s['episodes']} | {s['success_rate']:.0%} "
+            f"| {_fmt(s['altitude_loss_mean_m'])} | {_fmt(s['altitude_loss_p95_m'])} "
+            f"| {_fmt(s['time_to_recover_mean_s'], '.2f')} "
+            f"| {_fmt(s['peak_load_factor_g'], '.2f')} | {fails} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+# --------------------------------------------------------------------------- plots
+def _savefig(fig, path: Path) -> None:
+    atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=100), "wb")
+
+
+def plot_trajectories(runs: dict[str, list[dict]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    for name, eps in runs.items():
+        for j, m in enumerate(eps):
+            tr = m.get("trajectory")
+            if tr is None:
+                continue
+            style = "-" if m["recovered"] else "--"
+            label = f"{name} seed {m['seed']}" if j < 3 else None
+            for ax, key in zip(axes, ("altitude_m", "alpha_deg", "V_mps"), strict=True):
+                ax.plot(tr["t"], tr[key], style, lw=1, label=label if ax is axes[0] else None)
+    for ax, lab in zip(axes, ("altitude (m)", "alpha (deg)", "V (m/s)"), strict=True):
+        ax.set_ylabel(lab)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time (s)")
+    axes[0].legend(fontsize=6, ncol=2)
+    axes[0].set_title("trajectories (dashed: not recovered)")
+    fig.tight_layout()
+    _savefig(fig, path)
+    plt.close(fig)
+
+
+def recoverability_map(predict, normalizer, env_id, env_kwargs, n=8, V=30.0):
+    """Success and altitude loss over initial alpha x pitch rate (wings level, gamma 0)."""
+    alphas = np.linspace(5.0, 45.0, n)
+    qs = np.linspace(-10.0, 30.0, n)
+    states, idx = [], []
+    for i, a in enumerate(alphas):
+        for j, q in enumerate(qs):
+            states.append({"V": V, "alpha": math.radians(a), "theta": math.radians(a),
+                           "q": math.radians(q), "eta": 0.0, "throttle": 0.3})  # fmt: skip
+            idx.append((i, j))
+    kw = {k: v for k, v in (env_kwargs or {}).items() if k != "scenario"}
+    res = run_episodes(predict, env_id, None, [0] * len(states), kw, normalizer, states=states)
+    success = np.full((n, n), np.nan)
+    loss = np.full((n, n), np.nan)
+    for (i, j), m in zip(idx, res, strict=True):
+        if m["termination_reason"] != "invalid_start":
+            success[i, j] = float(m["recovered"])
+            loss[i, j] = m["altitude_loss_m"]
+    return alphas, qs, success, loss
+
+
+def plot_map(alphas, qs, success, loss, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    ext = [qs[0], qs[-1], alphas[0], alphas[-1]]
+    im = axes[0].imshow(success, origin="lower", extent=ext, aspect="auto", vmin=0, vmax=1,
+                        cmap="RdYlGn")  # fmt: skip
+    axes[0].set_title("recovered")
+    fig.colorbar(im, ax=axes[0])
+    im = axes[1].imshow(loss, origin="lower", extent=ext, aspect="auto", cmap="viridis")
+    axes[1].set_title("altitude loss (m)")
+    fig.colorbar(im, ax=axes[1])
+    for ax in axes:
+        ax.set_xlabel("initial pitch rate (deg/s)")
+        ax.set_ylabel("initial alpha (deg)")
+    fig.suptitle("recoverability map (V 30 m/s, gamma 0, eta 0, throttle 0.3; blank: invalid)")
+    fig.tight_layout()
+    _savefig(fig, path)
+    plt.close(fig)
+
+
+# --------------------------------------------------------------------------- suite
+def load_suite(path: str | os.PathLike) -> dict:
+    with open(path, encoding="utf-8") as f:
+        suite = yaml.safe_load(f)
+    if not isinstance(suite, dict) or "env_id" not in suite or "scenarios" not in suite:
+        raise ValueError(f"suite {path}: needs env_id and scenarios")
+    out = {}
+    for name, spec in suite["scenarios"].items():
+        spec = spec or {}
+        if "seeds" in spec:
+            seeds = [int(s) for s in spec["seeds"]]
+        else:
+            start = int(spec.get("seed_start", 0))
+            seeds = list(range(start, start + int(spec.get("n_episodes", 50))))
+        out[name] = seeds
+    suite["scenarios"] = out
+    return suite
+
+
+def run_suite(policy, suite: dict, out: Path | None, plots: bool = True,
+              map_grid: int = 8, n_traj: int = 3) -> dict:  # fmt: skip
+    env_id, env_kwargs = suite["env_id"], dict(suite.get("env_kwargs") or {})
+    predict, norm, desc = resolve_policy(policy, env_id, env_kwargs)
+    summaries, all_results, traj_runs = {}, {}, {}
+    for name, seeds in suite["scenarios"].items():
+        res = run_episodes(predict, env_id, name, seeds, env_kwargs, norm)
+        summaries[name] = summarize(res)
+        all_results[name] = res
+        s = summaries[name]
+        print(
+            f"{name:>12}: success {s['success_rate']:6.1%}  alt loss mean "
+            f"{_fmt(s['altitude_loss_mean_m'])} m p95 {_fmt(s['altitude_loss_p95_m'])} m  "
+            f"t_rec {_fmt(s['time_to_recover_mean_s'], '.2f')} s  peak nz "
+            f"{_fmt(s['peak_load_factor_g'], '.2f')} g  failures {s['failures'] or '-'}"
+        )
+        if plots and n_traj:
+            traj_runs[name] = run_episodes(predict, env_id, name, seeds[:n_traj], env_kwargs,
+                                           norm, record=True)  # fmt: skip
+    report = {"policy": desc, "env_id": env_id, "env_kwargs": env_kwargs,
+              "summary": summaries, "episodes": all_results}  # fmt: skip
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out / "results.json", json.dumps(report, indent=1, default=_json))
+        atomic_write_text(out / "results.md", markdown(desc, suite, summaries))
+        if plots:
+            plot_trajectories(traj_runs, out / "trajectories.png")
+            if variant_of(env_id) == "longitudinal" and map_grid:
+                a, q, s, loss = recoverability_map(predict, norm, env_id, env_kwargs, map_grid)
+                plot_map(a, q, s, loss, out / "recoverability_map.png")
+    return report
+
+
+def _json(x):
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(type(x))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="gtm-eval", description=__doc__.splitlines()[0])
+    ap.add_argument("--policy", required=True, help="run dir, model.zip or 'baseline'")
+    ap.add_argument("--suite", required=True, help="benchmark YAML (configs/benchmarks/*.yaml)")
+    ap.add_argument("--out", default=None, help="directory for results.json/.md and plots")
+    ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument("--map-grid", type=int, default=8, help="recoverability map size (0: off)")
+    args = ap.parse_args(argv)
+    try:
+        suite = load_suite(args.suite)
+    except (OSError, ValueError, yaml.YAMLError) as e:
+        print(f"gtm-eval: error: {e}", file=sys.stderr)
+        return 2
+    try:
+        run_suite(args.policy, suite, Path(args.out) if args.out else None,
+                  plots=not args.no_plots, map_grid=args.map_grid)  # fmt: skip
+    except PolicyLoadError as e:
+        print(f"gtm-eval: error: {e}", file=sys.stderr)
+        return EXIT_BAD_MODEL
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,331 @@
+"""Train an SB3 agent (PPO, SAC or TD3) on a gtm_gym environment, CleanRL-style, top to bottom.
+
+    gtm-train --config configs/longitudinal_ppo.yaml [--set key=value ...] [--out runs/]
+    gtm-train --resume runs/longitudinal_ppo-20260101-120000
+
+The YAML is RL Zoo style: ``env_id``, ``env_kwargs``, ``algo``, ``n_envs``, ``n_timesteps``,
+``seed``, ``normalize`` (VecNormalize on observations), ``eval`` (``freq``, ``n_episodes``,
+``scenarios``, ``seed`` or an explicit ``seeds`` list) and ``hyperparams`` passed to the
+algorithm (``policy_kwargs`` as a
+mapping; ``lin_3e-4`` linear schedules; ``activation_fn: tanh|relu|elu|leaky_relu``; TD3/SAC
+``action_noise_std``). Strings are never evaluated. ``--set a.b=value`` overrides a key (the
+value is parsed as YAML).
+
+The run directory ``runs/<name>-<YYYYmmdd-HHMMSS>/`` gets: config.yaml (resolved),
+command.txt, TensorBoard logs, model.zip, vecnormalize.pkl, best_model.zip (+
+best_vecnormalize.pkl), metrics.csv (the evaluation curve), each written atomically.
+Ctrl-C saves the model and statistics and exits with status 130.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import csv
+import io
+import pickle
+import shlex
+import signal
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from agents.evaluate import (
+    ObsNormalizer,
+    atomic_write,
+    atomic_write_text,
+    run_episodes,
+    summarize,
+)
+
+DEFAULTS: dict[str, Any] = {
+    "name": None,  # run name (default: the config file's stem)
+    "env_id": "GTMStallRecoveryLongitudinal-v0",
+    "env_kwargs": {},
+    "algo": "ppo",
+    "n_envs": 16,
+    "n_timesteps": 100_000,
+    "seed": 0,
+    "normalize": True,
+    "progress_bar": True,
+    "device": "cpu",
+    "eval": {"freq": 20_000, "n_episodes": 10, "scenarios": None, "seed": 10_000},
+    "hyperparams": {"policy": "MlpPolicy"},
+}
+METRICS_FIELDS = ("timesteps", "success_rate", "mean_reward", "mean_altitude_loss", "wall_s")
+ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu", "silu")
+EXIT_INTERRUPTED = 130
+
+
+# --------------------------------------------------------------------------- config
+def deep_merge(base: dict, over: dict) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        out[k] = (
+            deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+        )
+    return out
+
+
+def apply_set(cfg: dict, assignments: Sequence[str]) -> dict:
+    """``key.sub=value`` overrides; values parsed with ``yaml.safe_load``."""
+    cfg = copy.deepcopy(cfg)
+    for item in assignments:
+        key, sep, raw = item.partition("=")
+        if not sep or not key:
+            raise SystemExit(f"gtm-train: error: --set expects key=value, got {item!r}")
+        node = cfg
+        parts = key.split(".")
+        for p in parts[:-1]:
+            if not isinstance(node.get(p), dict):
+                node[p] = {}
+            node = node[p]
+        node[parts[-1]] = yaml.safe_load(raw)
+    return cfg
+
+
+def linear_schedule(start: float):
+    """Progress-remaining (1 -> 0) times ``start``."""
+
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * start
+
+    return schedule
+
+
+def parse_hyperparams(hp: dict, algo: str, n_actions: int) -> dict:
+    """Config hyperparameters -> keyword arguments of the SB3 algorithm (no eval)."""
+    import torch.nn as nn
+    from stable_baselines3.common.noise import NormalActionNoise
+
+    hp = copy.deepcopy(hp)
+    for key in ("learning_rate", "clip_range", "clip_range_vf"):
+        v = hp.get(key)
+        if isinstance(v, str):
+            if not v.startswith("lin_"):
+                raise ValueError(f"hyperparams.{key}: only 'lin_<float>' strings, got {v!r}")
+            hp[key] = linear_schedule(float(v[4:]))
+    pk = hp.get("policy_kwargs")
+    if pk is not None:
+        if not isinstance(pk, dict):
+            raise ValueError("hyperparams.policy_kwargs must be a mapping")
+        pk = dict(pk)
+        act = pk.get("activation_fn")
+        if isinstance(act, str):
+            if act not in ACTIVATIONS:
+                raise ValueError(f"policy_kwargs.activation_fn must be one of {ACTIVATIONS}")
+            names = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU",
+                     "gelu": "GELU", "silu": "SiLU"}  # fmt: skip
+            pk["activation_fn"] = getattr(nn, names[act])
+        hp["policy_kwargs"] = pk
+    std = hp.pop("action_noise_std", None)
+    if std is not None and algo in ("td3", "sac"):
+        hp["action_noise"] = NormalActionNoise(np.zeros(n_actions), float(std) * np.ones(n_actions))
+    return hp
+
+
+# --------------------------------------------------------------------------- io
+def save_model(model, path: Path) -> None:
+    def write(f):
+        buf = io.BytesIO()
+        model.save(buf)
+        f.write(buf.getvalue())
+
+    atomic_write(path, write, "wb")
+
+
+def save_vecnormalize(vn, path: Path) -> None:
+    if vn is not None:
+        atomic_write(path, lambda f: pickle.dump(vn, f), "wb")
+
+
+def write_metrics(path: Path, rows: list[dict]) -> None:
+    def write(f):
+        w = csv.DictWriter(f, fieldnames=METRICS_FIELDS)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: r.get(k) for k in METRICS_FIELDS})
+
+    atomic_write(path, write, "w")
+
+
+def read_metrics(path: Path) -> list[dict]:
+    if not path.is_file():
+        return []
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+# --------------------------------------------------------------------------- callback
+def make_eval_callback(cfg: dict, run_dir: Path, vecnorm, rows: list[dict], t0: float):
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    ev = cfg["eval"]
+    scenarios = ev.get("scenarios") or [cfg["env_kwargs"].get("scenario", "mixed")]
+    if ev.get("seeds"):
+        seeds = [int(x) for x in ev["seeds"]]
+    else:
+        seeds = list(range(int(ev["seed"]), int(ev["seed"]) + int(ev["n_episodes"])))
+    env_kwargs = {k: v for k, v in cfg["env_kwargs"].items() if k != "scenario"}
+
+    class EvalCallback(BaseCallback):
+        """Every ``eval.freq`` steps: the fixed validation upsets; keep the best model."""
+
+        def __init__(self):
+            super().__init__()
+            self.next_eval = int(ev["freq"])
+            self.best = max((float(r["success_rate"]) for r in rows), default=-1.0)
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self.next_eval:
+                self.next_eval += int(ev["freq"])
+                self.evaluate()
+            return True
+
+        def evaluate(self):
+            norm = ObsNormalizer(vecnorm) if vecnorm is not None else None
+            res = []
+            for sc in scenarios:
+                res += run_episodes(
+                    lambda o: self.model.predict(o, deterministic=True)[0],
+                    cfg["env_id"], sc, seeds, env_kwargs, norm,
+                )  # fmt: skip
+            s = summarize(res)
+            row = {
+                "timesteps": self.num_timesteps,
+                "success_rate": s["success_rate"],
+                "mean_reward": s["mean_return"],
+                "mean_altitude_loss": s["altitude_loss_mean_m"],
+                "wall_s": round(time.time() - t0, 1),
+            }
+            rows.append(row)
+            write_metrics(run_dir / "metrics.csv", rows)
+            self.logger.record("eval/success_rate", s["success_rate"])
+            self.logger.record("eval/mean_reward", s["mean_return"])
+            self.logger.record("eval/mean_altitude_loss", s["altitude_loss_mean_m"])
+            if s["success_rate"] > self.best:
+                self.best = s["success_rate"]
+                save_model(self.model, run_dir / "best_model.zip")
+                save_vecnormalize(vecnorm, run_dir / "best_vecnormalize.pkl")
+
+    return EvalCallback()
+
+
+# --------------------------------------------------------------------------- main
+def build_env(cfg: dict):
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from gtm_gym.envs.sb3 import make_sb3_vec_env
+
+    venv = make_sb3_vec_env(cfg["env_id"], int(cfg["n_envs"]), int(cfg["seed"]),
+                            **cfg["env_kwargs"])  # fmt: skip
+    venv = VecMonitor(venv)
+    vecnorm = None
+    if cfg["normalize"]:
+        vecnorm = venv = VecNormalize(venv, norm_obs=True, norm_reward=False)
+    return venv, vecnorm
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(prog="gtm-train", description=__doc__.splitlines()[0])
+    ap.add_argument("--config", help="training YAML (configs/*.yaml)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a config key (dotted, value parsed as YAML)")  # fmt: skip
+    ap.add_argument("--out", default="runs", help="parent directory of the run directory")
+    ap.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its directory")
+    args = ap.parse_args(argv)
+    if not args.config and not args.resume:
+        ap.error("one of --config or --resume is required")
+    return args
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parse_args(argv)
+    # Ctrl-C (and SIGTERM, and SIGINT even in a background job) -> KeyboardInterrupt -> save
+    signal.signal(signal.SIGINT, _interrupt)
+    signal.signal(signal.SIGTERM, _interrupt)
+    import stable_baselines3 as sb3
+    import torch
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.evaluate import ALGOS
+
+    torch.set_num_threads(1)  # small MLPs: one thread is fastest, and leaves a core for physics
+
+    # 1. configuration ----------------------------------------------------------
+    if args.resume:
+        run_dir = Path(args.resume)
+        cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
+        cfg = apply_set(cfg, args.set)
+    else:
+        with open(args.config, encoding="utf-8") as f:
+            user = yaml.safe_load(f) or {}
+        cfg = apply_set(deep_merge(DEFAULTS, user), args.set)
+        cfg["name"] = cfg.get("name") or Path(args.config).stem
+        run_dir = Path(args.out) / f"{cfg['name']}-{time.strftime('%Y%m%d-%H%M%S')}"
+        run_dir.mkdir(parents=True, exist_ok=False)
+    if cfg["algo"] not in ALGOS:
+        raise SystemExit(f"gtm-train: error: algo must be one of {ALGOS}, got {cfg['algo']!r}")
+    atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(cfg, sort_keys=False))
+    cmd = shlex.join(["gtm-train", *(sys.argv[1:] if argv is None else argv)])
+    atomic_write_text(run_dir / "command.txt", cmd + "\n")
+
+    # 2. environment, seeded ----------------------------------------------------
+    venv, vecnorm = build_env(cfg)
+    if args.resume and (run_dir / "vecnormalize.pkl").is_file() and vecnorm is not None:
+        venv = vecnorm = VecNormalize.load(str(run_dir / "vecnormalize.pkl"), venv.venv)
+        vecnorm.training = True
+
+    # 3. the algorithm -----------------------------------------------------------
+    algo_cls = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[cfg["algo"]]
+    hp = parse_hyperparams(cfg["hyperparams"], cfg["algo"], venv.action_space.shape[0])
+    policy = hp.pop("policy", "MlpPolicy")
+    if args.resume:
+        model = algo_cls.load(str(run_dir / "model.zip"), env=venv, device=cfg["device"],
+                              tensorboard_log=str(run_dir))  # fmt: skip
+    else:
+        model = algo_cls(policy, venv, seed=int(cfg["seed"]), device=cfg["device"],
+                         tensorboard_log=str(run_dir), verbose=0, **hp)  # fmt: skip
+    remaining = int(cfg["n_timesteps"]) - (model.num_timesteps if args.resume else 0)
+
+    # 4. learn, evaluating on the fixed validation upsets ------------------------
+    rows = read_metrics(run_dir / "metrics.csv") if args.resume else []
+    t0 = time.time()
+    callback = make_eval_callback(cfg, run_dir, vecnorm, rows, t0)
+    status = 0
+    start_steps = model.num_timesteps
+    try:
+        if remaining > 0:
+            model.learn(total_timesteps=remaining, callback=callback,
+                        progress_bar=bool(cfg["progress_bar"]), tb_log_name="tb",
+                        reset_num_timesteps=not args.resume)  # fmt: skip
+        callback.evaluate()  # the final point of the curve
+    except KeyboardInterrupt:
+        print("\ngtm-train: interrupted, saving model and statistics", file=sys.stderr)
+        status = EXIT_INTERRUPTED
+    finally:
+        save_model(model, run_dir / "model.zip")
+        save_vecnormalize(vecnorm, run_dir / "vecnormalize.pkl")
+        if not (run_dir / "best_model.zip").is_file():
+            save_model(model, run_dir / "best_model.zip")
+            save_vecnormalize(vecnorm, run_dir / "best_vecnormalize.pkl")
+        venv.close()
+    wall = time.time() - t0
+    steps = model.num_timesteps - start_steps
+    best = max((float(r["success_rate"]) for r in rows), default=float("nan"))
+    print(f"run dir: {run_dir}\nsteps: {steps} in {wall:.0f} s ({steps / max(wall, 1e-9):.0f} "
+          f"steps/s); best validation success {best:.0%}")  # fmt: skip
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())

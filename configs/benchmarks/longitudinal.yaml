@@ -1,0 +1,9 @@
+# Longitudinal benchmark: a fixed seed list per scenario (episode i of a scenario is
+# reset with seeds[i]), so every policy meets the same upsets.
+env_id: GTMStallRecoveryLongitudinal-v0
+env_kwargs: {}
+scenarios:
+  deep_stall: {seed_start: 0, n_episodes: 50}
+  stall: {seed_start: 0, n_episodes: 50}
+  nose_high: {seed_start: 0, n_episodes: 50}
+  nose_low: {seed_start: 0, n_episodes: 50}

@@ -1,0 +1,28 @@
+# PPO on the 6-DoF environment (all scenarios), sized for a 2-core CPU.
+env_id: GTMStallRecovery-v0
+env_kwargs:
+  scenario: mixed
+algo: ppo
+n_envs: 64
+n_timesteps: !!float 5e6
+seed: 0
+normalize: true
+eval:
+  freq: 100000
+  n_episodes: 10
+  scenarios: [deep_stall, stall, nose_high, nose_low, high_bank, spiral]
+  seed: 10000
+hyperparams:
+  policy: MlpPolicy
+  n_steps: 64            # x 64 envs = 4096 per update
+  batch_size: 1024
+  n_epochs: 5
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: {pi: [128, 128], vf: [128, 128]}
+    activation_fn: tanh
+    log_std_init: -0.5

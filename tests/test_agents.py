@@ -1,0 +1,222 @@
+"""Training, evaluation, the SB3 adapter and the baseline controller, end to end."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+import gymnasium as gym  # noqa: E402
+from stable_baselines3.common.vec_env import VecMonitor  # noqa: E402
+
+import gtm_gym  # noqa: E402, F401
+from agents import evaluate as ev  # noqa: E402
+from agents import train  # noqa: E402
+from agents.baseline import BaselinePolicy  # noqa: E402
+from gtm_gym.envs.sb3 import SB3VecEnv, make_sb3_vec_env  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+LONG = "GTMStallRecoveryLongitudinal-v0"
+SMOKE = ROOT / "configs" / "smoke.yaml"
+RUN_FILES = ("config.yaml", "command.txt", "model.zip", "best_model.zip", "vecnormalize.pkl",
+             "metrics.csv")  # fmt: skip
+# measured on 20 seeds: 20/20 (2026-12); the margin allows for model changes
+BASELINE_DEEP_STALL_MIN = 0.85
+
+
+# --------------------------------------------------------------------------- SB3VecEnv
+def test_sb3_vec_env_with_vecmonitor_and_terminal_obs():
+    n = 4
+    venv = make_sb3_vec_env(LONG, num_envs=n, seed=3)
+    assert isinstance(venv, SB3VecEnv)
+    assert venv.observation_space.shape == (11,) and venv.action_space.shape == (2,)
+    ref = gym.make_vec(LONG, num_envs=n, vectorization_mode="vector_entry_point")
+    mon = VecMonitor(venv)
+    obs = mon.reset()
+    ref_obs, _ = ref.reset(seed=3)
+    np.testing.assert_array_equal(obs, ref_obs)
+    rng = np.random.default_rng(0)
+    dones_seen = 0
+    for _ in range(300):
+        a = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+        obs, rew, dones, infos = mon.step(a)
+        r_obs, r_rew, term, trunc, r_info = ref.step(a)
+        assert obs.dtype == np.float32 and rew.dtype == np.float32 and dones.dtype == bool
+        np.testing.assert_array_equal(obs, r_obs)
+        np.testing.assert_array_equal(dones, term | trunc)
+        for i in np.flatnonzero(dones):
+            dones_seen += 1
+            info = infos[i]
+            np.testing.assert_array_equal(info["terminal_observation"], r_info["final_obs"][i])
+            assert info["TimeLimit.truncated"] == bool(trunc[i] and not term[i])
+            assert "episode" in info and "episode_metrics" in info
+            assert info["episode_metrics"]["termination_reason"] == info["termination_reason"]
+    assert dones_seen > 0
+    assert mon.env_is_wrapped(gym.Wrapper) == [False] * n
+    assert venv.get_attr("observation_names", [0, 1])[0][1] == "alpha"
+    mon.close()
+
+
+def test_sb3_vec_env_seed_then_reset_reproduces():
+    venv = make_sb3_vec_env(LONG, num_envs=2)
+    venv.seed(7)
+    a = venv.reset()
+    assert all(s is None for s in venv._seeds)  # noqa: SLF001 (cleared by reset)
+    venv.seed(7)
+    np.testing.assert_array_equal(a, venv.reset())
+    single = gym.make(LONG).unwrapped
+    np.testing.assert_array_equal(a[1], single.reset(seed=8)[0])
+
+
+# --------------------------------------------------------------------------- training
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs")
+    dirs = {}
+    extra = {
+        "ppo": ["hyperparams.n_steps=32", "hyperparams.batch_size=64", "hyperparams.n_epochs=2"],
+        "sac": ["hyperparams.learning_starts=64", "hyperparams.buffer_size=2000",
+                "hyperparams.batch_size=32"],
+        "td3": ["hyperparams.learning_starts=64", "hyperparams.buffer_size=2000",
+                "hyperparams.batch_size=32", "hyperparams.action_noise_std=0.1"],
+    }  # fmt: skip
+    for algo, sets in extra.items():
+        args = ["--config", str(SMOKE), "--out", str(out), "--set", f"algo={algo}",
+                "--set", f"name=smoke_{algo}"]  # fmt: skip
+        for s in sets:
+            args += ["--set", s]
+        assert train.main(args) == 0
+        (run,) = out.glob(f"smoke_{algo}-*")
+        dirs[algo] = run
+    return dirs
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+def test_training_writes_run_dir(runs, algo):
+    run = runs[algo]
+    for name in RUN_FILES:
+        assert (run / name).is_file(), name
+    rows = train.read_metrics(run / "metrics.csv")
+    assert rows and set(train.METRICS_FIELDS) <= set(rows[0])
+    assert any(p.name.startswith("events") for p in run.rglob("*"))  # TensorBoard
+    res = ev.evaluate(str(run), LONG, "deep_stall", [0, 1])
+    assert len(res) == 2 and all("recovered" in m for m in res)
+
+
+def test_evaluation_is_deterministic(runs):
+    a = ev.evaluate(str(runs["ppo"] / "model.zip"), LONG, "stall", [5, 6])
+    b = ev.evaluate(str(runs["ppo"] / "model.zip"), LONG, "stall", [5, 6])
+    assert a == b or all(
+        x["return"] == y["return"] and x["termination_reason"] == y["termination_reason"]
+        for x, y in zip(a, b, strict=True)
+    )
+
+
+def test_resume_continues(runs, tmp_path):
+    import shutil
+
+    run = tmp_path / "resumed"
+    shutil.copytree(runs["ppo"], run)
+    assert train.main(["--resume", str(run), "--set", "n_timesteps=384"]) == 0
+    rows = train.read_metrics(run / "metrics.csv")
+    assert int(rows[-1]["timesteps"]) >= 384
+
+
+def test_set_and_schedules():
+    cfg = train.apply_set({"a": {"b": 1}}, ["a.b=2.5", "c=[1, 2]", "d.e=lin_1e-3"])
+    assert cfg == {"a": {"b": 2.5}, "c": [1, 2], "d": {"e": "lin_1e-3"}}
+    hp = train.parse_hyperparams({"learning_rate": "lin_1e-3"}, "ppo", 2)
+    assert hp["learning_rate"](0.5) == pytest.approx(5e-4)
+    with pytest.raises(ValueError):
+        train.parse_hyperparams({"learning_rate": "__import__('os')"}, "ppo", 2)
+
+
+def test_cli_console_script_smoke(tmp_path):
+    """gtm-train via the interpreter in a subprocess (what the console script runs)."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "agents.train", "--config", str(SMOKE), "--out", str(tmp_path),
+         "--set", "n_timesteps=64", "--set", "hyperparams.n_steps=16",
+         "--set", "hyperparams.batch_size=32", "--set", "eval.freq=1000"],
+        capture_output=True, text=True, cwd=ROOT, timeout=120,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    (run,) = tmp_path.glob("smoke-*")
+    assert "gtm-train" in (run / "command.txt").read_text()
+
+
+# --------------------------------------------------------------------------- evaluation
+def test_corrupt_and_missing_model_give_clear_error(tmp_path, capsys):
+    bad = tmp_path / "model.zip"
+    bad.write_bytes(np.random.default_rng(0).bytes(4096))
+    suite = ROOT / "configs" / "benchmarks" / "longitudinal.yaml"
+    assert ev.main(["--policy", str(bad), "--suite", str(suite), "--no-plots"]) == 2
+    assert str(bad) in capsys.readouterr().err
+    missing = tmp_path / "nope" / "model.zip"
+    assert ev.main(["--policy", str(missing), "--suite", str(suite), "--no-plots"]) == 2
+    err = capsys.readouterr().err
+    assert str(missing) in err and "not found" in err
+    with pytest.raises(ev.PolicyLoadError, match="corrupt"):
+        ev.evaluate(str(bad), LONG, "stall", [0])
+
+
+def test_suite_cli_writes_results(tmp_path):
+    suite = tmp_path / "suite.yaml"
+    suite.write_text(f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: [0, 1]}}\n")
+    assert ev.main(["--policy", "baseline", "--suite", str(suite), "--out", str(tmp_path),
+                    "--map-grid", "3"]) == 0  # fmt: skip
+    for name in ("results.json", "results.md", "trajectories.png", "recoverability_map.png"):
+        assert (tmp_path / name).is_file(), name
+
+
+# --------------------------------------------------------------------------- baseline
+def test_baseline_recovers_deep_stall():
+    res = ev.evaluate("baseline", LONG, "deep_stall", range(20))
+    rate = float(np.mean([m["recovered"] for m in res]))
+    print(f"baseline longitudinal deep_stall success rate: {rate:.0%}")
+    assert rate > 0.5 and rate >= BASELINE_DEEP_STALL_MIN
+
+
+def test_baseline_interface_and_requires_full_observation():
+    env = gym.make("GTMStallRecovery-v0")
+    pol = BaselinePolicy(env.unwrapped.observation_names, "full")
+    obs, _ = env.reset(seed=0)
+    a, state = pol.predict(obs, deterministic=True)
+    assert a.shape == (4,) and state is None and a.dtype == np.float32
+    batch, _ = pol.predict(np.stack([obs, obs]))
+    assert batch.shape == (2, 4)
+    sensor = gym.make(LONG, observation="sensor").unwrapped.observation_names
+    with pytest.raises(ValueError, match="observation='full'"):
+        BaselinePolicy(sensor, "longitudinal")
+
+
+def test_ctrl_c_saves_and_exits_130(tmp_path):
+    import signal
+    import time
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "agents.train", "--config", str(SMOKE), "--out", str(tmp_path),
+         "--set", "n_timesteps=10000000", "--set", "eval.freq=100000000"],
+        cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline and not any(p.name == "tb_1" for p in tmp_path.rglob("*")):
+            time.sleep(0.2)
+        time.sleep(2.0)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    (run,) = tmp_path.glob("smoke-*")
+    assert (run / "model.zip").is_file() and (run / "vecnormalize.pkl").is_file()
+    ev.load_model(run / "model.zip")
