@@ -160,7 +160,8 @@ def wrap_deg(a: np.ndarray) -> np.ndarray:
 
 
 def diverged_at(states: np.ndarray, outs: np.ndarray) -> np.ndarray:
-    """(n_rec, n_cases) True from the first record where the run is not sane."""
+    """(n_rec, n_cases) True from the first record where the run is not sane (also catches
+    a state frozen by the kernels' bail-out, which stops at rates of 50 rad/s)."""
     with np.errstate(invalid="ignore"):
         bad = ~np.all(np.isfinite(states), axis=-1)
         v = outs[..., FO.V]
@@ -197,8 +198,9 @@ def errors(states, outs, ref_states, ref_outs, n_win: np.ndarray) -> dict[str, n
     return {k: np.max(np.where(inside, v, 0.0), axis=0) for k, v in e.items()}
 
 
-def envelope_report(outs: np.ndarray, record_us: int) -> list[str]:
-    """Per case: where the reference trajectory is outside the wind-tunnel envelope."""
+def envelope_report(states: np.ndarray, outs: np.ndarray, record_us: int) -> list[str]:
+    """Per case: where the reference trajectory is outside the wind-tunnel envelope (up to
+    where it leaves the sane range)."""
     env = Envelope()
     alpha = outs[..., FO.ALPHA]
     with np.errstate(invalid="ignore"):
@@ -218,7 +220,7 @@ def envelope_report(outs: np.ndarray, record_us: int) -> list[str]:
     }
     rows = []
     for i, c in enumerate(CASES):
-        finite = np.all(np.isfinite(outs[:, i]), axis=-1)
+        finite = ~diverged_at(states[:, i : i + 1], outs[:, i : i + 1])[:, 0]
         parts = []
         for k, mask in lim.items():
             m = mask[finite, i]
@@ -227,7 +229,7 @@ def envelope_report(outs: np.ndarray, record_us: int) -> list[str]:
                 parts.append(f"{k} from {first:.2f} s, {100 * m.mean():.1f} % of the time")
         state = "; ".join(parts) if parts else "inside throughout"
         if not finite.all():
-            state += f" (non-finite from {np.argmax(~finite) * record_us * 1e-6:.2f} s)"
+            state += f" (leaves the sane range at {np.argmax(~finite) * record_us * 1e-6:.2f} s)"
         a = ratio["alpha"][finite, i]
         rows.append(
             f"| {c.name} | {state} | {a.min():.1f} .. {a.max():.1f} | "
@@ -337,7 +339,7 @@ def study(model: FullModel, title: str) -> list[str]:
         "| case | reference outside the envelope | alpha range (deg) | max abs beta (deg) | "
         "max abs phat / limit | max abs qhat / limit | max abs rhat / limit |",
         "|---|---|---:|---:|---:|---:|---:|",
-        *envelope_report(ref_outs_1ms, ENVELOPE_RECORD_US),
+        *envelope_report(ref_1ms, ref_outs_1ms, ENVELOPE_RECORD_US),
     ]
     return [
         f"## {title}",
@@ -355,6 +357,8 @@ def study(model: FullModel, title: str) -> list[str]:
         ),
         "",
         "### Summary over the six cases",
+        "",
+        "Worst errors over the cases that did not diverge in their window.",
         "",
         *summary,
         "",

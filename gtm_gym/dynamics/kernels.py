@@ -292,6 +292,29 @@ def _inv3(a, out):
     out[8] = (a[0] * a[4] - a[1] * a[3]) * inv
 
 
+# Integration stops (the rest of the step is skipped) once a body rate exceeds this or the
+# airspeed leaves (0, V_BAIL): far outside the data envelope (|p_hat| <= 0.107 is ~8 rad/s
+# at 75 m/s), where the seed fit's cubic rate terms diverge within microseconds.
+RATE_BAIL_RAD_S = 50.0
+V_BAIL_MPS = 1000.0
+
+
+@njit(cache=True, nogil=True)
+def _sane_full(x):
+    w2 = x[FS.U] * x[FS.U] + x[FS.V] * x[FS.V] + x[FS.W] * x[FS.W]
+    return (
+        abs(x[FS.P]) < RATE_BAIL_RAD_S
+        and abs(x[FS.Q]) < RATE_BAIL_RAD_S
+        and abs(x[FS.R]) < RATE_BAIL_RAD_S
+        and 0.0 < w2 < V_BAIL_MPS * V_BAIL_MPS
+    )  # False for NaN too
+
+
+@njit(cache=True, nogil=True)
+def _sane_long(x):
+    return abs(x[LS.Q]) < RATE_BAIL_RAD_S and 0.0 < x[LS.V] < V_BAIL_MPS
+
+
 @njit(cache=True, nogil=True)
 def _normalise_quaternion(x):
     n = math.sqrt(x[FS.Q0] ** 2 + x[FS.Q1] ** 2 + x[FS.Q2] ** 2 + x[FS.Q3] ** 2)
@@ -359,6 +382,8 @@ def full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_i
             for i in range(n):
                 x[i] += dt * (1.5 * k1[i] + 0.5 * k2[i])
         _normalise_quaternion(x)
+        if not _sane_full(x):
+            break  # diverging far outside the data's envelope: stop; the caller sees the state
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -612,6 +637,8 @@ def long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ide
             _solve_w_long(jq, w, gh, k2)
             for i in range(n):
                 x[i] += dt * (1.5 * k1[i] + 0.5 * k2[i])
+        if not _sane_long(x):
+            break  # see RATE_BAIL_RAD_S
 
 
 @njit(cache=True, nogil=True)

@@ -20,7 +20,7 @@ import math
 from enum import IntEnum
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from gtm_gym.dynamics.kernels import (
     FC,
@@ -72,7 +72,8 @@ class CF(IntEnum):
     W0 = 21  # 9 entries
     # action mapping: delta mode rates (rad/s for surfaces, fraction/s for throttle)
     DELTA_SURFACE_RATE, DELTA_THROTTLE_RATE = 30, 31
-    N = 32
+    S_PITCH = 32
+    N = 33
 
 
 class TERM(IntEnum):
@@ -325,6 +326,7 @@ def recovered_now(g, cfg):
     rate = max(abs(g[G.P]), abs(g[G.Q]), abs(g[G.R]))
     return (
         g[G.ALPHA] < cfg[CF.S_ALPHA]
+        and g[G.THETA] < cfg[CF.S_PITCH]
         and abs(g[G.PHI]) < cfg[CF.S_BANK]
         and g[G.GAMMA] > cfg[CF.S_GAMMA]
         and rate < cfg[CF.S_RATE]
@@ -348,6 +350,101 @@ def start_episode(g, ep):
 
 
 @njit(cache=True, nogil=True)
+def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
+              surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
+              CODE, st, out, wk):  # fmt: skip
+    """Aircraft ``i`` of :func:`env_step` (commands already set from the actions)."""
+    n_act = A.shape[1]
+    dt = cfg[CF.DT_AGENT]
+    w = cfg[CF.W0 : CF.W0 + TERM.N]
+    x = X[i]
+    u = U[i]
+    if kind == FULL:
+        full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
+                  dt_phys, n_sub, method, st)  # fmt: skip
+    else:
+        long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
+                  eng_ideal, dt_phys, n_sub, method, st)  # fmt: skip
+    g = GQ[i]
+    flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
+                      g, out, wk)  # fmt: skip
+    ep = EPS[i]
+    ep[EP.T] += dt
+    ep[EP.STEPS] += 1.0
+    code = _outcome(g, x, cfg)
+    # accumulators
+    alt_drop = max(0.0, ep[EP.ALT_MIN] - g[G.ALT]) if code != END.NON_FINITE else 0.0
+    if code != END.NON_FINITE:
+        ep[EP.ALT_MIN] = min(ep[EP.ALT_MIN], g[G.ALT])
+        ep[EP.PEAK_ALPHA] = max(ep[EP.PEAK_ALPHA], g[G.ALPHA])
+        ep[EP.NZ_MIN] = min(ep[EP.NZ_MIN], g[G.NZ])
+        ep[EP.NZ_MAX] = max(ep[EP.NZ_MAX], g[G.NZ])
+    effort = 0.0
+    rate = 0.0
+    for j in range(n_act):
+        effort += A[i, j] * A[i, j]
+        d = A[i, j] - A_prev[i, j]
+        rate += d * d
+        ep[EP.ACTIVITY] += abs(d)
+        A_prev[i, j] = A[i, j]
+    effort /= n_act
+    rate /= n_act
+    if code == END.RUNNING:
+        if recovered_now(g, cfg):
+            ep[EP.HOLD] += dt
+            if ep[EP.HOLD] >= cfg[CF.S_HOLD] - 1e-9:
+                code = END.SUCCESS
+                ep[EP.T_RECOVER] = ep[EP.T] - ep[EP.HOLD]
+        else:
+            ep[EP.HOLD] = 0.0
+    if code == END.RUNNING and ep[EP.STEPS] >= cfg[CF.MAX_STEPS]:
+        code = END.TIME_LIMIT
+    terms = TERMS[i]
+    if code == END.NON_FINITE:
+        for k in range(TERM.N):
+            terms[k] = 0.0
+    else:
+        nz = g[G.NZ]
+        terms[TERM.ALPHA] = (
+            -w[TERM.ALPHA] * dt * max(0.0, g[G.ALPHA] - cfg[CF.S_ALPHA]) / (math.pi / 18.0)
+        )
+        terms[TERM.FLIGHT_PATH] = (
+            -w[TERM.FLIGHT_PATH] * dt * max(0.0, cfg[CF.S_GAMMA] - g[G.GAMMA]) / (math.pi / 6.0)
+        )
+        terms[TERM.ATTITUDE] = -w[TERM.ATTITUDE] * dt * abs(g[G.PHI]) / math.pi
+        terms[TERM.ALTITUDE] = -w[TERM.ALTITUDE] * min(alt_drop, ALT_SCALE) / ALT_SCALE
+        # penalised from 0.5 g inside the failure limits, so the agent feels them coming;
+        # capped at 5 g of excess so that a diverging step cannot make a huge reward
+        excess = max(0.0, nz - cfg[CF.F_NZ_MAX] + 0.5) + max(0.0, cfg[CF.F_NZ_MIN] + 0.5 - nz)
+        terms[TERM.LOAD] = -w[TERM.LOAD] * dt * min(excess, 5.0)
+        terms[TERM.EFFORT] = -w[TERM.EFFORT] * dt * effort
+        terms[TERM.RATE] = -w[TERM.RATE] * rate
+    terms[TERM.SUCCESS] = w[TERM.SUCCESS] if code == END.SUCCESS else 0.0
+    failed = code != END.RUNNING and code != END.SUCCESS and code != END.TIME_LIMIT
+    terms[TERM.FAILURE] = -w[TERM.FAILURE] if failed else 0.0
+    total = 0.0
+    for k in range(TERM.N):
+        total += terms[k]
+    REW[i] = total
+    CODE[i] = code
+    if code == END.NON_FINITE:
+        for k in range(OBS.shape[1]):
+            OBS[i, k] = 0.0  # the observation stays finite; the episode ends here
+    else:
+        write_observation(kind, g, ep, par, cfg, OBS[i])
+
+
+@njit(cache=True, nogil=True)
+def _check_actions(A):
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            if not math.isfinite(A[i, j]):
+                return False
+            A[i, j] = _clip(A[i, j], -1.0, 1.0)
+    return True
+
+
+@njit(cache=True, nogil=True)
 def env_step(kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
              surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
              CODE):  # fmt: skip
@@ -359,97 +456,35 @@ def env_step(kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, s
     ``GQ`` flight quantities, ``OBS`` observations, ``REW`` rewards, ``TERMS``
     reward terms, ``CODE`` outcome (:class:`END`; TIME_LIMIT means truncated).
     """
-    n = X.shape[0]
-    n_act = A.shape[1]
-    for i in range(n):
-        for j in range(n_act):
-            if not math.isfinite(A[i, j]):
-                return -1
-            A[i, j] = _clip(A[i, j], -1.0, 1.0)
+    if not _check_actions(A):
+        return -1
+    apply_actions(kind, A, U, par, cfg)
     st = np.empty(STEP_SCRATCH)
     out = np.empty(OUT_SIZE)
     wk = np.empty(WORK_SIZE)
+    for i in range(X.shape[0]):
+        _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
+                  surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
+                  CODE, st, out, wk)  # fmt: skip
+    return 0
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def env_step_parallel(kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
+                      surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW,
+                      TERMS, CODE):  # fmt: skip
+    """:func:`env_step` with the aircraft spread over threads (each is independent,
+    so the result is bit-identical to the serial call)."""
+    if not _check_actions(A):
+        return -1
     apply_actions(kind, A, U, par, cfg)
-    dt = cfg[CF.DT_AGENT]
-    w = cfg[CF.W0 : CF.W0 + TERM.N]
-    for i in range(n):
-        x = X[i]
-        u = U[i]
-        if kind == FULL:
-            full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
-                      dt_phys, n_sub, method, st)  # fmt: skip
-        else:
-            long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
-                      eng_ideal, dt_phys, n_sub, method, st)  # fmt: skip
-        g = GQ[i]
-        flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
-                          g, out, wk)  # fmt: skip
-        ep = EPS[i]
-        ep[EP.T] += dt
-        ep[EP.STEPS] += 1.0
-        code = _outcome(g, x, cfg)
-        # accumulators
-        alt_drop = max(0.0, ep[EP.ALT_MIN] - g[G.ALT]) if code != END.NON_FINITE else 0.0
-        if code != END.NON_FINITE:
-            ep[EP.ALT_MIN] = min(ep[EP.ALT_MIN], g[G.ALT])
-            ep[EP.PEAK_ALPHA] = max(ep[EP.PEAK_ALPHA], g[G.ALPHA])
-            ep[EP.NZ_MIN] = min(ep[EP.NZ_MIN], g[G.NZ])
-            ep[EP.NZ_MAX] = max(ep[EP.NZ_MAX], g[G.NZ])
-        effort = 0.0
-        rate = 0.0
-        for j in range(n_act):
-            effort += A[i, j] * A[i, j]
-            d = A[i, j] - A_prev[i, j]
-            rate += d * d
-            ep[EP.ACTIVITY] += abs(d)
-            A_prev[i, j] = A[i, j]
-        effort /= n_act
-        rate /= n_act
-        if code == END.RUNNING:
-            if recovered_now(g, cfg):
-                ep[EP.HOLD] += dt
-                if ep[EP.HOLD] >= cfg[CF.S_HOLD] - 1e-9:
-                    code = END.SUCCESS
-                    ep[EP.T_RECOVER] = ep[EP.T] - ep[EP.HOLD]
-            else:
-                ep[EP.HOLD] = 0.0
-        if code == END.RUNNING and ep[EP.STEPS] >= cfg[CF.MAX_STEPS]:
-            code = END.TIME_LIMIT
-        terms = TERMS[i]
-        if code == END.NON_FINITE:
-            for k in range(TERM.N):
-                terms[k] = 0.0
-        else:
-            nz = g[G.NZ]
-            terms[TERM.ALPHA] = (
-                -w[TERM.ALPHA] * dt * max(0.0, g[G.ALPHA] - cfg[CF.S_ALPHA]) / (math.pi / 18.0)
-            )
-            terms[TERM.FLIGHT_PATH] = (
-                -w[TERM.FLIGHT_PATH] * dt * max(0.0, cfg[CF.S_GAMMA] - g[G.GAMMA]) / (math.pi / 6.0)
-            )
-            terms[TERM.ATTITUDE] = -w[TERM.ATTITUDE] * dt * abs(g[G.PHI]) / math.pi
-            terms[TERM.ALTITUDE] = -w[TERM.ALTITUDE] * alt_drop / ALT_SCALE
-            # penalised from 0.5 g inside the failure limits, so the agent feels them coming
-            terms[TERM.LOAD] = (
-                -w[TERM.LOAD]
-                * dt
-                * (max(0.0, nz - cfg[CF.F_NZ_MAX] + 0.5) + max(0.0, cfg[CF.F_NZ_MIN] + 0.5 - nz))
-            )
-            terms[TERM.EFFORT] = -w[TERM.EFFORT] * dt * effort
-            terms[TERM.RATE] = -w[TERM.RATE] * rate
-        terms[TERM.SUCCESS] = w[TERM.SUCCESS] if code == END.SUCCESS else 0.0
-        failed = code != END.RUNNING and code != END.SUCCESS and code != END.TIME_LIMIT
-        terms[TERM.FAILURE] = -w[TERM.FAILURE] if failed else 0.0
-        total = 0.0
-        for k in range(TERM.N):
-            total += terms[k]
-        REW[i] = total
-        CODE[i] = code
-        if code == END.NON_FINITE:
-            for k in range(OBS.shape[1]):
-                OBS[i, k] = 0.0  # the observation stays finite; the episode ends here
-        else:
-            write_observation(kind, g, ep, par, cfg, OBS[i])
+    for i in prange(X.shape[0]):
+        st = np.empty(STEP_SCRATCH)
+        out = np.empty(OUT_SIZE)
+        wk = np.empty(WORK_SIZE)
+        _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
+                  surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
+                  CODE, st, out, wk)  # fmt: skip
     return 0
 
 

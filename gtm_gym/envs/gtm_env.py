@@ -29,6 +29,7 @@ G_NAMES = (
 STATE_KEYS = ("V", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "altitude", "xi",
               "eta", "zeta", "throttle")  # fmt: skip
 MAX_DRAWS = 200
+PARALLEL_MIN_ENVS = 64
 # Longitudinal environments use the 6-DoF table in symmetric flight; this name selects the
 # separate Section III fit of the report instead (it has no pitch damping).
 REPORT_LONGITUDINAL = "report-longitudinal"
@@ -134,6 +135,7 @@ class _Setup:
         a[CF.S_ALPHA] = math.radians(s["alpha_max_deg"])
         a[CF.S_BANK] = math.radians(s["bank_max_deg"])
         a[CF.S_GAMMA] = math.radians(s["gamma_min_deg"])
+        a[CF.S_PITCH] = math.radians(s["pitch_max_deg"])
         a[CF.S_RATE] = math.radians(s["rate_max_dps"])
         a[CF.S_SPEED] = s["speed_min_factor"] * self.stall_speed_mps
         a[CF.S_HOLD] = s["hold_s"]
@@ -299,8 +301,9 @@ _DOC = """Stall and upset recovery of NASA's Generic Transport Model (GTM T2, 5.
     q, r in SI/rad, altitude m, xi, eta, zeta rad, throttle 0..1) or scales severity (0..1).
 
     ## Episode End
-    Terminated on success: alpha < 12 deg, |bank| < 10 deg, gamma > -5 deg, |p|, |q|, |r| <
-    15 deg/s and V >= 1.1 x the 1-g stall speed, held for 3 s (``success``); or on failure:
+    Terminated on success: alpha < 12 deg, |bank| < 10 deg, gamma > -5 deg, pitch < 25 deg (no
+    longer a nose-high upset), |p|, |q|, |r| < 15 deg/s and V >= 1.1 x the 1-g stall speed,
+    held for 3 s (``success``); or on failure:
     altitude below ``failure.altitude_floor_m`` (300 m), leaving the aero data's envelope
     (alpha -5..85 deg, |beta| 45 deg, |p_hat| 0.107, |q_hat| 0.0075, |r_hat| 0.112), load factor
     outside [-1, 2.5] g, V above ``failure.overspeed_mps`` (75 m/s), or a non-finite state.
@@ -540,6 +543,8 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
         self._curriculum = s.cfg["curriculum"]
         self._end_names = np.array(END_NAMES)
         self._started = False
+        # threads pay off from a few dozen aircraft; results are identical either way
+        self._step_fn = core.env_step_parallel if n >= PARALLEL_MIN_ENVS else core.env_step
 
     def _reset_one(self, i: int) -> dict:
         s = self._setup
@@ -596,7 +601,7 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
         if a.shape != (self.num_envs, s.n_act):
             raise ValueError(f"actions must have shape ({self.num_envs}, {s.n_act}), got {a.shape}")
         self._A[...] = a
-        if core.env_step(s.kind, self._X, self._U, self._A, self._A_prev, *s.kernel_args,
+        if self._step_fn(s.kind, self._X, self._U, self._A, self._A_prev, *s.kernel_args,
                          s.model.dt, s.n_sub, s.model.method_id, s.cfg_array, self._EP, self._G,
                          self._OBS, self._REW, self._TERMS, self._CODE) < 0:  # fmt: skip
             raise ValueError("actions must be finite")
