@@ -7,7 +7,11 @@ works without the import.
 
 from gymnasium.envs.registration import register, registry
 
+from gtm_gym._numba_cache import invalidate_stale_caches
+
 __version__ = "0.1.0"
+
+invalidate_stale_caches()
 
 _ENVS = {
     "GTMStallRecovery-v0": ("GTMStallRecoveryEnv", "GTMStallRecoveryVectorEnv"),

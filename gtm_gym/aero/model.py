@@ -23,6 +23,12 @@ from gtm_gym.aero.table import (
 )
 
 RATE_VARIABLES = ("phat", "qhat", "rhat")
+# (rate, coefficient) pairs of AeroModel.rate_derivative_kernel, in output order
+RATE_JACOBIAN_LAYOUT = (
+    ("qhat", "X"), ("qhat", "Z"), ("qhat", "m"),
+    ("phat", "Y"), ("phat", "l"), ("phat", "n"),
+    ("rhat", "Y"), ("rhat", "l"), ("rhat", "n"),
+)  # fmt: skip
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
 
 
@@ -175,9 +181,34 @@ class AeroModel(_PiecewiseModel):
 
     @cached_property
     def rate_derivative_kernel(self) -> tuple[np.ndarray, np.ndarray]:
-        """Packed table of d(C_X..C_n)/d(phat, qhat, rhat): 18 outputs, index 6*j + k."""
-        d = [self.table.derivative(v) for v in RATE_VARIABLES]
-        return kernel.pack(d[0].stacked(d[1:]))
+        """Packed table of the rate derivatives in :data:`RATE_JACOBIAN_LAYOUT` (9 outputs).
+
+        Only the entries the report's block structure allows (eq. 3): q_hat enters
+        X, Z, m and p_hat, r_hat enter Y, l, n. A table with other rate terms still
+        integrates correctly: the semi-implicit step tolerates an approximate
+        Jacobian (a W-method), it only loses some of its stiff-damping benefit.
+        """
+        parts = []
+        for slot, (var, out) in enumerate(RATE_JACOBIAN_LAYOUT):
+            d = self.table.derivative(var)
+            keep = d.output == d.outputs.index(out)
+            parts.append((d, keep, slot))
+        table = CoefficientTable(
+            variables=self.table.variables,
+            outputs=tuple(f"d{o}/d{v}" for v, o in RATE_JACOBIAN_LAYOUT),
+            alpha0_rad=self.table.alpha0_rad,
+            output=np.concatenate([np.full(k.sum(), slot) for _, k, slot in parts]),
+            piece=np.concatenate([d.piece[k] for d, k, _ in parts]),
+            block=sum(
+                (tuple(b for b, kk in zip(d.block, k, strict=True) if kk) for d, k, _ in parts), ()
+            ),  # fmt: skip
+            exponents=np.concatenate([d.exponents[k] for d, k, _ in parts]),
+            value=np.concatenate([d.value[k] for d, k, _ in parts]),
+            source=sum(
+                (tuple(s for s, kk in zip(d.source, k, strict=True) if kk) for d, k, _ in parts), ()
+            ),  # fmt: skip
+        )
+        return kernel.pack(table)
 
 
 class LongitudinalAeroModel(_PiecewiseModel):

@@ -120,7 +120,7 @@ def _surface_rate(cmd, pos, lo, hi, omega, rate_max):
     return _clip(d, -rate_max, rate_max)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def full_forces(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, wk):
     """Aerodynamic + thrust forces and moments about the CG, in body axes.
 
@@ -166,7 +166,7 @@ def full_forces(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, wk):
     return FX, FY, FZ, L, M, N, T, V, alpha, beta, xi, eta, zeta
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def full_rhs(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, xdot, wk):
     """Time derivative of the full state into ``xdot`` (18)."""
     FX, FY, FZ, L, M, N, T, V, alpha, beta, xi, eta, zeta = full_forces(
@@ -235,7 +235,7 @@ def full_rhs(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, xdot, wk)
         xdot[FS.ENG2] = tc - par[P.ENG_A0] * x[FS.ENG1] - par[P.ENG_A1] * x[FS.ENG2]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def full_rate_jacobian(x, par, dints, dvals, alpha0, bw, jac, jv, wk):
     """Columns d/d(p, q, r) of the Jacobian: rates (3x3 into ``jac``), velocity (``jv``).
 
@@ -246,19 +246,24 @@ def full_rate_jacobian(x, par, dints, dvals, alpha0, bw, jac, jv, wk):
     uu, vv, ww = x[FS.U], x[FS.V], x[FS.W]
     V = math.sqrt(uu * uu + vv * vv + ww * ww)
     x8 = wk[_WK_X8 : _WK_X8 + 8]
-    dC = wk[_WK_DC : _WK_DC + 18]
-    eval_coefficients(dints, dvals, x8, alpha0, bw, dC, wk[_WK_PW:], wk[_WK_TMP : _WK_TMP + 18])
+    dC = wk[_WK_DC : _WK_DC + 9]
+    eval_coefficients(dints, dvals, x8, alpha0, bw, dC, wk[_WK_PW:], wk[_WK_TMP : _WK_TMP + 9])
     qS = 0.5 * par[P.RHO] * V * V * par[P.S]
     b, c, m = par[P.B], par[P.C], par[P.M]
     dx, dy, dz = par[P.DCG], par[P.DCG + 1], par[P.DCG + 2]
     Ji = par[P.JINV : P.JINV + 9]
-    for j in range(3):  # d/dp, d/dq, d/dr
+    for j in range(3):  # d/dp, d/dq, d/dr; dC layout: aero.model.RATE_JACOBIAN_LAYOUT
         scale = qS * (c if j == 1 else b) / (2.0 * V)  # qS d(rate_hat)/d(rate)
-        o = 6 * j
-        dFX, dFY, dFZ = scale * dC[o], scale * dC[o + 1], scale * dC[o + 2]
-        dL = scale * b * dC[o + 3] + (dFY * dz - dFZ * dy)
-        dM = scale * c * dC[o + 4] + (dFZ * dx - dFX * dz)
-        dN = scale * b * dC[o + 5] + (dFX * dy - dFY * dx)
+        if j == 1:
+            dFX, dFY, dFZ = scale * dC[0], 0.0, scale * dC[1]
+            dl, dm, dn = 0.0, dC[2], 0.0
+        else:
+            o = 3 if j == 0 else 6
+            dFX, dFY, dFZ = 0.0, scale * dC[o], 0.0
+            dl, dm, dn = dC[o + 1], 0.0, dC[o + 2]
+        dL = scale * b * dl + (dFY * dz - dFZ * dy)
+        dM = scale * c * dm + (dFZ * dx - dFX * dz)
+        dN = scale * b * dn + (dFX * dy - dFY * dx)
         for i in range(3):
             jac[3 * i + j] = Ji[3 * i] * dL + Ji[3 * i + 1] * dM + Ji[3 * i + 2] * dN
         jv[j] = dFX / m
@@ -471,7 +476,7 @@ def full_outputs(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, out, 
 
 
 # ------------------------------------------------------------------ longitudinal
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def long_forces(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, wk):
     """(lift, drag, pitch moment incl. thrust, T, alpha, eta, qhat, CZ) of eqs. 102-104.
 
@@ -522,7 +527,7 @@ def long_forces(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_idea
     return qS * CL, qS * CD, M, T, alpha, eta, qhat, CZ
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def long_rhs(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, xdot, wk):
     """Eqs. 102-105 plus altitude, distance and actuators, into ``xdot`` (9)."""
     lift, drag, M, T, alpha, eta, qhat, CZ = long_forces(
@@ -568,18 +573,18 @@ def long_pitch_jacobian(x, par, dints, dvals, alpha0, bw, six_dof, jq, wk):
     V = x[LS.V]
     alpha = x[LS.THETA] - x[LS.GAMMA]
     x8 = wk[_WK_X8 : _WK_X8 + 8]
-    dC = wk[_WK_DC : _WK_DC + 18]
-    eval_coefficients(dints, dvals, x8, alpha0, bw, dC, wk[_WK_PW:], wk[_WK_TMP : _WK_TMP + 18])
+    dC = wk[_WK_DC : _WK_DC + 9]
+    eval_coefficients(dints, dvals, x8, alpha0, bw, dC, wk[_WK_PW:], wk[_WK_TMP : _WK_TMP + 9])
     qS = 0.5 * par[P.RHO] * V * V * par[P.S]
     c, m = par[P.C], par[P.M]
     scale = qS * c / (2.0 * V)
-    dFX, dFZ = scale * dC[6], scale * dC[8]
+    dFX, dFZ = scale * dC[0], scale * dC[1]  # aero.model.RATE_JACOBIAN_LAYOUT
     ca, sa = math.cos(alpha), math.sin(alpha)
     dlift = dFX * sa - dFZ * ca
     ddrag = -dFX * ca - dFZ * sa
     jq[0] = -ddrag / m
     jq[1] = dlift / (m * V)
-    jq[2] = (scale * c * dC[10] + dFZ * par[P.DCG] - dFX * par[P.DCG + 2]) / par[P.J + 4]
+    jq[2] = (scale * c * dC[2] + dFZ * par[P.DCG] - dFX * par[P.DCG + 2]) / par[P.J + 4]
 
 
 @njit(cache=True, nogil=True, inline="always")

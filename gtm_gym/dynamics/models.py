@@ -28,11 +28,19 @@ class NonFiniteStateError(FloatingPointError):
 
 
 def _batch(a: np.ndarray, n: int) -> tuple[np.ndarray, tuple[int, ...]]:
-    a = np.ascontiguousarray(a, dtype=np.float64)
+    a = np.ascontiguousarray(a, dtype=np.float64)  # no copy if already so
     if a.shape[-1] != n:
         raise ValueError(f"last axis must have {n} entries, got shape {a.shape}")
     lead = a.shape[:-1]
     return a.reshape(-1, n), lead
+
+
+def _controls(controls, lead: tuple[int, ...], n: int) -> np.ndarray:
+    """Controls as a contiguous (m, n) array matching the state batch (broadcast if needed)."""
+    u = np.asarray(controls, dtype=np.float64)
+    if u.shape != lead + (n,):  # np.broadcast_to costs ~7 us: only when needed
+        u = np.broadcast_to(u, lead + (n,))
+    return np.ascontiguousarray(u).reshape(-1, n)
 
 
 def _method(method: str) -> int:
@@ -207,7 +215,7 @@ class FullModel(_Model):
     def derivatives(self, state: np.ndarray, controls: np.ndarray) -> np.ndarray:
         """Time derivative of the state (same shape), batched over leading axes."""
         X, lead = _batch(state, FS.N)
-        U, _ = _batch(np.broadcast_to(controls, lead + (FC.N,)), FC.N)
+        U = _controls(controls, lead, FC.N)
         XD = np.empty_like(X)
         si, ei = self._flags
         K.full_rhs_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.aero.alpha0,
@@ -219,7 +227,7 @@ class FullModel(_Model):
         X, lead = _batch(state, FS.N)
         if controls is None:
             controls = np.zeros(FC.N)
-        U, _ = _batch(np.broadcast_to(controls, lead + (FC.N,)), FC.N)
+        U = _controls(controls, lead, FC.N)
         OUT = np.empty((X.shape[0], FO.N))
         si, ei = self._flags
         K.full_outputs_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.aero.alpha0,
@@ -237,7 +245,7 @@ class FullModel(_Model):
         _check_step(dt, n_sub)
         X, lead = _batch(np.array(state, dtype=np.float64), FS.N)
         X = X.copy()
-        U, _ = _batch(np.broadcast_to(controls, lead + (FC.N,)), FC.N)
+        U = _controls(controls, lead, FC.N)
         si, ei = self._flags
         K.full_step_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.dints, self.dvals,
                           self.aero.alpha0, self.aero.blend_width_rad, si, ei, dt, int(n_sub),
@@ -380,7 +388,7 @@ class LongitudinalModel(_Model):
 
     def derivatives(self, state: np.ndarray, controls: np.ndarray) -> np.ndarray:
         X, lead = _batch(state, LS.N)
-        U, _ = _batch(np.broadcast_to(controls, lead + (LC.N,)), LC.N)
+        U = _controls(controls, lead, LC.N)
         XD = np.empty_like(X)
         si, ei = self._flags
         K.long_rhs_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.aero.alpha0,
@@ -391,7 +399,7 @@ class LongitudinalModel(_Model):
         X, lead = _batch(state, LS.N)
         if controls is None:
             controls = np.zeros(LC.N)
-        U, _ = _batch(np.broadcast_to(controls, lead + (LC.N,)), LC.N)
+        U = _controls(controls, lead, LC.N)
         OUT = np.empty((X.shape[0], LO.N))
         si, ei = self._flags
         K.long_outputs_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.aero.alpha0,
@@ -405,7 +413,7 @@ class LongitudinalModel(_Model):
         _check_step(dt, n_sub)
         X, lead = _batch(np.array(state, dtype=np.float64), LS.N)
         X = X.copy()
-        U, _ = _batch(np.broadcast_to(controls, lead + (LC.N,)), LC.N)
+        U = _controls(controls, lead, LC.N)
         si, ei = self._flags
         K.long_step_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.dints, self.dvals,
                           self.aero.alpha0, self.aero.blend_width_rad, self.six_dof, si, ei, dt,
