@@ -28,6 +28,8 @@ G_NAMES = (
 )  # fmt: skip
 STATE_KEYS = ("V", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "altitude", "xi",
               "eta", "zeta", "throttle")  # fmt: skip
+assert len(G_NAMES) == G.N and len(TERM_NAMES) == core.TERM.N
+_RUNNING, _TIME_LIMIT = int(END.RUNNING), int(END.TIME_LIMIT)
 MAX_DRAWS = 200
 PARALLEL_MIN_ENVS = 64
 # Longitudinal environments use the 6-DoF table in symmetric flight; this name selects the
@@ -172,26 +174,34 @@ class _Setup:
         w = math.degrees(eta) - lo
         return tuple((1.0 - w) * a + w * b for a, b in zip(rows[0], rows[1], strict=True))
 
-    def build(self, ic: InitialCondition) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(state, commands, unit actions of the held commands) for an initial condition."""
+    def build(self, ic: InitialCondition) -> tuple[np.ndarray, list, list]:
+        """(state, commands, unit actions of the held commands) for an initial condition.
+
+        Plain Python on scalars: resets are frequent and numpy is slow on tiny arrays.
+        """
         p = self.params
         thrust = self.thrust(ic.throttle)
         if self.kind == FULL:
             x = _full_state(ic, thrust, p.engine_a0)
-            u = np.array([ic.xi, ic.eta, ic.zeta, thrust])
-            lims = [(p.xi_min_rad, p.xi_max_rad), (p.eta_min_rad, p.eta_max_rad),
-                    (p.zeta_min_rad, p.zeta_max_rad)]  # fmt: skip
-            surf = [ic.xi, ic.eta, ic.zeta]
+            u = [ic.xi, ic.eta, ic.zeta, thrust]
+            a = [
+                _unit(ic.xi, p.xi_min_rad, p.xi_max_rad),
+                _unit(ic.eta, p.eta_min_rad, p.eta_max_rad),
+                _unit(ic.zeta, p.zeta_min_rad, p.zeta_max_rad),
+            ]
         else:
-            gamma = ic.theta - ic.alpha
-            x = self.model.state(ic.V, ic.alpha, gamma, ic.q, altitude=ic.altitude, eta=ic.eta,
-                                 thrust_n=thrust)  # fmt: skip
-            u = np.array([ic.eta, thrust])
-            lims = [(p.eta_min_rad, p.eta_max_rad)]
-            surf = [ic.eta]
-        a = [(s / hi if s >= 0 else -s / lo) for s, (lo, hi) in zip(surf, lims, strict=True)]
-        a.append(2.0 * ic.throttle - 1.0)
-        return x, u, np.clip(np.array(a), -1.0, 1.0)
+            x = np.zeros(LS.N)
+            x[LS.V] = ic.V
+            x[LS.GAMMA] = ic.theta - ic.alpha
+            x[LS.Q] = ic.q
+            x[LS.THETA] = ic.theta
+            x[LS.ALT] = ic.altitude
+            x[LS.ETA] = ic.eta
+            x[LS.ENG1] = thrust / p.engine_a0
+            u = [ic.eta, thrust]
+            a = [_unit(ic.eta, p.eta_min_rad, p.eta_max_rad)]
+        a.append(min(1.0, max(-1.0, 2.0 * ic.throttle - 1.0)))
+        return x, u, a
 
     def initial_condition_from(self, state: dict) -> InitialCondition:
         if not isinstance(state, dict):
@@ -215,6 +225,12 @@ class _Setup:
         if d["V"] <= 0:
             raise ValueError(f"options['state']['V'] must be > 0 m/s, got {d['V']}")
         return InitialCondition(scenario="custom", **{k: float(v) for k, v in d.items()})
+
+
+def _unit(deflection: float, lo: float, hi: float) -> float:
+    """Deflection -> action scale ([-1, 1], 0 -> 0), the inverse of the action map."""
+    a = deflection / hi if deflection >= 0 else -deflection / lo
+    return min(1.0, max(-1.0, a))
 
 
 def _full_state(ic: InitialCondition, thrust: float, engine_a0: float) -> np.ndarray:
@@ -328,7 +344,9 @@ _DOC = """Stall and upset recovery of NASA's Generic Transport Model (GTM T2, 5.
     ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` gives
     :class:`GTMStallRecoveryVectorEnv`: all aircraft in one compiled call, autoreset mode
     SAME_STEP (a finished env's last observation is in ``infos["final_obs"]``, its info in
-    ``infos["final_info"]``, and the returned observation starts the next episode). Env i
+    ``infos["final_info"]``: ``episode_metrics``, ``flight`` (the single env's
+    ``info["flight"]`` as arrays) and ``commands`` (the commands of the last step, after the
+    action map); the returned observation starts the next episode). Env i
     reset with seed s equals a single env reset with seed s + i.
     ``gtm_gym.envs.sb3.SB3VecEnv`` adapts it to Stable-Baselines3.
 
@@ -364,9 +382,32 @@ class GTMStallRecoveryEnv(gym.Env):
         self._TERMS = np.zeros((1, len(TERM_NAMES)))
         self._CODE = np.zeros(1, dtype=np.int64)
         self._needs_reset = True
+        self._act_shape = (s.n_act,)
+        self._bind()
         self._scenario_name = s.cfg["scenario"]
         self._ic: InitialCondition | None = None
         self._renderer = None
+
+    def _bind(self) -> None:
+        """Derived references to the state arrays (rebuilt after unpickling: views are copied)."""
+        s = self._setup
+        # the step's arguments are fixed objects mutated in place: build the tuple once
+        self._step_args = (
+            s.kind, self._X, self._U, self._A, self._A_prev, *s.kernel_args, s.model.dt,
+            s.n_sub, s.model.method_id, s.cfg_array, self._EP, self._G, self._OBS, self._REW,
+            self._TERMS, self._CODE,
+        )  # fmt: skip
+        self._A0, self._G0, self._TERMS0 = self._A[0], self._G[0], self._TERMS[0]
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        for key in ("_step_args", "_A0", "_G0", "_TERMS0"):
+            state.pop(key, None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind()
 
     # --------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -423,32 +464,30 @@ class GTMStallRecoveryEnv(gym.Env):
         if self._needs_reset:
             raise RuntimeError("call reset() before step() (the episode has ended or not started)")
         a = np.asarray(action, dtype=np.float64)
-        s = self._setup
-        if a.shape != (s.n_act,):
-            raise ValueError(f"action must have shape ({s.n_act},), got {a.shape}")
-        self._A[0] = a
+        if a.shape != self._act_shape:
+            raise ValueError(f"action must have shape {self._act_shape}, got {a.shape}")
+        self._A0[:] = a
         # the kernel checks finiteness and clips before it changes anything
-        if core.env_step(s.kind, self._X, self._U, self._A, self._A_prev, *s.kernel_args,
-                         s.model.dt, s.n_sub, s.model.method_id, s.cfg_array, self._EP, self._G,
-                         self._OBS, self._REW, self._TERMS, self._CODE) < 0:  # fmt: skip
+        if core.env_step(*self._step_args) < 0:
             raise ValueError(f"action must be finite, got {a}")
         code = int(self._CODE[0])
-        terminated = code != END.RUNNING and code != END.TIME_LIMIT
-        truncated = code == END.TIME_LIMIT
+        terminated = code != _RUNNING and code != _TIME_LIMIT
+        truncated = code == _TIME_LIMIT
         info = self._info(code)
         if terminated or truncated:
             self._needs_reset = True
-            info["episode_metrics"] = _metrics(self._EP[0], self._G[0], code, s.n_act)
+            info["episode_metrics"] = _metrics(self._EP[0], self._G[0], code, self._setup.n_act)
         if self.render_mode == "human":
             self.render()
         return self._OBS[0].copy(), float(self._REW[0]), terminated, truncated, info
 
     def _info(self, code: int) -> dict:
+        # G_NAMES / TERM_NAMES have the arrays' lengths by construction (checked at import)
         return {
             "termination_reason": END_NAMES[code],
-            "time_s": float(self._EP[0, EP.T]),
-            "flight": dict(zip(G_NAMES, self._G[0].tolist(), strict=True)),
-            "reward_terms": dict(zip(TERM_NAMES, self._TERMS[0].tolist(), strict=True)),
+            "time_s": self._EP.item(0, EP.T),
+            "flight": dict(zip(G_NAMES, self._G0.tolist())),  # noqa: B905
+            "reward_terms": dict(zip(TERM_NAMES, self._TERMS0.tolist())),  # noqa: B905
         }
 
     # -------------------------------------------------------------- state I/O
@@ -502,7 +541,9 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
     """N aircraft stepped in one compiled call; see :class:`GTMStallRecoveryEnv`.
 
     Autoreset mode SAME_STEP: when env i ends, ``infos["final_obs"][i]`` and
-    ``infos["final_info"]`` hold its last observation and info, and ``obs[i]``
+    ``infos["final_info"]`` hold its last observation and info (``episode_metrics``,
+    ``flight`` keyed by ``G_NAMES``, ``commands``; masks ``_episode_metrics``, ``_flight``,
+    ``_commands``), and ``obs[i]``
     is the first observation of its next episode (drawn from env i's own
     generator). Env i reset with seed s equals a single env reset with seed s + i.
     """
@@ -539,6 +580,7 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
         self._TERMS = np.zeros((n, len(TERM_NAMES)))
         self._CODE = np.zeros(n, dtype=np.int64)
         self._rngs = [seeding.np_random(None)[0] for _ in range(n)]
+        self._ics: list[InitialCondition | None] = [None] * n  # current episodes' draws
         self._sampler = Sampler(s.cfg["scenario"], self.variant, s.equilibrium)
         self._curriculum = s.cfg["curriculum"]
         self._end_names = np.array(END_NAMES)
@@ -559,6 +601,7 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
                                 *s.kernel_args[5:], s.cfg_array, self._EP[sl], self._G[sl],
                                 self._OBS[sl], True)  # fmt: skip
             if code == END.RUNNING:
+                self._ics[i] = ic
                 return {"scenario": ic.scenario}
         raise RuntimeError(f"no valid draw in {MAX_DRAWS}")
 
@@ -625,6 +668,12 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
                     col[i] = m[key]
                 final_info["episode_metrics"][key] = col
             final_info["_episode_metrics"] = terminated | truncated
+            # the flight quantities and commands of the last step, before the reset below
+            # overwrites them (info["flight"] of the single env; commands after the action map)
+            final_info["flight"] = {name: self._G[:, k].copy() for k, name in enumerate(G_NAMES)}
+            final_info["_flight"] = terminated | truncated
+            final_info["commands"] = self._U.copy()
+            final_info["_commands"] = terminated | truncated
             infos["final_info"] = final_info
             infos["_final_info"] = terminated | truncated
             for i in done:
