@@ -9,6 +9,7 @@ measured in the same run. Each figure is the best of ``--repeats`` runs of ``--s
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import gymnasium as gym
@@ -17,12 +18,12 @@ import numpy as np
 import gtm_gym  # noqa: F401  (registers the ids)
 
 
-def _single_rate(env, seconds: float, seed: int) -> float:
+def _single_rate(env, seconds: float, seed: int) -> tuple[float, float]:
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     acts = rng.uniform(-1.0, 1.0, size=(4096, *env.action_space.shape)).astype(np.float32)
     n = 0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     deadline = t0 + seconds
     while True:
         for k in range(256):
@@ -32,7 +33,7 @@ def _single_rate(env, seconds: float, seed: int) -> float:
         n += 256
         if time.perf_counter() >= deadline:
             break
-    return n / (time.perf_counter() - t0)
+    return n / (time.perf_counter() - t0), n / (time.process_time() - c0)
 
 
 def _vector_rate(venv, seconds: float, seed: int) -> float:
@@ -40,20 +41,24 @@ def _vector_rate(venv, seconds: float, seed: int) -> float:
     rng = np.random.default_rng(seed)
     acts = rng.uniform(-1.0, 1.0, size=(16, *venv.action_space.shape)).astype(np.float32)
     n = 0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     deadline = t0 + seconds
     while time.perf_counter() < deadline:
         venv.step(acts[n % 16])  # autoreset SAME_STEP: resets are inside step
         n += 1
-    return n * venv.num_envs / (time.perf_counter() - t0)
+    # CPU time counts every thread: its rate is per core of work
+    return n * venv.num_envs / (time.perf_counter() - t0), n * venv.num_envs / (
+        time.process_time() - c0
+    )
 
 
-def best(fn, make, seconds: float, repeats: int) -> float:
+def best(fn, make, seconds: float, repeats: int) -> tuple[float, float]:
+    """Best (wall, CPU-time) rates over the repeats."""
     env = make()
     fn(env, 0.2, 0)  # warm-up (numba cache load, first resets)
-    rate = max(fn(env, seconds, r + 1) for r in range(repeats))
+    rates = [fn(env, seconds, r + 1) for r in range(repeats)]
     env.close()
-    return rate
+    return max(w for w, _ in rates), max(c for _, c in rates)
 
 
 def main() -> None:
@@ -81,11 +86,13 @@ def main() -> None:
         ("`gym.make('Pendulum-v1')` (reference)", "steps/s",
          best(_single_rate, lambda: gym.make("Pendulum-v1"), s, r)),
     ]  # fmt: skip
-    print(f"best of {r} runs of {s:g} s, random actions, resets included\n")
-    print("| environment | unit | rate |")
-    print("|---|---|---:|")
-    for name, unit, rate in rows:
-        print(f"| {name} | {unit} | {rate:,.0f} |")
+    load = os.getloadavg()[0]
+    print(f"best of {r} runs of {s:g} s, random actions, resets included; load {load:.2f}")
+    print("(per CPU second: robust to other load; the vector env's counts both threads)\n")
+    print("| environment | unit | per wall second | per CPU second |")
+    print("|---|---|---:|---:|")
+    for name, unit, (wall, cpu) in rows:
+        print(f"| {name} | {unit} | {wall:,.0f} | {cpu:,.0f} |")
 
 
 if __name__ == "__main__":
