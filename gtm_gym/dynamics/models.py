@@ -50,6 +50,8 @@ def _method(method: str) -> int:
 
 
 def _check_step(dt: float, n_sub: int) -> None:
+    if type(n_sub) is int and n_sub >= 1 and 0.0 < dt <= 0.1:
+        return  # the common case, without the checks below (~1 us)
     if not (math.isfinite(dt) and 0.0 < dt <= 0.1):
         raise ValueError(f"dt must be in (0, 0.1] s, got {dt}")
     if int(n_sub) != n_sub or n_sub < 1:
@@ -150,6 +152,8 @@ class FullModel(_Model):
             raise TypeError(f"aero must be an AeroModel or a name, got {type(aero).__name__}")
         super().__init__(aero, params, surface_lag, engine_lag, method, dt)
         self.dints, self.dvals = aero.rate_derivative_kernel
+        self._step_consts = (self.par, aero.ints, aero.vals, self.dints, self.dvals, aero.alpha0,
+                             aero.blend_width_rad)  # fmt: skip
 
     # ---------------------------------------------------------------- states
     def state(
@@ -243,13 +247,24 @@ class FullModel(_Model):
         """
         dt = self.dt if dt is None else float(dt)
         _check_step(dt, n_sub)
-        X, lead = _batch(np.array(state, dtype=np.float64), FS.N)
-        X = X.copy()
-        U = _controls(controls, lead, FC.N)
         si, ei = self._flags
-        K.full_step_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.dints, self.dvals,
-                          self.aero.alpha0, self.aero.blend_width_rad, si, ei, dt, int(n_sub),
-                          self.method_id)  # fmt: skip
+        if (
+            type(state) is np.ndarray
+            and state.shape == (FS.N,)
+            and state.dtype == np.float64
+            and type(controls) is np.ndarray
+            and controls.shape == (FC.N,)
+            and controls.dtype == np.float64
+        ):  # one aircraft: skip the batch reshaping (about 4 us of the 11)
+            x = state.copy()
+            K.full_step(x, controls, *self._step_consts, si, ei, dt, int(n_sub), self.method_id,
+                        np.empty(K.STEP_SCRATCH))  # fmt: skip
+            if check and not np.all(np.isfinite(x)):
+                raise NonFiniteStateError("the integrated state is not finite")
+            return x
+        X, lead = _batch(np.array(state, dtype=np.float64), FS.N)  # a copy: stepped in place
+        U = _controls(controls, lead, FC.N)
+        K.full_step_batch(X, U, *self._step_consts, si, ei, dt, int(n_sub), self.method_id)
         if check and not np.all(np.isfinite(X)):
             raise NonFiniteStateError("the integrated state is not finite")
         return X.reshape(lead + (FS.N,))
@@ -361,6 +376,8 @@ class LongitudinalModel(_Model):
         else:
             raise TypeError(f"aero must be an aero model or a name, got {type(aero).__name__}")
         super().__init__(aero, params, surface_lag, engine_lag, method, dt)
+        self._step_consts = (self.par, aero.ints, aero.vals, self.dints, self.dvals, aero.alpha0,
+                             aero.blend_width_rad)  # fmt: skip
 
     def state(self, V, alpha, gamma=0.0, q=0.0, altitude=1000.0, x=0.0, eta=0.0,
               thrust_n=None) -> np.ndarray:  # fmt: skip
@@ -411,13 +428,11 @@ class LongitudinalModel(_Model):
              n_sub: int = 1, check: bool = False) -> np.ndarray:  # fmt: skip
         dt = self.dt if dt is None else float(dt)
         _check_step(dt, n_sub)
-        X, lead = _batch(np.array(state, dtype=np.float64), LS.N)
-        X = X.copy()
+        X, lead = _batch(np.array(state, dtype=np.float64), LS.N)  # a copy: stepped in place
         U = _controls(controls, lead, LC.N)
         si, ei = self._flags
-        K.long_step_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.dints, self.dvals,
-                          self.aero.alpha0, self.aero.blend_width_rad, self.six_dof, si, ei, dt,
-                          int(n_sub), self.method_id)  # fmt: skip
+        K.long_step_batch(X, U, *self._step_consts, self.six_dof, si, ei, dt, int(n_sub),
+                          self.method_id)  # fmt: skip
         if check and not np.all(np.isfinite(X)):
             raise NonFiniteStateError("the integrated state is not finite")
         return X.reshape(lead + (LS.N,))
