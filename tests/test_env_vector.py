@@ -75,6 +75,13 @@ def test_vector_equals_single(env_id, kwargs):
                 assert infos["final_info"]["_episode_metrics"][i]
                 for key, value in info["episode_metrics"].items():
                     assert m[key][i] == value or (value != value and m[key][i] != m[key][i])
+                # the last step's flight quantities and commands, from before the autoreset
+                assert infos["final_info"]["_flight"][i] and infos["final_info"]["_commands"][i]
+                for key, value in info["flight"].items():
+                    assert infos["final_info"]["flight"][key][i] == value
+                np.testing.assert_array_equal(
+                    infos["final_info"]["commands"][i], env.unwrapped._U[0]
+                )
                 o, _ = env.reset()  # the vector env drew env i's next episode from its generator
             elif "_final_obs" in infos:
                 assert not infos["_final_obs"][i]

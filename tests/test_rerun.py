@@ -15,7 +15,7 @@ from rerun.chunk import RrdReader  # noqa: E402
 import gtm_gym  # noqa: E402,F401
 from gtm_gym.cli import main  # noqa: E402
 from gtm_gym.envs.core import G  # noqa: E402
-from gtm_gym.rerun import RerunRecorder, pose_from_g  # noqa: E402
+from gtm_gym.rerun import RerunRecorder, VectorRerunRecorder, pose_from_g  # noqa: E402
 from gtm_gym.rerun.recorder import velocity_from_g  # noqa: E402
 
 
@@ -201,3 +201,109 @@ def test_background_writes(tmp_path):
     env.close()
     assert [p.name for p in env.written] == ["episode_0000.rrd", "episode_0001.rrd"]
     assert all("/plots/altitude" in _chunks(p) for p in env.written)
+
+
+def _contents(path) -> dict:
+    """Every entity's columns (without row ids), in file order, for comparing recordings."""
+    out: dict = {}
+    for ch in RrdReader(str(path)).stream().to_chunks():
+        rb = ch.to_record_batch()
+        cols = {}
+        for name in rb.schema.names:
+            if not name.startswith("rerun."):
+                col = rb.column(name)
+                if str(col.type).startswith("duration"):  # sim_time, ns
+                    col = col.cast("int64")
+                cols[name] = col.to_pylist()
+        out.setdefault((ch.entity_path, ch.is_static), []).append(cols)
+    return out
+
+
+def test_files_are_self_contained_and_distinct(tmp_path):
+    env = RerunRecorder(gym.make("GTMStallRecovery-v0"), tmp_path, strict=True)
+    for k in range(2):
+        _run(env, seed=k, steps=30)
+    env.close()
+    ids = set()
+    for path in env.written:
+        reader = RrdReader(str(path))
+        assert len(reader.recordings()) == 1 and len(reader.blueprints()) == 1
+        ids.add(reader.recordings()[0].recording_id)
+        assert "/world/aircraft/body" in _chunks(path)  # the cached static chunks
+        assert reader.store().summary()  # the footer's manifest is valid (random access)
+    assert len(ids) == 2  # two files never merge into one recording in the viewer
+
+
+def test_blueprint_once_per_directory(tmp_path):
+    env = RerunRecorder(
+        gym.make("GTMStallRecovery-v0"), tmp_path, strict=True, blueprint="directory"
+    )
+    _run(env, steps=10)
+    env.close()
+    assert env.blueprint_path == tmp_path / "gtm_gym_full.rbl"
+    assert len(RrdReader(str(env.blueprint_path)).blueprints()) == 1
+    assert not RrdReader(str(env.written[0])).blueprints()
+    assert "/plots/altitude" in _chunks(env.written[0])
+    with pytest.raises(ValueError, match="blueprint"):
+        RerunRecorder(gym.make("GTMStallRecovery-v0"), tmp_path, blueprint="bogus")
+
+
+def test_vector_recording_equals_single(tmp_path):
+    """Env i of a vector env reset with seed s records the same files as a single env, s + i."""
+    n, seed, n_steps, kwargs = 3, 10, 150, {"max_episode_seconds": 3.0}
+    venv = gym.make_vec(
+        "GTMStallRecovery-v0", num_envs=n, vectorization_mode="vector_entry_point", **kwargs
+    )
+    vdir = tmp_path / "vec"
+    venv = VectorRerunRecorder(venv, vdir, indices=[0, 2], strict=True)
+    venv.reset(seed=seed)
+    rng = np.random.default_rng(1)
+    actions = rng.uniform(-1, 1, size=(n_steps, *venv.action_space.shape)).astype(np.float32)
+    for a in actions:
+        venv.step(a)
+    venv.close()
+    for i in (0, 2):
+        sdir = tmp_path / f"single_{i}"
+        env = RerunRecorder(gym.make("GTMStallRecovery-v0", **kwargs), sdir, strict=True)
+        env.reset(seed=seed + i)
+        for a in actions[:, i]:
+            *_, term, trunc, _ = env.step(a)
+            if term or trunc:
+                env.reset()
+        env.close()
+        vfiles = sorted(p.name for p in vdir.glob(f"env_{i:03d}_episode_*.rrd"))
+        sfiles = sorted(p.name for p in sdir.glob("episode_*.rrd"))
+        assert len(vfiles) == len(sfiles) >= 3  # the autoreset was exercised
+        for vname, sname in zip(vfiles, sfiles, strict=True):
+            assert vname == f"env_{i:03d}_{sname}"
+            v, s = _contents(vdir / vname), _contents(sdir / sname)
+            assert v.keys() == s.keys()
+            for key in v:
+                if key == ("/episode/scenario", True):  # names the env index
+                    vt, st = (x[key][0]["TextDocument:text"][0][0] for x in (v, s))
+                    assert vt.split("\n")[0] == st.split("\n")[0]  # the scenario
+                    assert vt.split("```json")[1] == st.split("```json")[1]  # initial condition
+                    continue
+                assert v[key] == s[key], (vname, key)
+    assert not list(vdir.glob("env_001_*"))
+
+
+def test_vector_recorder_selection_and_errors(tmp_path):
+    venv = gym.make_vec("GTMStallRecovery-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    with pytest.raises(ValueError, match="indices"):
+        VectorRerunRecorder(venv, tmp_path, indices=[2])
+    with pytest.raises(ValueError, match="directory"):
+        VectorRerunRecorder(venv, tmp_path / "x.rrd")
+    with pytest.raises(TypeError, match="vector env"):
+        VectorRerunRecorder(gym.vector.SyncVectorEnv([lambda: gym.make("CartPole-v1")]), tmp_path)
+    rec = VectorRerunRecorder(venv, tmp_path, indices=[1], episodes=[1], background=True)
+    rec.reset(seed=0)
+    while len(rec.written) < 1:
+        _, _, term, trunc, _ = rec.step(np.zeros(rec.action_space.shape))
+        rec.wait()
+        if term[1] or trunc[1]:
+            assert not rec.written  # episode 0 is not recorded
+            break
+    rec.close()
+    assert [p.name for p in rec.written] == ["env_001_episode_0001.rrd"]
+    assert "unfinished" in str(_contents(rec.written[0])[("/episode/termination", True)])

@@ -1,5 +1,14 @@
-"""Rerun recordings of GTM episodes: :class:`RerunRecorder` (needs the ``rerun-sdk`` package)."""
+"""Rerun recordings of GTM episodes (needs the ``rerun-sdk`` package).
 
-from gtm_gym.rerun.recorder import APPLICATION_ID, RerunRecorder, blueprint, pose_from_g
+:class:`RerunRecorder` wraps a single env, :class:`VectorRerunRecorder` a vector env.
+"""
 
-__all__ = ["APPLICATION_ID", "RerunRecorder", "blueprint", "pose_from_g"]
+from gtm_gym.rerun.recorder import (
+    APPLICATION_ID,
+    RerunRecorder,
+    VectorRerunRecorder,
+    blueprint,
+    pose_from_g,
+)
+
+__all__ = ["APPLICATION_ID", "RerunRecorder", "VectorRerunRecorder", "blueprint", "pose_from_g"]
