@@ -352,25 +352,27 @@ def full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_i
     if eng_ideal:
         x[FS.ENG1] = _clip(u[FC.THRUST], par[P.T_IDLE], par[P.T_MAX]) / par[P.ENG_A0]
         x[FS.ENG2] = 0.0
+    gh = _GAMMA_ROS2 * dt
     for _ in range(n_sub):
         if method == RK4:
-            full_rhs(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, k1, wk)
-            for i in range(n):
-                y[i] = x[i] + 0.5 * dt * k1[i]
-            full_rhs(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, k2, wk)
-            for i in range(n):
-                y[i] = x[i] + 0.5 * dt * k2[i]
-            full_rhs(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, k3, wk)
-            for i in range(n):
-                y[i] = x[i] + dt * k3[i]
-            full_rhs(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, k4, wk)
+            # stages in a loop: one call site, so the inlined rhs is compiled once for RK4
+            for stage in range(4):
+                if stage == 0:
+                    for i in range(n):
+                        y[i] = x[i]
+                else:
+                    c = 1.0 if stage == 3 else 0.5
+                    kp = st[(stage - 1) * n : stage * n]
+                    for i in range(n):
+                        y[i] = x[i] + c * dt * kp[i]
+                full_rhs(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal,
+                         st[stage * n : (stage + 1) * n], wk)  # fmt: skip
             for i in range(n):
                 x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         else:
-            # ROS2 with W = I - gamma dt J, J nonzero only in the body-rate block
+            # ROS2 with W = I - gamma dt J, J nonzero only in the body-rate columns
             full_rhs(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, k1, wk)
             full_rate_jacobian(x, par, dints, dvals, alpha0, bw, jac, jv, wk)
-            gh = _GAMMA_ROS2 * dt
             for i in range(9):
                 jac[i] = -gh * jac[i]
             jac[0] += 1.0
@@ -614,24 +616,25 @@ def long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ide
     if eng_ideal:
         x[LS.ENG1] = _clip(u[LC.THRUST], par[P.T_IDLE], par[P.T_MAX]) / par[P.ENG_A0]
         x[LS.ENG2] = 0.0
+    gh = _GAMMA_ROS2 * dt
     for _ in range(n_sub):
         if method == RK4:
-            long_rhs(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, k1, wk)
-            for i in range(n):
-                y[i] = x[i] + 0.5 * dt * k1[i]
-            long_rhs(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, k2, wk)
-            for i in range(n):
-                y[i] = x[i] + 0.5 * dt * k2[i]
-            long_rhs(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, k3, wk)
-            for i in range(n):
-                y[i] = x[i] + dt * k3[i]
-            long_rhs(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, k4, wk)
+            for stage in range(4):  # one call site (see full_step)
+                if stage == 0:
+                    for i in range(n):
+                        y[i] = x[i]
+                else:
+                    c = 1.0 if stage == 3 else 0.5
+                    kp = st[(stage - 1) * n : stage * n]
+                    for i in range(n):
+                        y[i] = x[i] + c * dt * kp[i]
+                long_rhs(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
+                         st[stage * n : (stage + 1) * n], wk)  # fmt: skip
             for i in range(n):
                 x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         else:
             long_rhs(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, k1, wk)
             long_pitch_jacobian(x, par, dints, dvals, alpha0, bw, six_dof, jq, wk)
-            gh = _GAMMA_ROS2 * dt
             w = 1.0 / (1.0 - gh * jq[2])
             _solve_w_long(jq, w, gh, k1)
             for i in range(n):
