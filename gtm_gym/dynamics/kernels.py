@@ -113,6 +113,16 @@ def _clip(x, lo, hi):
     return lo if x < lo else (hi if x > hi else x)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _dcm(q0, q1, q2, q3):
+    """Rotation matrix body -> NED of a unit quaternion, row-major (9 values)."""
+    return (
+        1.0 - 2.0 * (q2 * q2 + q3 * q3), 2.0 * (q1 * q2 - q0 * q3), 2.0 * (q1 * q3 + q0 * q2),
+        2.0 * (q1 * q2 + q0 * q3), 1.0 - 2.0 * (q1 * q1 + q3 * q3), 2.0 * (q2 * q3 - q0 * q1),
+        2.0 * (q1 * q3 - q0 * q2), 2.0 * (q2 * q3 + q0 * q1), 1.0 - 2.0 * (q1 * q1 + q2 * q2),
+    )  # fmt: skip
+
+
 @njit(cache=True, nogil=True)
 def _surface_rate(cmd, pos, lo, hi, omega, rate_max):
     """First-order servo toward the clipped command, rate-limited."""
@@ -177,16 +187,7 @@ def full_rhs(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, xdot, wk)
     uu, vv, ww = x[FS.U], x[FS.V], x[FS.W]
     q0, q1, q2, q3 = x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3]
     p, q, r = x[FS.P], x[FS.Q], x[FS.R]
-    # rotation body -> NED
-    r00 = 1.0 - 2.0 * (q2 * q2 + q3 * q3)
-    r01 = 2.0 * (q1 * q2 - q0 * q3)
-    r02 = 2.0 * (q1 * q3 + q0 * q2)
-    r10 = 2.0 * (q1 * q2 + q0 * q3)
-    r11 = 1.0 - 2.0 * (q1 * q1 + q3 * q3)
-    r12 = 2.0 * (q2 * q3 - q0 * q1)
-    r20 = 2.0 * (q1 * q3 - q0 * q2)
-    r21 = 2.0 * (q2 * q3 + q0 * q1)
-    r22 = 1.0 - 2.0 * (q1 * q1 + q2 * q2)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = _dcm(q0, q1, q2, q3)
     # position
     xdot[FS.NORTH] = r00 * uu + r01 * vv + r02 * ww
     xdot[FS.EAST] = r10 * uu + r11 * vv + r12 * ww
@@ -440,15 +441,7 @@ def full_outputs(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, out, 
     xa0, xa1, xa2 = ca * cb, sb, sa * cb
     ya0, ya1, ya2 = -ca * sb, cb, -sa * sb
     za0, za1, za2 = -sa, 0.0, ca
-    r00 = 1.0 - 2.0 * (q2 * q2 + q3 * q3)
-    r01 = 2.0 * (q1 * q2 - q0 * q3)
-    r02 = 2.0 * (q1 * q3 + q0 * q2)
-    r10 = 2.0 * (q1 * q2 + q0 * q3)
-    r11 = 1.0 - 2.0 * (q1 * q1 + q3 * q3)
-    r12 = 2.0 * (q2 * q3 - q0 * q1)
-    r20 = 2.0 * (q1 * q3 - q0 * q2)
-    r21 = 2.0 * (q2 * q3 + q0 * q1)
-    r22 = 1.0 - 2.0 * (q1 * q1 + q2 * q2)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = _dcm(q0, q1, q2, q3)
     Xn = r00 * xa0 + r01 * xa1 + r02 * xa2
     Xe = r10 * xa0 + r11 * xa1 + r12 * xa2
     Xd = r20 * xa0 + r21 * xa1 + r22 * xa2

@@ -101,7 +101,86 @@ class _Model:
 
     @property
     def _flags(self) -> tuple[bool, bool]:
+        """(surfaces ideal, engine ideal) as the kernels take them."""
         return (not self.surface_lag, not self.engine_lag)
+
+    # Set by subclasses: sizes, output names, kernels; ``_extra`` holds the arguments that
+    # only one model's kernels take (the longitudinal model's six_dof flag).
+    n_out: int
+    out_names: tuple[str, ...]
+    _extra: tuple = ()
+
+    def _bind_kernels(self, rhs_batch, outputs_batch, step_batch, step_one) -> None:
+        self._rhs_batch, self._outputs_batch = rhs_batch, outputs_batch
+        self._step_batch, self._step_one = step_batch, step_one
+        self._pack_args()
+
+    def _pack_args(self) -> None:
+        a = self.aero
+        self._aero_args = (self._par, a.ints, a.vals, a.alpha0, a.blend_width_rad)
+        self._step_consts = (self._par, a.ints, a.vals, self.dints, self.dvals, a.alpha0,
+                             a.blend_width_rad)  # fmt: skip
+
+    @property
+    def par(self) -> np.ndarray:
+        """The parameter array the kernels read (``Parameters.as_array``)."""
+        return self._par
+
+    @par.setter
+    def par(self, value: np.ndarray) -> None:
+        # the kernel argument tuples hold the array: rebuild them (trim lifts limits this way)
+        self._par = np.ascontiguousarray(value, dtype=np.float64)
+        if hasattr(self, "_aero_args"):
+            self._pack_args()
+
+    def derivatives(self, state: np.ndarray, controls: np.ndarray) -> np.ndarray:
+        """Time derivative of the state (same shape), batched over leading axes."""
+        X, lead = _batch(state, self.n_state)
+        U = _controls(controls, lead, self.n_controls)
+        XD = np.empty_like(X)
+        self._rhs_batch(X, U, *self._aero_args, *self._extra, *self._flags, XD)
+        return XD.reshape(lead + (self.n_state,))
+
+    def outputs(self, state: np.ndarray, controls: np.ndarray | None = None) -> dict:
+        """Derived quantities by name (SI units, rad), batched over leading axes."""
+        X, lead = _batch(state, self.n_state)
+        if controls is None:
+            controls = np.zeros(self.n_controls)
+        U = _controls(controls, lead, self.n_controls)
+        OUT = np.empty((X.shape[0], self.n_out))
+        self._outputs_batch(X, U, *self._aero_args, *self._extra, *self._flags, OUT)
+        OUT = OUT.reshape(lead + (self.n_out,))
+        return {name: OUT[..., i] for i, name in enumerate(self.out_names)}
+
+    def step(self, state: np.ndarray, controls: np.ndarray, dt: float | None = None,
+             n_sub: int = 1, check: bool = False) -> np.ndarray:  # fmt: skip
+        """A new state after ``n_sub`` integrator steps of ``dt`` with controls held.
+
+        With ``check=True`` a non-finite result raises :class:`NonFiniteStateError`.
+        Integration stops early for a state that runs away (see
+        ``kernels.RATE_BAIL_RAD_S``); such a state is far outside the data envelope.
+        """
+        dt = self.dt if dt is None else float(dt)
+        _check_step(dt, n_sub)
+        tail = (*self._extra, *self._flags, dt, int(n_sub), self.method_id)
+        if (
+            type(state) is np.ndarray
+            and state.shape == (self.n_state,)
+            and state.dtype == np.float64
+            and type(controls) is np.ndarray
+            and controls.shape == (self.n_controls,)
+            and controls.dtype == np.float64
+        ):  # one aircraft: skip the batch reshaping (about 4 us of 11)
+            X = state.copy()
+            self._step_one(X, controls, *self._step_consts, *tail, np.empty(K.STEP_SCRATCH))
+            lead: tuple[int, ...] = ()
+        else:
+            X, lead = _batch(np.array(state, dtype=np.float64), self.n_state)  # a copy
+            U = _controls(controls, lead, self.n_controls)
+            self._step_batch(X, U, *self._step_consts, *tail)
+        if check and not np.all(np.isfinite(X)):
+            raise NonFiniteStateError("the integrated state is not finite")
+        return X.reshape(lead + (self.n_state,))
 
     def simulate(
         self, state: np.ndarray, controls, duration_s: float, dt: float | None = None
@@ -135,6 +214,8 @@ class FullModel(_Model):
 
     n_state = FS.N
     n_controls = FC.N
+    n_out = FO.N
+    out_names = FO_NAMES
 
     def __init__(
         self,
@@ -152,8 +233,7 @@ class FullModel(_Model):
             raise TypeError(f"aero must be an AeroModel or a name, got {type(aero).__name__}")
         super().__init__(aero, params, surface_lag, engine_lag, method, dt)
         self.dints, self.dvals = aero.rate_derivative_kernel
-        self._step_consts = (self.par, aero.ints, aero.vals, self.dints, self.dvals, aero.alpha0,
-                             aero.blend_width_rad)  # fmt: skip
+        self._bind_kernels(K.full_rhs_batch, K.full_outputs_batch, K.full_step_batch, K.full_step)
 
     # ---------------------------------------------------------------- states
     def state(
@@ -216,59 +296,6 @@ class FullModel(_Model):
         return np.stack(b, axis=-1)
 
     # ---------------------------------------------------------------- physics
-    def derivatives(self, state: np.ndarray, controls: np.ndarray) -> np.ndarray:
-        """Time derivative of the state (same shape), batched over leading axes."""
-        X, lead = _batch(state, FS.N)
-        U = _controls(controls, lead, FC.N)
-        XD = np.empty_like(X)
-        si, ei = self._flags
-        K.full_rhs_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.aero.alpha0,
-                         self.aero.blend_width_rad, si, ei, XD)  # fmt: skip
-        return XD.reshape(lead + (FS.N,))
-
-    def outputs(self, state: np.ndarray, controls: np.ndarray | None = None) -> dict:
-        """Derived quantities (names of :class:`~gtm_gym.dynamics.kernels.FO`), SI and rad."""
-        X, lead = _batch(state, FS.N)
-        if controls is None:
-            controls = np.zeros(FC.N)
-        U = _controls(controls, lead, FC.N)
-        OUT = np.empty((X.shape[0], FO.N))
-        si, ei = self._flags
-        K.full_outputs_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.aero.alpha0,
-                             self.aero.blend_width_rad, si, ei, OUT)  # fmt: skip
-        OUT = OUT.reshape(lead + (FO.N,))
-        return {name: OUT[..., i] for i, name in enumerate(FO_NAMES)}
-
-    def step(self, state: np.ndarray, controls: np.ndarray, dt: float | None = None,
-             n_sub: int = 1, check: bool = False) -> np.ndarray:  # fmt: skip
-        """A new state after ``n_sub`` integrator steps of ``dt`` with controls held.
-
-        With ``check=True`` a non-finite result raises :class:`NonFiniteStateError`.
-        """
-        dt = self.dt if dt is None else float(dt)
-        _check_step(dt, n_sub)
-        si, ei = self._flags
-        if (
-            type(state) is np.ndarray
-            and state.shape == (FS.N,)
-            and state.dtype == np.float64
-            and type(controls) is np.ndarray
-            and controls.shape == (FC.N,)
-            and controls.dtype == np.float64
-        ):  # one aircraft: skip the batch reshaping (about 4 us of the 11)
-            x = state.copy()
-            K.full_step(x, controls, *self._step_consts, si, ei, dt, int(n_sub), self.method_id,
-                        np.empty(K.STEP_SCRATCH))  # fmt: skip
-            if check and not np.all(np.isfinite(x)):
-                raise NonFiniteStateError("the integrated state is not finite")
-            return x
-        X, lead = _batch(np.array(state, dtype=np.float64), FS.N)  # a copy: stepped in place
-        U = _controls(controls, lead, FC.N)
-        K.full_step_batch(X, U, *self._step_consts, si, ei, dt, int(n_sub), self.method_id)
-        if check and not np.all(np.isfinite(X)):
-            raise NonFiniteStateError("the integrated state is not finite")
-        return X.reshape(lead + (FS.N,))
-
     def air_path_rates(self, state: np.ndarray, controls: np.ndarray) -> dict:
         """Time derivatives of V, alpha, beta, gamma, chi, mu, phi, theta, psi, p, q, r.
 
@@ -352,6 +379,8 @@ class LongitudinalModel(_Model):
 
     n_state = LS.N
     n_controls = LC.N
+    n_out = LO.N
+    out_names = LO_NAMES
 
     def __init__(
         self,
@@ -376,8 +405,8 @@ class LongitudinalModel(_Model):
         else:
             raise TypeError(f"aero must be an aero model or a name, got {type(aero).__name__}")
         super().__init__(aero, params, surface_lag, engine_lag, method, dt)
-        self._step_consts = (self.par, aero.ints, aero.vals, self.dints, self.dvals, aero.alpha0,
-                             aero.blend_width_rad)  # fmt: skip
+        self._extra = (self.six_dof,)
+        self._bind_kernels(K.long_rhs_batch, K.long_outputs_batch, K.long_step_batch, K.long_step)
 
     def state(self, V, alpha, gamma=0.0, q=0.0, altitude=1000.0, x=0.0, eta=0.0,
               thrust_n=None) -> np.ndarray:  # fmt: skip
@@ -402,37 +431,3 @@ class LongitudinalModel(_Model):
     def controls(self, eta=0.0, thrust_n=0.0) -> np.ndarray:
         b = np.broadcast_arrays(np.asarray(eta, dtype=float), np.asarray(thrust_n, dtype=float))
         return np.stack(b, axis=-1)
-
-    def derivatives(self, state: np.ndarray, controls: np.ndarray) -> np.ndarray:
-        X, lead = _batch(state, LS.N)
-        U = _controls(controls, lead, LC.N)
-        XD = np.empty_like(X)
-        si, ei = self._flags
-        K.long_rhs_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.aero.alpha0,
-                         self.aero.blend_width_rad, self.six_dof, si, ei, XD)  # fmt: skip
-        return XD.reshape(lead + (LS.N,))
-
-    def outputs(self, state: np.ndarray, controls: np.ndarray | None = None) -> dict:
-        X, lead = _batch(state, LS.N)
-        if controls is None:
-            controls = np.zeros(LC.N)
-        U = _controls(controls, lead, LC.N)
-        OUT = np.empty((X.shape[0], LO.N))
-        si, ei = self._flags
-        K.long_outputs_batch(X, U, self.par, self.aero.ints, self.aero.vals, self.aero.alpha0,
-                             self.aero.blend_width_rad, self.six_dof, si, ei, OUT)  # fmt: skip
-        OUT = OUT.reshape(lead + (LO.N,))
-        return {name: OUT[..., i] for i, name in enumerate(LO_NAMES)}
-
-    def step(self, state: np.ndarray, controls: np.ndarray, dt: float | None = None,
-             n_sub: int = 1, check: bool = False) -> np.ndarray:  # fmt: skip
-        dt = self.dt if dt is None else float(dt)
-        _check_step(dt, n_sub)
-        X, lead = _batch(np.array(state, dtype=np.float64), LS.N)  # a copy: stepped in place
-        U = _controls(controls, lead, LC.N)
-        si, ei = self._flags
-        K.long_step_batch(X, U, *self._step_consts, self.six_dof, si, ei, dt, int(n_sub),
-                          self.method_id)  # fmt: skip
-        if check and not np.all(np.isfinite(X)):
-            raise NonFiniteStateError("the integrated state is not finite")
-        return X.reshape(lead + (LS.N,))
