@@ -142,8 +142,12 @@ def resolve_policy(policy, env_id: str, env_kwargs: dict | None = None):
         return (lambda o: policy.predict(o, deterministic=True)[0]), None, type(policy).__name__
     path = Path(policy)
     if path.is_dir():
+        # a training run (best_model.zip + best_vecnormalize.pkl) or a shipped policy
+        # directory such as agents/pretrained/longitudinal (model.zip + vecnormalize.pkl)
         best = path / "best_model.zip"
         path = best if best.is_file() else path / "model.zip"
+        if not path.is_file():
+            raise PolicyLoadError(f"no best_model.zip or model.zip in {path.parent}")
     model = load_model(path)
     norm = None
     candidates = (
@@ -168,17 +172,30 @@ def run_episodes(
     normalizer: Callable[[np.ndarray], np.ndarray] | None = None,
     states: Sequence[dict] | None = None,
     record: bool = False,
+    rerun_dir: str | os.PathLike | None = None,
+    n_rerun: int = 1,
 ) -> list[dict]:
     """One episode per seed (or per initial ``states`` entry), policies batched in lockstep.
 
     Returns the env's ``episode_metrics`` per episode plus ``seed``, ``scenario``,
     ``return``; with ``record`` also ``trajectory`` (time, altitude, alpha, V arrays).
+    With ``rerun_dir`` the first ``n_rerun`` episodes are recorded there through
+    :class:`gtm_gym.rerun.RerunRecorder` (``<scenario>_seed<seed>.rrd``; the recorder
+    does not change trajectories); the files are listed in each result's ``rrd``.
     """
     kwargs = dict(env_kwargs or {})
     if scenario is not None:
         kwargs["scenario"] = scenario
     n = len(seeds) if states is None else len(states)
     envs = [gym.make(env_id, **kwargs).unwrapped for _ in range(n)]
+    rrd: dict[int, str] = {}
+    if rerun_dir is not None and states is None:
+        from gtm_gym.rerun import RerunRecorder
+
+        Path(rerun_dir).mkdir(parents=True, exist_ok=True)
+        for k in range(min(n_rerun, n)):
+            rrd[k] = str(Path(rerun_dir) / f"{scenario or 'default'}_seed{int(seeds[k])}.rrd")
+            envs[k] = RerunRecorder(envs[k], rrd[k])
     results: list[dict | None] = [None] * n
     first = []
     active = []
@@ -199,6 +216,7 @@ def run_episodes(
     traj: dict[int, list] = {k: [] for k in active}
 
     def _rec(k, env):
+        env = env.unwrapped
         f = env._G[0]  # noqa: SLF001 (the env's flight quantities, SI units)
         traj[k].append((env._EP[0, 0], f[12], math.degrees(f[1]), f[0]))  # noqa: SLF001
 
@@ -225,6 +243,8 @@ def run_episodes(
                     t = np.asarray(traj[k])
                     m["trajectory"] = {"t": t[:, 0], "altitude_m": t[:, 1],
                                        "alpha_deg": t[:, 2], "V_mps": t[:, 3]}  # fmt: skip
+                if k in rrd:
+                    m["rrd"] = rrd[k]
                 results[k] = m
             else:
                 still.append(k)
@@ -385,6 +405,11 @@ def load_suite(path: str | os.PathLike) -> dict:
     out = {}
     for name, spec in suite["scenarios"].items():
         spec = spec or {}
+        if not isinstance(spec, dict):
+            raise ValueError(
+                f"suite {path}: scenarios.{name} must be a mapping with 'seeds: [...]' or "
+                f"'seed_start' and 'n_episodes', got {spec!r}"
+            )
         if "seeds" in spec:
             seeds = [int(s) for s in spec["seeds"]]
         else:
@@ -396,12 +421,16 @@ def load_suite(path: str | os.PathLike) -> dict:
 
 
 def run_suite(policy, suite: dict, out: Path | None, plots: bool = True,
-              map_grid: int = 8, n_traj: int = 3) -> dict:  # fmt: skip
+              map_grid: int = 8, n_traj: int = 3, n_rerun: int = 0) -> dict:  # fmt: skip
+    """Evaluate every scenario of a suite; with ``out`` write results (and ``n_rerun``
+    rerun recordings per scenario in ``out/recordings``)."""
     env_id, env_kwargs = suite["env_id"], dict(suite.get("env_kwargs") or {})
     predict, norm, desc = resolve_policy(policy, env_id, env_kwargs)
     summaries, all_results, traj_runs = {}, {}, {}
+    rerun_dir = out / "recordings" if (out is not None and n_rerun > 0) else None
     for name, seeds in suite["scenarios"].items():
-        res = run_episodes(predict, env_id, name, seeds, env_kwargs, norm)
+        res = run_episodes(predict, env_id, name, seeds, env_kwargs, norm,
+                           rerun_dir=rerun_dir, n_rerun=n_rerun)  # fmt: skip
         summaries[name] = summarize(res)
         all_results[name] = res
         s = summaries[name]
@@ -438,12 +467,27 @@ def _json(x):
 
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="gtm-eval", description=__doc__.splitlines()[0])
-    ap.add_argument("--policy", required=True, help="run dir, model.zip or 'baseline'")
+    ap.add_argument("--policy", required=True,
+                    help="run dir, policy dir (model.zip + vecnormalize.pkl), model.zip "
+                         "or 'baseline'")  # fmt: skip
     ap.add_argument("--suite", required=True, help="benchmark YAML (configs/benchmarks/*.yaml)")
     ap.add_argument("--out", default=None, help="directory for results.json/.md and plots")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--map-grid", type=int, default=8, help="recoverability map size (0: off)")
+    ap.add_argument("--record", type=int, default=1, metavar="N",
+                    help="rerun recordings of the first N episodes per scenario in "
+                         "OUT/recordings (needs --out and gtm-gym[rerun]; 0: off)")  # fmt: skip
     args = ap.parse_args(argv)
+    if args.record < 0:
+        print(f"gtm-eval: error: --record must be >= 0, got {args.record}", file=sys.stderr)
+        return 2
+    if args.record and args.out:
+        try:
+            import rerun  # noqa: F401
+        except ImportError:
+            print("gtm-eval: error: --record needs rerun-sdk: pip install 'gtm-gym[rerun]' "
+                  "(or pass --record 0)", file=sys.stderr)  # fmt: skip
+            return 2
     try:
         suite = load_suite(args.suite)
     except (OSError, ValueError, yaml.YAMLError) as e:
@@ -451,7 +495,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         run_suite(args.policy, suite, Path(args.out) if args.out else None,
-                  plots=not args.no_plots, map_grid=args.map_grid)  # fmt: skip
+                  plots=not args.no_plots, map_grid=args.map_grid, n_rerun=args.record)  # fmt: skip
     except PolicyLoadError as e:
         print(f"gtm-eval: error: {e}", file=sys.stderr)
         return EXIT_BAD_MODEL

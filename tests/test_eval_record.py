@@ -1,0 +1,52 @@
+"""gtm-eval records its evaluation episodes through the RerunRecorder."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import yaml
+
+pytest.importorskip("rerun", reason="rerun-sdk not installed (pip install 'gtm-gym[rerun]')")
+pytest.importorskip("stable_baselines3", reason="training extra not installed")
+
+from agents import evaluate as ev  # noqa: E402
+
+
+def test_gtm_eval_writes_one_recording_per_scenario(tmp_path):
+    suite = tmp_path / "suite.yaml"
+    suite.write_text(
+        yaml.safe_dump(
+            {
+                "env_id": "GTMStallRecoveryLongitudinal-v0",
+                "env_kwargs": {},
+                "scenarios": {"deep_stall": {"seeds": [0, 1]}, "stall": {"seeds": [2]}},
+            }
+        )
+    )
+    out = tmp_path / "out"
+    rc = ev.main(["--policy", "baseline", "--suite", str(suite), "--out", str(out),
+                  "--no-plots", "--map-grid", "0", "--record", "1"])  # fmt: skip
+    assert rc == 0
+    files = sorted(p.name for p in (out / "recordings").glob("*.rrd"))
+    assert files == ["deep_stall_seed0.rrd", "stall_seed2.rrd"]  # first episode per scenario
+    report = json.loads((out / "results.json").read_text())
+    first = report["episodes"]["deep_stall"][0]
+    assert first["rrd"].endswith("deep_stall_seed0.rrd")
+    assert "rrd" not in report["episodes"]["deep_stall"][1]
+    # the recording is a complete file that rerun's reader accepts, one row per step
+    from rerun.chunk import RrdReader
+
+    chunks = RrdReader(first["rrd"]).stream().to_chunks()
+    paths = {c.entity_path for c in chunks}
+    assert any(p.startswith("/world/aircraft") for p in paths)
+    steps = round(first["duration_s"] * 20)  # 20 Hz agent steps
+    alt = [c for c in chunks if c.entity_path == "/plots/altitude" and not c.is_static]
+    assert sum(c.num_rows for c in alt) == steps + 1  # the reset row plus one per step
+
+
+def test_record_needs_a_non_negative_count(tmp_path, capsys):
+    rc = ev.main(["--policy", "baseline", "--suite", "configs/benchmarks/longitudinal.yaml",
+                  "--record", "-1"])  # fmt: skip
+    assert rc == 2
+    assert "--record" in capsys.readouterr().err
