@@ -23,8 +23,10 @@ import argparse
 import copy
 import csv
 import io
+import os
 import pickle
 import shlex
+import shutil
 import signal
 import sys
 import time
@@ -172,6 +174,14 @@ def make_eval_callback(cfg: dict, run_dir: Path, vecnorm, rows: list[dict], t0: 
     else:
         seeds = list(range(int(ev["seed"]), int(ev["seed"]) + int(ev["n_episodes"])))
     env_kwargs = {k: v for k, v in cfg["env_kwargs"].items() if k != "scenario"}
+    # rerun recordings of the first validation episode per scenario (recordings/latest, and
+    # recordings/best for the best model); eval.record: 0 turns them off
+    n_record = int(ev.get("record", 1))
+    if n_record:
+        try:
+            import rerun  # noqa: F401
+        except ImportError:
+            n_record = 0
 
     class EvalCallback(BaseCallback):
         """Every ``eval.freq`` steps: the fixed validation upsets; keep the best model."""
@@ -190,10 +200,12 @@ def make_eval_callback(cfg: dict, run_dir: Path, vecnorm, rows: list[dict], t0: 
         def evaluate(self):
             norm = ObsNormalizer(vecnorm) if vecnorm is not None else None
             res = []
+            latest = run_dir / "recordings" / "latest" if n_record else None
             for sc in scenarios:
                 res += run_episodes(
                     lambda o: self.model.predict(o, deterministic=True)[0],
                     cfg["env_id"], sc, seeds, env_kwargs, norm,
+                    rerun_dir=latest, n_rerun=n_record,
                 )  # fmt: skip
             s = summarize(res)
             row = {
@@ -212,8 +224,19 @@ def make_eval_callback(cfg: dict, run_dir: Path, vecnorm, rows: list[dict], t0: 
                 self.best = s["success_rate"]
                 save_model(self.model, run_dir / "best_model.zip")
                 save_vecnormalize(vecnorm, run_dir / "best_vecnormalize.pkl")
+                if latest is not None:
+                    _replace_dir(latest, run_dir / "recordings" / "best")
 
     return EvalCallback()
+
+
+def _replace_dir(src: Path, dst: Path) -> None:
+    """Copy ``src`` to ``dst`` so that ``dst`` is never half-written (copy, then rename)."""
+    tmp = dst.with_name(dst.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copytree(src, tmp)
+    shutil.rmtree(dst, ignore_errors=True)
+    os.replace(tmp, dst)
 
 
 # --------------------------------------------------------------------------- main

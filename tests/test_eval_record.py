@@ -50,3 +50,15 @@ def test_record_needs_a_non_negative_count(tmp_path, capsys):
                   "--record", "-1"])  # fmt: skip
     assert rc == 2
     assert "--record" in capsys.readouterr().err
+
+
+def test_gtm_train_records_its_evaluation_episodes(tmp_path):
+    from agents import train
+
+    args = ["--config", "configs/smoke.yaml", "--out", str(tmp_path), "--set", "name=rec",
+            "--set", "hyperparams.n_steps=32", "--set", "hyperparams.batch_size=64"]  # fmt: skip
+    assert train.main(args) == 0
+    (run,) = tmp_path.glob("rec-*")
+    # smoke.yaml validates on deep_stall from seed 10000: its first episode is recorded
+    assert (run / "recordings" / "latest" / "deep_stall_seed10000.rrd").stat().st_size > 0
+    assert (run / "recordings" / "best" / "deep_stall_seed10000.rrd").is_file()
