@@ -229,5 +229,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
 
 
+def replay_main(argv: Sequence[str] | None = None) -> int:
+    """``gtm-replay ...``: the same as ``gtm-gym replay ...``."""
+    return main(["replay", *(sys.argv[1:] if argv is None else argv)])
+
+
 if __name__ == "__main__":
     sys.exit(main())
