@@ -57,10 +57,11 @@ def test_human_mode_without_display_warns_once(monkeypatch):
 def test_record_video(tmp_path):
     pytest.importorskip("moviepy", reason="RecordVideo needs moviepy")
     env = gym.wrappers.RecordVideo(
-        gym.make("GTMStallRecovery-v0", render_mode="rgb_array"), str(tmp_path)
+        gym.make("GTMStallRecovery-v0", render_mode="rgb_array"), str(tmp_path / "videos")
     )
     env.reset(seed=0)
     for _ in range(10):
         env.step(np.zeros(4))
     env.close()
-    assert list(tmp_path.glob("*.mp4"))
+    (video,) = (tmp_path / "videos").glob("*.mp4")
+    assert video.stat().st_size > 0
