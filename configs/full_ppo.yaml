@@ -1,14 +1,18 @@
 # PPO on the 6-DoF environment (all scenarios), sized for a 2-core CPU.
+# Reproduces agents/pretrained/full (same seed).
 env_id: GTMStallRecovery-v0
 env_kwargs:
   scenario: mixed
+  # the default dense reward with a heavier failure penalty (default 10)
+  reward_weights: {failure: 20.0}
 algo: ppo
 n_envs: 64
 n_timesteps: !!float 5e6
 seed: 0
 normalize: true
+progress_bar: false
 eval:
-  freq: 100000
+  freq: 250000
   n_episodes: 10
   scenarios: [deep_stall, stall, nose_high, nose_low, high_bank, spiral]
   seed: 10000

@@ -220,3 +220,35 @@ def test_ctrl_c_saves_and_exits_130(tmp_path):
     (run,) = tmp_path.glob("smoke-*")
     assert (run / "model.zip").is_file() and (run / "vecnormalize.pkl").is_file()
     ev.load_model(run / "model.zip")
+
+
+def test_policy_directory_with_model_and_vecnormalize(runs, tmp_path):
+    """A shipped policy directory (agents/pretrained/*): model.zip + vecnormalize.pkl only."""
+    import shutil
+
+    pol = tmp_path / "policy"
+    pol.mkdir()
+    shutil.copy(runs["ppo"] / "best_model.zip", pol / "model.zip")
+    shutil.copy(runs["ppo"] / "best_vecnormalize.pkl", pol / "vecnormalize.pkl")
+    predict, norm, desc = ev.resolve_policy(str(pol), LONG)
+    assert norm is not None and desc == str(pol / "model.zip")
+    a = ev.evaluate(str(pol), LONG, "stall", [5, 6])
+    b = ev.evaluate(str(runs["ppo"]), LONG, "stall", [5, 6])
+    assert [m["return"] for m in a] == [m["return"] for m in b]
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(ev.PolicyLoadError, match="model.zip"):
+        ev.evaluate(str(empty), LONG, "stall", [0])
+
+
+@pytest.mark.parametrize("variant", ["longitudinal", "full"])
+def test_pretrained_policies_load(variant):
+    pol = ROOT / "agents" / "pretrained" / variant
+    if not (pol / "model.zip").is_file():
+        pytest.skip(f"no pretrained {variant} policy")
+    assert (pol / "vecnormalize.pkl").is_file()
+    env_id = LONG if variant == "longitudinal" else "GTMStallRecovery-v0"
+    predict, norm, _ = ev.resolve_policy(str(pol), env_id)
+    assert norm is not None
+    (m,) = ev.evaluate(str(pol), env_id, "deep_stall", [0])
+    assert "recovered" in m
