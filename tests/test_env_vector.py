@@ -164,3 +164,20 @@ def test_fuzz_total():
     print(f"\nfuzz total: {total} env steps; histogram {dict(_FUZZ_TOTAL['ends'].most_common())}")
     assert total >= 100_000
     assert set(_FUZZ_TOTAL["ends"]) <= ENDS
+
+
+@pytest.mark.parametrize("env_id", ["GTMStallRecovery-v0", "GTMStallRecoveryLongitudinal-v0"])
+def test_parallel_step_equals_serial(env_id):
+    """The threaded step gives the same numbers, bit for bit, as the serial one."""
+    envs = [
+        gym.make_vec(env_id, num_envs=96, vectorization_mode="vector_entry_point", parallel=p)
+        for p in (False, True)
+    ]
+    rng = np.random.default_rng(3)
+    outs = [env.reset(seed=11)[0] for env in envs]
+    np.testing.assert_array_equal(outs[0], outs[1])
+    for _ in range(60):  # with autoresets on the way
+        a = rng.uniform(-1, 1, (96, *envs[0].single_action_space.shape))
+        r0, r1 = (env.step(a) for env in envs)
+        for x, y in zip(r0[:4], r1[:4], strict=True):
+            np.testing.assert_array_equal(x, y)

@@ -373,8 +373,16 @@ def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, b
     ep[EP.STEPS] += 1.0
     code = _outcome(g, x, cfg)
     # accumulators
-    alt_drop = max(0.0, ep[EP.ALT_MIN] - g[G.ALT]) if code != END.NON_FINITE else 0.0
-    if code != END.NON_FINITE:
+    # a state outside the data's envelope (or diverged) is extrapolation: keep it out of the
+    # episode's peaks and altitude loss (a runaway step can show thousands of g)
+    valid = (
+        code == END.RUNNING
+        or code == END.SUCCESS
+        or code == END.TIME_LIMIT
+        or (code == END.ALTITUDE_FLOOR or code == END.LOAD_FACTOR or code == END.OVERSPEED)
+    )
+    alt_drop = max(0.0, ep[EP.ALT_MIN] - g[G.ALT]) if valid else 0.0
+    if valid:
         ep[EP.ALT_MIN] = min(ep[EP.ALT_MIN], g[G.ALT])
         ep[EP.PEAK_ALPHA] = max(ep[EP.PEAK_ALPHA], g[G.ALPHA])
         ep[EP.NZ_MIN] = min(ep[EP.NZ_MIN], g[G.NZ])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 from typing import Any
 
 import gymnasium as gym
@@ -31,7 +32,7 @@ STATE_KEYS = ("V", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "altit
 assert len(G_NAMES) == G.N and len(TERM_NAMES) == core.TERM.N
 _RUNNING, _TIME_LIMIT = int(END.RUNNING), int(END.TIME_LIMIT)
 MAX_DRAWS = 200
-PARALLEL_MIN_ENVS = 64
+PARALLEL_MIN_ENVS = 256
 # Longitudinal environments use the 6-DoF table in symmetric flight; this name selects the
 # separate Section III fit of the report instead (it has no pitch damping).
 REPORT_LONGITUDINAL = "report-longitudinal"
@@ -546,13 +547,18 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
     ``_commands``), and ``obs[i]``
     is the first observation of its next episode (drawn from env i's own
     generator). Env i reset with seed s equals a single env reset with seed s + i.
+
+    ``parallel``: step the aircraft on numba's threads (bit-identical results). Default:
+    from 256 aircraft on a multi-core machine; pass ``False`` when a learner shares the
+    cores (it measured 2.4 times slower there), ``True`` to force it. Other keyword
+    arguments are the single env's.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
     variant = "full"
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, config=None,
-                 **kwargs: Any) -> None:  # fmt: skip
+                 parallel: bool | None = None, **kwargs: Any) -> None:  # fmt: skip
         if not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         if kwargs.get("render_mode") is not None:
@@ -585,8 +591,11 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
         self._curriculum = s.cfg["curriculum"]
         self._end_names = np.array(END_NAMES)
         self._started = False
-        # threads pay off from a few dozen aircraft; results are identical either way
-        self._step_fn = core.env_step_parallel if n >= PARALLEL_MIN_ENVS else core.env_step
+        # threads: bit-identical results either way; they pay off for large batches on an
+        # otherwise idle machine, and hurt next to a learner on the same cores
+        if parallel is None:
+            parallel = n >= PARALLEL_MIN_ENVS and (os.cpu_count() or 1) > 1
+        self._step_fn = core.env_step_parallel if parallel else core.env_step
 
     def _reset_one(self, i: int) -> dict:
         s = self._setup
