@@ -178,9 +178,13 @@ def eval_batch(ints, vals, xs, piece, alpha0, blend_width, out):
     """
     pw = np.empty(scratch_size(ints))
     tmp = np.empty(ints[_N_OUT])
-    if piece < 0:
+    if piece < 0 and blend_width > 0.0:
         for i in range(xs.shape[0]):
             eval_coefficients(ints, vals, xs[i], alpha0, blend_width, out[i], pw, tmp)
+    elif piece < 0:  # the same as eval_coefficients without a blend, one call site
+        for i in range(xs.shape[0]):
+            x = xs[i]
+            eval_piece(ints, vals, x, 0 if x[0] <= alpha0 else 1, out[i], pw)
     else:
         for i in range(xs.shape[0]):
             eval_piece(ints, vals, xs[i], piece, out[i], pw)
