@@ -328,6 +328,19 @@ def _normalise_quaternion(x):
         x[k] /= n
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _rk4_stage_input(x, st, stage, n, dt, y):
+    """y = x + c_stage dt k_(stage-1), the classical RK4 stage inputs (k_i at st[i*n:])."""
+    if stage == 0:
+        for i in range(n):
+            y[i] = x[i]
+    else:
+        c = 1.0 if stage == 3 else 0.5
+        o = (stage - 1) * n
+        for i in range(n):
+            y[i] = x[i] + c * dt * st[o + i]
+
+
 @njit(cache=True, nogil=True)
 def full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
               dt, n_sub, method, st):  # fmt: skip
@@ -358,14 +371,7 @@ def full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_i
         if method == RK4:
             # stages in a loop: one call site, so the inlined rhs is compiled once for RK4
             for stage in range(4):
-                if stage == 0:
-                    for i in range(n):
-                        y[i] = x[i]
-                else:
-                    c = 1.0 if stage == 3 else 0.5
-                    kp = st[(stage - 1) * n : stage * n]
-                    for i in range(n):
-                        y[i] = x[i] + c * dt * kp[i]
+                _rk4_stage_input(x, st, stage, n, dt, y)
                 full_rhs(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal,
                          st[stage * n : (stage + 1) * n], wk)  # fmt: skip
             for i in range(n):
@@ -613,14 +619,7 @@ def long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ide
     for _ in range(n_sub):
         if method == RK4:
             for stage in range(4):  # one call site (see full_step)
-                if stage == 0:
-                    for i in range(n):
-                        y[i] = x[i]
-                else:
-                    c = 1.0 if stage == 3 else 0.5
-                    kp = st[(stage - 1) * n : stage * n]
-                    for i in range(n):
-                        y[i] = x[i] + c * dt * kp[i]
+                _rk4_stage_input(x, st, stage, n, dt, y)
                 long_rhs(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
                          st[stage * n : (stage + 1) * n], wk)  # fmt: skip
             for i in range(n):

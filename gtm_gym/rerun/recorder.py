@@ -48,6 +48,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from gtm_gym.dynamics import quaternion_from_euler
 from gtm_gym.envs.core import EP, TERM_NAMES, G
 from gtm_gym.envs.gtm_env import G_NAMES
 
@@ -76,26 +77,10 @@ _SURFACES = {
 
 
 # --------------------------------------------------------------------- geometry
-def euler_quaternion_nb(phi, theta, psi) -> np.ndarray:
-    """Body -> NED quaternions (..., 4) as (w, x, y, z) from z-y-x Euler angles (rad)."""
-    cf, sf = np.cos(0.5 * phi), np.sin(0.5 * phi)
-    ct, st = np.cos(0.5 * theta), np.sin(0.5 * theta)
-    cp, sp = np.cos(0.5 * psi), np.sin(0.5 * psi)
-    return np.stack(
-        [
-            cf * ct * cp + sf * st * sp,
-            sf * ct * cp - cf * st * sp,
-            cf * st * cp + sf * ct * sp,
-            cf * ct * sp - sf * st * cp,
-        ],
-        axis=-1,
-    )
-
-
 def pose_from_g(g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(positions (N, 3), quaternions (N, 4) xyzw) in view coordinates from rows of ``G``."""
     pos = np.column_stack([g[:, G.NORTH], -g[:, G.EAST], g[:, G.ALT]])
-    w, x, y, z = np.moveaxis(euler_quaternion_nb(g[:, G.PHI], g[:, G.THETA], g[:, G.PSI]), -1, 0)
+    w, x, y, z = np.moveaxis(quaternion_from_euler(g[:, G.PHI], g[:, G.THETA], g[:, G.PSI]), -1, 0)
     # q_x(pi) * q with q_x(pi) = (w 0, x 1, y 0, z 0): (w, x, y, z) -> (-x, w, -z, y).
     return pos, np.column_stack([w, -z, y, -x])
 
