@@ -185,7 +185,7 @@ class Sampler:
         )
         d = {}
         # one draw of uniforms in a fixed key order (a single generator call is ~10x cheaper)
-        u = rng.random(len(DRAW_KEYS))
+        u = rng.random(len(DRAW_KEYS)).tolist()  # Python floats: same values, cheaper arithmetic
         for key, uk in zip(DRAW_KEYS, u, strict=True):
             spec = sc.draw.get(key, DEFAULT_DRAW.get(key))
             if spec is None:
