@@ -123,6 +123,19 @@ def _dcm(q0, q1, q2, q3):
     )  # fmt: skip
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _engine_thrust(e1, e2, par):
+    """Thrust (N) of the engine-lag states: b0 e1 + b1 e2, within idle..max."""
+    return _clip(par[P.ENG_B0] * e1 + par[P.ENG_B1] * e2, par[P.T_IDLE], par[P.T_MAX])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _engine_rates(thrust_cmd, e1, e2, par):
+    """d(e1, e2)/dt of G(s) = (b1 s + b0) / (s^2 + a1 s + a0) driven by the clipped command."""
+    tc = _clip(thrust_cmd, par[P.T_IDLE], par[P.T_MAX])
+    return e2, tc - par[P.ENG_A0] * e1 - par[P.ENG_A1] * e2
+
+
 @njit(cache=True, nogil=True)
 def _surface_rate(cmd, pos, lo, hi, omega, rate_max):
     """First-order servo toward the clipped command, rate-limited."""
@@ -150,8 +163,7 @@ def full_forces(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, wk):
     if eng_ideal:
         T = _clip(u[FC.THRUST], par[P.T_IDLE], par[P.T_MAX])
     else:
-        T = par[P.ENG_B0] * x[FS.ENG1] + par[P.ENG_B1] * x[FS.ENG2]
-        T = _clip(T, par[P.T_IDLE], par[P.T_MAX])
+        T = _engine_thrust(x[FS.ENG1], x[FS.ENG2], par)
     b, c = par[P.B], par[P.C]
     x8 = wk[_WK_X8 : _WK_X8 + 8]
     x8[0] = alpha
@@ -231,9 +243,7 @@ def full_rhs(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, xdot, wk)
         xdot[FS.ENG1] = 0.0
         xdot[FS.ENG2] = 0.0
     else:
-        tc = _clip(u[FC.THRUST], par[P.T_IDLE], par[P.T_MAX])
-        xdot[FS.ENG1] = x[FS.ENG2]
-        xdot[FS.ENG2] = tc - par[P.ENG_A0] * x[FS.ENG1] - par[P.ENG_A1] * x[FS.ENG2]
+        xdot[FS.ENG1], xdot[FS.ENG2] = _engine_rates(u[FC.THRUST], x[FS.ENG1], x[FS.ENG2], par)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -493,8 +503,7 @@ def long_forces(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_idea
     if eng_ideal:
         T = _clip(u[LC.THRUST], par[P.T_IDLE], par[P.T_MAX])
     else:
-        T = par[P.ENG_B0] * x[LS.ENG1] + par[P.ENG_B1] * x[LS.ENG2]
-        T = _clip(T, par[P.T_IDLE], par[P.T_MAX])
+        T = _engine_thrust(x[LS.ENG1], x[LS.ENG2], par)
     c = par[P.C]
     qhat = c * x[LS.Q] / (2.0 * V)
     x8 = wk[_WK_X8 : _WK_X8 + 8]
@@ -553,9 +562,7 @@ def long_rhs(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, 
         xdot[LS.ENG1] = 0.0
         xdot[LS.ENG2] = 0.0
     else:
-        tc = _clip(u[LC.THRUST], par[P.T_IDLE], par[P.T_MAX])
-        xdot[LS.ENG1] = x[LS.ENG2]
-        xdot[LS.ENG2] = tc - par[P.ENG_A0] * x[LS.ENG1] - par[P.ENG_A1] * x[LS.ENG2]
+        xdot[LS.ENG1], xdot[LS.ENG2] = _engine_rates(u[LC.THRUST], x[LS.ENG1], x[LS.ENG2], par)
 
 
 @njit(cache=True, nogil=True)
