@@ -442,6 +442,19 @@ def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, b
         write_observation(kind, g, ep, par, cfg, OBS[i])
 
 
+SCRATCH_SIZE = STEP_SCRATCH + OUT_SIZE + WORK_SIZE
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _scratch(row):
+    """(integrator scratch, model outputs, aero work) views of one scratch row."""
+    return (
+        row[:STEP_SCRATCH],
+        row[STEP_SCRATCH : STEP_SCRATCH + OUT_SIZE],
+        row[STEP_SCRATCH + OUT_SIZE :],
+    )
+
+
 @njit(cache=True, nogil=True)
 def _check_actions(A):
     for i in range(A.shape[0]):
@@ -455,7 +468,7 @@ def _check_actions(A):
 @njit(cache=True, nogil=True)
 def env_step(kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
              surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
-             CODE):  # fmt: skip
+             CODE, SCR):  # fmt: skip
     """One agent step for every aircraft of the batch.
 
     Inputs: actions ``A`` (n, n_act), clipped here to [-1, 1] in place; if any
@@ -463,13 +476,13 @@ def env_step(kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, s
     ``A_prev`` the previous actions (updated here). Outputs written in place:
     ``GQ`` flight quantities, ``OBS`` observations, ``REW`` rewards, ``TERMS``
     reward terms, ``CODE`` outcome (:class:`END`; TIME_LIMIT means truncated).
+    ``SCR`` is scratch made once by the caller, (1, SCRATCH_SIZE) or larger (the
+    parallel step needs a row per aircraft): nothing is allocated per step.
     """
     if not _check_actions(A):
         return -1
     apply_actions(kind, A, U, par, cfg)
-    st = np.empty(STEP_SCRATCH)
-    out = np.empty(OUT_SIZE)
-    wk = np.empty(WORK_SIZE)
+    st, out, wk = _scratch(SCR[0])
     for i in range(X.shape[0]):
         _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
                   surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
@@ -480,16 +493,14 @@ def env_step(kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, s
 @njit(cache=True, nogil=True, parallel=True)
 def env_step_parallel(kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
                       surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW,
-                      TERMS, CODE):  # fmt: skip
+                      TERMS, CODE, SCR):  # fmt: skip
     """:func:`env_step` with the aircraft spread over threads (each is independent,
     so the result is bit-identical to the serial call)."""
     if not _check_actions(A):
         return -1
     apply_actions(kind, A, U, par, cfg)
     for i in prange(X.shape[0]):
-        st = np.empty(STEP_SCRATCH)
-        out = np.empty(OUT_SIZE)
-        wk = np.empty(WORK_SIZE)
+        st, out, wk = _scratch(SCR[i])  # a row per aircraft: threads never share scratch
         _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
                   surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
                   CODE, st, out, wk)  # fmt: skip

@@ -382,6 +382,7 @@ class GTMStallRecoveryEnv(gym.Env):
         self._REW = np.zeros(1)
         self._TERMS = np.zeros((1, len(TERM_NAMES)))
         self._CODE = np.zeros(1, dtype=np.int64)
+        self._SCR = np.zeros((1, core.SCRATCH_SIZE))
         self._needs_reset = True
         self._act_shape = (s.n_act,)
         self._bind()
@@ -396,7 +397,7 @@ class GTMStallRecoveryEnv(gym.Env):
         self._step_args = (
             s.kind, self._X, self._U, self._A, self._A_prev, *s.kernel_args, s.model.dt,
             s.n_sub, s.model.method_id, s.cfg_array, self._EP, self._G, self._OBS, self._REW,
-            self._TERMS, self._CODE,
+            self._TERMS, self._CODE, self._SCR,
         )  # fmt: skip
         self._A0, self._G0, self._TERMS0 = self._A[0], self._G[0], self._TERMS[0]
 
@@ -585,6 +586,7 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
         self._REW = np.zeros(n)
         self._TERMS = np.zeros((n, len(TERM_NAMES)))
         self._CODE = np.zeros(n, dtype=np.int64)
+        self._SCR = np.zeros((n, core.SCRATCH_SIZE))  # a row per aircraft for the threads
         self._rngs = [seeding.np_random(None)[0] for _ in range(n)]
         self._ics: list[InitialCondition | None] = [None] * n  # current episodes' draws
         self._sampler = Sampler(s.cfg["scenario"], self.variant, s.equilibrium)
@@ -655,7 +657,7 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
         self._A[...] = a
         if self._step_fn(s.kind, self._X, self._U, self._A, self._A_prev, *s.kernel_args,
                          s.model.dt, s.n_sub, s.model.method_id, s.cfg_array, self._EP, self._G,
-                         self._OBS, self._REW, self._TERMS, self._CODE) < 0:  # fmt: skip
+                         self._OBS, self._REW, self._TERMS, self._CODE, self._SCR) < 0:  # fmt: skip
             raise ValueError("actions must be finite")
         code = self._CODE
         terminated = (code != END.RUNNING) & (code != END.TIME_LIMIT)
