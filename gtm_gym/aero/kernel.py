@@ -17,7 +17,7 @@ a non-finite input makes exactly the terms that use it non-finite.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 from gtm_gym.aero.table import CoefficientTable
 
@@ -28,8 +28,12 @@ _HEADER = 7
 MAX_FACTORS = 3  # distinct variables per monomial; eq. 3 blocks use at most 3
 
 
-def pack(table: CoefficientTable) -> tuple[np.ndarray, np.ndarray]:
+def pack(table: CoefficientTable, stride: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Pack a table into (ints, vals) for :func:`eval_coefficients`.
+
+    ``stride``: entries per variable in the power table (default: the highest
+    exponent + 1); pass another table's stride to share its powers
+    (:func:`eval_coefficients_powers`).
 
     ``ints`` = header, then three power-table indices per distinct monomial;
     ``vals`` = for each monomial a row of its coefficient in every output,
@@ -39,7 +43,11 @@ def pack(table: CoefficientTable) -> tuple[np.ndarray, np.ndarray]:
     splits one coefficient into blocks that share monomials).
     """
     n_vars = len(table.variables)
-    stride = int(table.exponents.max()) + 1 if table.n_terms else 2
+    needed = int(table.exponents.max()) + 1 if table.n_terms else 2
+    if stride is None:
+        stride = needed
+    elif stride < needed:
+        raise ValueError(f"stride {stride} is below the table's highest exponent + 1 ({needed})")
     n_out = len(table.outputs)
     n_cols = 6 * ((n_out + 5) // 6)
     monos: list[dict[tuple[int, ...], np.ndarray]] = [{}, {}]
@@ -72,10 +80,20 @@ def n_outputs(ints: np.ndarray) -> int:
     return int(ints[_N_OUT])
 
 
+def power_stride(ints: np.ndarray) -> int:
+    """Entries per variable in the power table of a packed table (see :func:`pack`)."""
+    return int(ints[_STRIDE])
+
+
 @njit(cache=True, nogil=True)
 def scratch_size(ints: np.ndarray) -> int:
     """Length of the ``pw`` scratch array :func:`eval_piece` needs."""
     return ints[_N_VARS] * ints[_STRIDE]
+
+
+# Indices are cast to unsigned before indexing: numba then skips the negative-index
+# wrap-around it adds to every signed index (measured 30 % faster, identical results).
+_u = uint64
 
 
 @njit(cache=True, nogil=True)
@@ -84,14 +102,14 @@ def _accumulate6(ints, vals, pw, j0, j1, n_cols, c, out, n_out):
     o0 = o1 = o2 = o3 = o4 = o5 = 0.0
     for j in range(j0, j1):
         f = _HEADER + 3 * j
-        m = pw[ints[f]] * pw[ints[f + 1]] * pw[ints[f + 2]]
+        m = pw[_u(ints[_u(f)])] * pw[_u(ints[_u(f + 1)])] * pw[_u(ints[_u(f + 2)])]
         r = j * n_cols + c
-        o0 += vals[r] * m
-        o1 += vals[r + 1] * m
-        o2 += vals[r + 2] * m
-        o3 += vals[r + 3] * m
-        o4 += vals[r + 4] * m
-        o5 += vals[r + 5] * m
+        o0 += vals[_u(r)] * m
+        o1 += vals[_u(r + 1)] * m
+        o2 += vals[_u(r + 2)] * m
+        o3 += vals[_u(r + 3)] * m
+        o4 += vals[_u(r + 4)] * m
+        o5 += vals[_u(r + 5)] * m
     out[c] = o0
     if c + 1 < n_out:
         out[c + 1] = o1
@@ -106,29 +124,83 @@ def _accumulate6(ints, vals, pw, j0, j1, n_cols, c, out, n_out):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def eval_piece(ints, vals, x, piece, out, pw):
-    """The polynomials of one piece (0 pre, 1 post) at ``x`` into ``out`` (overwritten)."""
+def _accumulate12(ints, vals, pw, j0, j1, out, n_out):
+    """Twelve outputs over monomials j0..j1 in one pass (a table of 7-12 outputs, e.g. the
+    nine rate derivatives: measured 3x faster than two passes of six)."""
+    o0 = o1 = o2 = o3 = o4 = o5 = o6 = o7 = o8 = o9 = o10 = o11 = 0.0
+    for j in range(j0, j1):
+        f = _HEADER + 3 * j
+        m = pw[_u(ints[_u(f)])] * pw[_u(ints[_u(f + 1)])] * pw[_u(ints[_u(f + 2)])]
+        r = j * 12
+        o0 += vals[_u(r)] * m
+        o1 += vals[_u(r + 1)] * m
+        o2 += vals[_u(r + 2)] * m
+        o3 += vals[_u(r + 3)] * m
+        o4 += vals[_u(r + 4)] * m
+        o5 += vals[_u(r + 5)] * m
+        o6 += vals[_u(r + 6)] * m
+        o7 += vals[_u(r + 7)] * m
+        o8 += vals[_u(r + 8)] * m
+        o9 += vals[_u(r + 9)] * m
+        o10 += vals[_u(r + 10)] * m
+        o11 += vals[_u(r + 11)] * m
+    out[0] = o0
+    out[1] = o1
+    out[2] = o2
+    out[3] = o3
+    out[4] = o4
+    out[5] = o5
+    out[6] = o6
+    if n_out > 7:
+        out[7] = o7
+    if n_out > 8:
+        out[8] = o8
+    if n_out > 9:
+        out[9] = o9
+    if n_out > 10:
+        out[10] = o10
+    if n_out > 11:
+        out[11] = o11
+
+
+@njit(cache=True, nogil=True, inline="always")
+def fill_powers(ints, x, pw):
+    """The power table ``pw[v * stride + e] = x[v] ** e`` of a state, for this table's layout."""
     n_vars = ints[_N_VARS]
     stride = ints[_STRIDE]
     for v in range(n_vars):
         base = v * stride
-        pw[base] = 1.0
-        xv = x[v]
+        pw[_u(base)] = 1.0
+        xv = x[_u(v)]
         for e in range(1, stride):
-            pw[base + e] = pw[base + e - 1] * xv
+            pw[_u(base + e)] = pw[_u(base + e - 1)] * xv
     # pw[0] is the "1" that pads monomials of fewer than three variables; making
     # it 1 + 0 * alpha (exactly 1 for finite alpha, NaN otherwise) turns every
     # output non-finite when alpha is, since the piece choice depends on it.
     pw[0] = 1.0 + 0.0 * x[0]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def eval_piece_powers(ints, vals, piece, out, pw):
+    """One piece (0 pre, 1 post) from a filled power table into ``out`` (overwritten)."""
     j0 = ints[_MONO_START + piece]
     j1 = ints[_MONO_START + piece + 1]
     n_cols = ints[_N_COLS]
     n_out = ints[_N_OUT]
     if n_cols == 6:  # the common case, kept free of the chunk loop (measured 30 % faster)
         _accumulate6(ints, vals, pw, j0, j1, 6, 0, out, n_out)
+    elif n_cols == 12:  # the rate-derivative tables
+        _accumulate12(ints, vals, pw, j0, j1, out, n_out)
     else:
         for c in range(0, n_cols, 6):
             _accumulate6(ints, vals, pw, j0, j1, n_cols, c, out, n_out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def eval_piece(ints, vals, x, piece, out, pw):
+    """The polynomials of one piece (0 pre, 1 post) at ``x`` into ``out`` (overwritten)."""
+    fill_powers(ints, x, pw)
+    eval_piece_powers(ints, vals, piece, out, pw)
 
 
 @njit(cache=True, nogil=True)
@@ -153,19 +225,30 @@ def eval_coefficients(ints, vals, x, alpha0, blend_width, out, pw, tmp):
     length :func:`scratch_size`; ``tmp`` has the length of ``out`` (used only
     inside a blend band).
     """
-    alpha = x[0]
+    fill_powers(ints, x, pw)
+    eval_coefficients_powers(ints, vals, x[0], alpha0, blend_width, out, pw, tmp)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def eval_coefficients_powers(ints, vals, alpha, alpha0, blend_width, out, pw, tmp):
+    """:func:`eval_coefficients` from the power table ``pw`` already filled at the state.
+
+    For a second table at the same state (the rate derivatives after the
+    coefficients): it must have the same variables and stride (``pack(...,
+    stride=...)``), so the powers are shared rather than recomputed.
+    """
     if blend_width > 0.0 and abs(alpha - alpha0) < 0.5 * blend_width:
-        _eval_blended(ints, vals, x, alpha0, blend_width, out, pw, tmp)
+        _eval_blended(ints, vals, alpha, alpha0, blend_width, out, pw, tmp)
         return
     # one call site, so the piece evaluation inlines (measured 25 % faster than two)
-    eval_piece(ints, vals, x, 0 if alpha <= alpha0 else 1, out, pw)
+    eval_piece_powers(ints, vals, 0 if alpha <= alpha0 else 1, out, pw)
 
 
 @njit(cache=True, nogil=True)
-def _eval_blended(ints, vals, x, alpha0, blend_width, out, pw, tmp):
-    w = blend_weight(x[0], alpha0, blend_width)
-    eval_piece(ints, vals, x, 0, out, pw)
-    eval_piece(ints, vals, x, 1, tmp, pw)
+def _eval_blended(ints, vals, alpha, alpha0, blend_width, out, pw, tmp):
+    w = blend_weight(alpha, alpha0, blend_width)
+    eval_piece_powers(ints, vals, 0, out, pw)
+    eval_piece_powers(ints, vals, 1, tmp, pw)
     for k in range(ints[_N_OUT]):
         out[k] = (1.0 - w) * out[k] + w * tmp[k]
 

@@ -208,7 +208,8 @@ class AeroModel(_PiecewiseModel):
                 (tuple(s for s, kk in zip(d.source, k, strict=True) if kk) for d, k, _ in parts), ()
             ),  # fmt: skip
         )
-        return kernel.pack(table)
+        # the coefficients' stride: the integrator reuses their power table at the same state
+        return kernel.pack(table, stride=kernel.power_stride(self.ints))
 
 
 class LongitudinalAeroModel(_PiecewiseModel):

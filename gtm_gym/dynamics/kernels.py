@@ -19,7 +19,7 @@ from enum import IntEnum
 import numpy as np
 from numba import njit
 
-from gtm_gym.aero.kernel import eval_coefficients
+from gtm_gym.aero.kernel import eval_coefficients, eval_coefficients_powers
 from gtm_gym.dynamics.parameters import P
 
 
@@ -252,13 +252,16 @@ def full_rate_jacobian(x, par, dints, dvals, alpha0, bw, jac, jv, wk):
 
     Aero rate terms plus the kinematic -omega x v terms of the velocity rows;
     gyroscopic terms are left out (slow next to the damping). Uses the aero
-    inputs left in ``wk`` by the last :func:`full_forces` call at this state.
+    inputs and power table left in ``wk`` by the last :func:`full_forces` call at
+    this state (``dints`` packed with the coefficients' stride).
     """
     uu, vv, ww = x[FS.U], x[FS.V], x[FS.W]
     V = math.sqrt(uu * uu + vv * vv + ww * ww)
     x8 = wk[_WK_X8 : _WK_X8 + 8]
     dC = wk[_WK_DC : _WK_DC + 9]
-    eval_coefficients(dints, dvals, x8, alpha0, bw, dC, wk[_WK_PW:], wk[_WK_TMP : _WK_TMP + 9])
+    # same state as that call: its power table is reused (the tables share a stride)
+    eval_coefficients_powers(dints, dvals, x8[0], alpha0, bw, dC, wk[_WK_PW:],
+                             wk[_WK_TMP : _WK_TMP + 9])  # fmt: skip
     qS = 0.5 * par[P.RHO] * V * V * par[P.S]
     b, c, m = par[P.B], par[P.C], par[P.M]
     dx, dy, dz = par[P.DCG], par[P.DCG + 1], par[P.DCG + 2]
@@ -570,7 +573,7 @@ def long_pitch_jacobian(x, par, dints, dvals, alpha0, bw, six_dof, jq, wk):
     """d(V', gamma', q', theta')/dq into ``jq`` (4) from the pitch-rate terms.
 
     All zero but d theta'/dq = 1 for the Section III fit (no rate terms).
-    Uses the aero inputs left in ``wk`` by the last :func:`long_forces` call.
+    Uses the aero inputs and powers left in ``wk`` by the last :func:`long_forces` call.
     """
     jq[0] = 0.0
     jq[1] = 0.0
@@ -582,7 +585,9 @@ def long_pitch_jacobian(x, par, dints, dvals, alpha0, bw, six_dof, jq, wk):
     alpha = x[LS.THETA] - x[LS.GAMMA]
     x8 = wk[_WK_X8 : _WK_X8 + 8]
     dC = wk[_WK_DC : _WK_DC + 9]
-    eval_coefficients(dints, dvals, x8, alpha0, bw, dC, wk[_WK_PW:], wk[_WK_TMP : _WK_TMP + 9])
+    # the power table of that call is reused (the tables share a stride)
+    eval_coefficients_powers(dints, dvals, x8[0], alpha0, bw, dC, wk[_WK_PW:],
+                             wk[_WK_TMP : _WK_TMP + 9])  # fmt: skip
     qS = 0.5 * par[P.RHO] * V * V * par[P.S]
     c, m = par[P.C], par[P.M]
     scale = qS * c / (2.0 * V)
