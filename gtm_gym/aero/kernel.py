@@ -123,7 +123,7 @@ def _accumulate6(ints, vals, pw, j0, j1, n_cols, c, out, n_out):
         out[c + 5] = o5
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _accumulate12(ints, vals, pw, j0, j1, out, n_out):
     """Twelve outputs over monomials j0..j1 in one pass (a table of 7-12 outputs, e.g. the
     nine rate derivatives: measured 3x faster than two passes of six)."""

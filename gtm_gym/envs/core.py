@@ -465,25 +465,122 @@ def _check_actions(A):
     return True
 
 
-@njit(cache=True, nogil=True)
-def env_step(kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-             surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
-             CODE, SCR):  # fmt: skip
-    """One agent step for every aircraft of the batch.
+# ------------------------------------------------------------------ packed arguments
+# Numba unboxes every array argument on each call (~0.15 us each here): the step once
+# took 17 arrays, 2.9 us of a 30 us single-env step. It now takes five: ``si`` / ``sf``,
+# the constants (model tables, parameters, configuration) packed once per env; ``buf``,
+# every per-aircraft float64 array in contiguous blocks (layout :func:`state_layout`); the
+# observations (float32) and outcome codes (int64). The kernels unpack views, free.
 
-    Inputs: actions ``A`` (n, n_act), clipped here to [-1, 1] in place; if any
-    is non-finite nothing is stepped and -1 is returned (the caller raises).
-    ``A_prev`` the previous actions (updated here). Outputs written in place:
-    ``GQ`` flight quantities, ``OBS`` observations, ``REW`` rewards, ``TERMS``
-    reward terms, ``CODE`` outcome (:class:`END`; TIME_LIMIT means truncated).
-    ``SCR`` is scratch made once by the caller, (1, SCRATCH_SIZE) or larger (the
-    parallel step needs a row per aircraft): nothing is allocated per step.
+
+class SI(IntEnum):
+    """Header of the packed integer constants ``si`` (then ints, dints)."""
+
+    KIND, N_PAR, N_VALS, N_DVALS, N_INTS, N_DINTS, SIX_DOF, SURF_IDEAL, ENG_IDEAL = range(9)
+    N_SUB, METHOD = 9, 10
+    N = 11
+
+
+class SF(IntEnum):
+    """Head of the packed float constants ``sf`` (then par, vals, dvals, cfg)."""
+
+    ALPHA0, BLEND, DT_PHYS = 0, 1, 2
+    N = 3
+
+
+def pack_constants(kind, par, ints, vals, dints, dvals, alpha0, blend_width, six_dof,
+                   surf_ideal, eng_ideal, dt_phys, n_sub, method,
+                   cfg) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """(si, sf) for the packed kernels: everything of a step that is fixed per env."""
+    head = np.zeros(SI.N, dtype=np.int64)
+    head[SI.KIND] = kind
+    head[SI.N_PAR], head[SI.N_VALS], head[SI.N_DVALS] = len(par), len(vals), len(dvals)
+    head[SI.N_INTS], head[SI.N_DINTS] = len(ints), len(dints)
+    head[SI.SIX_DOF], head[SI.SURF_IDEAL], head[SI.ENG_IDEAL] = six_dof, surf_ideal, eng_ideal
+    head[SI.N_SUB], head[SI.METHOD] = n_sub, method
+    si = np.concatenate([head, np.asarray(ints, np.int64), np.asarray(dints, np.int64)])
+    sf = np.concatenate([[alpha0, blend_width, dt_phys], par, vals, dvals, cfg]).astype(np.float64)
+    return si, sf
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _constants(si, sf):
+    """Views and scalars of (si, sf), in the order the step kernels take them."""
+    n_par, n_vals, n_dvals = si[SI.N_PAR], si[SI.N_VALS], si[SI.N_DVALS]
+    o = SI.N
+    ints = si[o : o + si[SI.N_INTS]]
+    o += si[SI.N_INTS]
+    dints = si[o : o + si[SI.N_DINTS]]
+    o = SF.N
+    par = sf[o : o + n_par]
+    o += n_par
+    vals = sf[o : o + n_vals]
+    o += n_vals
+    dvals = sf[o : o + n_dvals]
+    cfg = sf[o + n_dvals :]
+    return (
+        si[SI.KIND], par, ints, vals, dints, dvals, sf[SF.ALPHA0], sf[SF.BLEND],
+        si[SI.SIX_DOF] != 0, si[SI.SURF_IDEAL] != 0, si[SI.ENG_IDEAL] != 0, sf[SF.DT_PHYS],
+        si[SI.N_SUB], si[SI.METHOD], cfg,
+    )  # fmt: skip
+
+
+# plain ints (IntEnum members of different classes do not unify in compiled code)
+_N_FS, _N_LS, _N_FC, _N_LC = int(FS.N), int(LS.N), int(FC.N), int(LC.N)
+_N_EP, _N_G, _N_TERM = int(EP.N), int(G.N), int(TERM.N)
+
+
+@njit(cache=True, nogil=True)
+def state_layout(kind, n):
+    """Block offsets in ``buf`` for ``n`` aircraft: X, U, A, A_prev, EP, G, REW, TERMS,
+    scratch (one row per aircraft), then the total length."""
+    full = kind == FULL
+    n_state = _N_FS if full else _N_LS
+    n_ctrl = _N_FC if full else _N_LC
+    n_act = 4 if full else 2
+    widths = (n_state, n_ctrl, n_act, n_act, _N_EP, _N_G, 1, _N_TERM, SCRATCH_SIZE)
+    offsets = np.zeros(len(widths) + 1, dtype=np.int64)
+    for k in range(len(widths)):
+        offsets[k + 1] = offsets[k] + n * widths[k]
+    return offsets
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _block(buf, offsets, k, n):
+    return buf[offsets[k] : offsets[k + 1]].reshape((n, (offsets[k + 1] - offsets[k]) // n))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _state(kind, buf, n):
+    """(X, U, A, A_prev, EP, G, REW, TERMS, SCR) views of ``buf`` (REW flat)."""
+    o = state_layout(kind, n)
+    return (
+        _block(buf, o, 0, n), _block(buf, o, 1, n), _block(buf, o, 2, n), _block(buf, o, 3, n),
+        _block(buf, o, 4, n), _block(buf, o, 5, n), buf[o[6] : o[7]], _block(buf, o, 7, n),
+        _block(buf, o, 8, n),
+    )  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def env_step(si, sf, buf, OBS, CODE):
+    """One agent step for every aircraft of the batch (``n = CODE.shape[0]``).
+
+    Inputs: the actions (block A of ``buf``), clipped here to [-1, 1] in place;
+    if any is non-finite nothing is stepped and -1 is returned (the caller
+    raises). Written in place: A_prev (the actions), G flight quantities, REW
+    rewards, TERMS reward terms, ``OBS`` observations, ``CODE`` outcomes
+    (:class:`END`; TIME_LIMIT means truncated). Only the first scratch row is
+    used; nothing is allocated.
     """
+    (kind, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
+     n_sub, method, cfg) = _constants(si, sf)  # fmt: skip
+    n = CODE.shape[0]
+    X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR = _state(kind, buf, n)
     if not _check_actions(A):
         return -1
     apply_actions(kind, A, U, par, cfg)
     st, out, wk = _scratch(SCR[0])
-    for i in range(X.shape[0]):
+    for i in range(n):
         _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
                   surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
                   CODE, st, out, wk)  # fmt: skip
@@ -491,16 +588,18 @@ def env_step(kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, s
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def env_step_parallel(kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-                      surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW,
-                      TERMS, CODE, SCR):  # fmt: skip
+def env_step_parallel(si, sf, buf, OBS, CODE):
     """:func:`env_step` with the aircraft spread over threads (each is independent,
-    so the result is bit-identical to the serial call)."""
+    so the result is bit-identical to the serial call; a scratch row per aircraft)."""
+    (kind, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
+     n_sub, method, cfg) = _constants(si, sf)  # fmt: skip
+    n = CODE.shape[0]
+    X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR = _state(kind, buf, n)
     if not _check_actions(A):
         return -1
     apply_actions(kind, A, U, par, cfg)
-    for i in prange(X.shape[0]):
-        st, out, wk = _scratch(SCR[i])  # a row per aircraft: threads never share scratch
+    for i in prange(n):
+        st, out, wk = _scratch(SCR[i])  # threads never share scratch
         _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
                   surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
                   CODE, st, out, wk)  # fmt: skip
@@ -508,24 +607,22 @@ def env_step_parallel(kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alph
 
 
 @njit(cache=True, nogil=True)
-def observe(kind, X, U, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, cfg,
-            EPS, GQ, OBS, start):  # fmt: skip
-    """Flight quantities and observations without stepping (after a reset).
+def observe(si, sf, buf, OBS, rows, start, codes):
+    """Flight quantities and observations of aircraft ``rows`` without stepping (resets).
 
-    With ``start`` true the episode accumulators are started from this state.
-    Returns the outcome code of the first aircraft's state (used to validate draws).
+    With ``start`` true their episode accumulators are started from these states.
+    ``codes[k]`` gets the outcome code of row ``rows[k]`` (used to validate draws).
     """
-    out = np.empty(OUT_SIZE)
-    wk = np.empty(WORK_SIZE)
-    code0 = 0
-    for i in range(X.shape[0]):
+    (kind, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
+     n_sub, method, cfg) = _constants(si, sf)  # fmt: skip
+    X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR = _state(kind, buf, OBS.shape[0])
+    st, out, wk = _scratch(SCR[0])
+    for k in range(rows.shape[0]):
+        i = rows[k]
         g = GQ[i]
         flight_quantities(kind, X[i], U[i], par, ints, vals, alpha0, bw, six_dof, surf_ideal,
                           eng_ideal, g, out, wk)  # fmt: skip
         if start:
             start_episode(g, EPS[i])
-        c = _outcome(g, X[i], cfg)
-        if i == 0:
-            code0 = c
+        codes[k] = _outcome(g, X[i], cfg)
         write_observation(kind, g, EPS[i], par, cfg, OBS[i])
-    return code0

@@ -119,10 +119,11 @@ class _Setup:
         )
         self.weights = config_mod.reward_weights(cfg)
         m = self.model
-        self.kernel_args = (
-            m.par, m.aero.ints, m.aero.vals, m.dints, m.dvals, m.aero.alpha0,
+        # the step's constants, packed once (see core.pack_constants)
+        self.si, self.sf = core.pack_constants(
+            self.kind, m.par, m.aero.ints, m.aero.vals, m.dints, m.dvals, m.aero.alpha0,
             m.aero.blend_width_rad, getattr(m, "six_dof", True), not m.surface_lag,
-            not m.engine_lag,
+            not m.engine_lag, m.dt, self.n_sub, m.method_id, self.cfg_array,
         )  # fmt: skip
 
     def _cfg_array(self, obs_mode: int) -> np.ndarray:
@@ -356,7 +357,49 @@ _DOC = """Stall and upset recovery of NASA's Generic Transport Model (GTM T2, 5.
 """
 
 
-class GTMStallRecoveryEnv(gym.Env):
+class _PackedState:
+    """Per-aircraft arrays as views of one buffer (the compiled step's calling convention).
+
+    ``_X, _U, _A, _A_prev, _EP, _G, _REW, _TERMS`` are views of ``_buf`` (layout
+    :func:`core.state_layout`); ``_OBS`` and ``_CODE`` are separate (other dtypes).
+    Views do not survive pickling (numpy copies them), so they are rebuilt from the buffer.
+    """
+
+    _VIEWS = ("_X", "_U", "_A", "_A_prev", "_EP", "_G", "_REW", "_TERMS")
+
+    def _allocate(self, n: int) -> None:
+        s = self._setup
+        self._n_rows = n
+        self._buf = np.zeros(int(core.state_layout(s.kind, n)[-1]))
+        self._OBS = np.zeros((n, len(s.obs_names)), dtype=np.float32)
+        self._CODE = np.zeros(n, dtype=np.int64)
+        self._bind()
+
+    def _bind(self) -> None:
+        s, n = self._setup, self._n_rows
+        o = core.state_layout(s.kind, n)
+        for k, name in enumerate(self._VIEWS):
+            block = self._buf[o[k] : o[k + 1]]
+            setattr(self, name, block if name == "_REW" else block.reshape(n, -1))
+        self._step_args = (s.si, s.sf, self._buf, self._OBS, self._CODE)
+
+    def _observe(self, rows: np.ndarray, codes: np.ndarray) -> None:
+        """Flight quantities, observations and episode start of ``rows``; outcomes -> codes."""
+        s = self._setup
+        core.observe(s.si, s.sf, self._buf, self._OBS, rows, True, codes)
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        for key in (*self._VIEWS, "_step_args", "_A0", "_G0", "_TERMS0"):
+            state.pop(key, None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind()
+
+
+class GTMStallRecoveryEnv(_PackedState, gym.Env):
     __doc__ = _DOC
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
     variant = "full"
@@ -372,44 +415,18 @@ class GTMStallRecoveryEnv(gym.Env):
         self.dt = s.dt_agent
         self._sampler = Sampler(s.cfg["scenario"], self.variant, s.equilibrium)
         self._curriculum = s.cfg["curriculum"]
-        self._X = np.zeros((1, s.n_state))
-        self._U = np.zeros((1, s.n_ctrl))
-        self._A = np.zeros((1, s.n_act))
-        self._A_prev = np.zeros((1, s.n_act))
-        self._EP = np.zeros((1, EP.N))
-        self._G = np.zeros((1, G.N))
-        self._OBS = np.zeros((1, len(s.obs_names)), dtype=np.float32)
-        self._REW = np.zeros(1)
-        self._TERMS = np.zeros((1, len(TERM_NAMES)))
-        self._CODE = np.zeros(1, dtype=np.int64)
-        self._SCR = np.zeros((1, core.SCRATCH_SIZE))
+        self._row0 = np.zeros(1, dtype=np.int64)
+        self._code0 = np.zeros(1, dtype=np.int64)
+        self._allocate(1)
         self._needs_reset = True
         self._act_shape = (s.n_act,)
-        self._bind()
         self._scenario_name = s.cfg["scenario"]
         self._ic: InitialCondition | None = None
         self._renderer = None
 
     def _bind(self) -> None:
-        """Derived references to the state arrays (rebuilt after unpickling: views are copied)."""
-        s = self._setup
-        # the step's arguments are fixed objects mutated in place: build the tuple once
-        self._step_args = (
-            s.kind, self._X, self._U, self._A, self._A_prev, *s.kernel_args, s.model.dt,
-            s.n_sub, s.model.method_id, s.cfg_array, self._EP, self._G, self._OBS, self._REW,
-            self._TERMS, self._CODE, self._SCR,
-        )  # fmt: skip
+        super()._bind()
         self._A0, self._G0, self._TERMS0 = self._A[0], self._G[0], self._TERMS[0]
-
-    def __getstate__(self) -> dict:
-        state = self.__dict__.copy()
-        for key in ("_step_args", "_A0", "_G0", "_TERMS0"):
-            state.pop(key, None)
-        return state
-
-    def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state)
-        self._bind()
 
     # --------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -459,8 +476,8 @@ class GTMStallRecoveryEnv(gym.Env):
         self._A_prev[0] = a
         self._ic = ic
         self._TERMS[:] = 0.0
-        return core.observe(s.kind, self._X, self._U, *s.kernel_args[:3], *s.kernel_args[5:],
-                            s.cfg_array, self._EP, self._G, self._OBS, True)  # fmt: skip
+        self._observe(self._row0, self._code0)
+        return int(self._code0[0])
 
     def step(self, action):
         if self._needs_reset:
@@ -539,7 +556,7 @@ class GTMStallRecoveryLongitudinalEnv(GTMStallRecoveryEnv):
     variant = "longitudinal"
 
 
-class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
+class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
     """N aircraft stepped in one compiled call; see :class:`GTMStallRecoveryEnv`.
 
     Autoreset mode SAME_STEP: when env i ends, ``infos["final_obs"][i]`` and
@@ -576,17 +593,7 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
         self.observation_space = batch_space(s.observation_space, n)
         self.observation_names = s.obs_names
         self.render_mode = None
-        self._X = np.zeros((n, s.n_state))
-        self._U = np.zeros((n, s.n_ctrl))
-        self._A = np.zeros((n, s.n_act))
-        self._A_prev = np.zeros((n, s.n_act))
-        self._EP = np.zeros((n, EP.N))
-        self._G = np.zeros((n, G.N))
-        self._OBS = np.zeros((n, len(s.obs_names)), dtype=np.float32)
-        self._REW = np.zeros(n)
-        self._TERMS = np.zeros((n, len(TERM_NAMES)))
-        self._CODE = np.zeros(n, dtype=np.int64)
-        self._SCR = np.zeros((n, core.SCRATCH_SIZE))  # a row per aircraft for the threads
+        self._allocate(n)  # with a scratch row per aircraft for the threads
         self._rngs = [seeding.np_random(None)[0] for _ in range(n)]
         self._ics: list[InitialCondition | None] = [None] * n  # current episodes' draws
         self._sampler = Sampler(s.cfg["scenario"], self.variant, s.equilibrium)
@@ -599,21 +606,28 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
             parallel = n >= PARALLEL_MIN_ENVS and (os.cpu_count() or 1) > 1
         self._step_fn = core.env_step_parallel if parallel else core.env_step
 
-    def _reset_one(self, i: int) -> dict:
+    def _reset_rows(self, rows) -> None:
+        """New episodes for envs ``rows``, each drawn from its own generator (redrawn until
+        valid, as the single env does) and observed in one compiled call per round."""
         s = self._setup
-        sl = slice(i, i + 1)
+        pending = np.asarray(rows, dtype=np.int64)
         for _ in range(MAX_DRAWS):
-            ic = self._sampler.sample(self._rngs[i], self._curriculum)
-            x, u, a = s.build(ic)
-            self._X[i] = x
-            self._U[i] = u
-            self._A_prev[i] = a
-            code = core.observe(s.kind, self._X[sl], self._U[sl], *s.kernel_args[:3],
-                                *s.kernel_args[5:], s.cfg_array, self._EP[sl], self._G[sl],
-                                self._OBS[sl], True)  # fmt: skip
-            if code == END.RUNNING:
-                self._ics[i] = ic
-                return {"scenario": ic.scenario}
+            ics = []
+            for i in pending.tolist():
+                ic = self._sampler.sample(self._rngs[i], self._curriculum)
+                x, u, a = s.build(ic)
+                self._X[i] = x
+                self._U[i] = u
+                self._A_prev[i] = a
+                ics.append(ic)
+            codes = np.empty(pending.size, dtype=np.int64)
+            self._observe(pending, codes)
+            for i, ic, code in zip(pending.tolist(), ics, codes.tolist(), strict=True):
+                if code == _RUNNING:
+                    self._ics[i] = ic
+            pending = pending[codes != _RUNNING]
+            if not pending.size:
+                return
         raise RuntimeError(f"no valid draw in {MAX_DRAWS}")
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
@@ -642,8 +656,7 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
                 raise ValueError(f"options['curriculum'] must be in [0, 1], got {c!r}")
             self._curriculum = float(c)
         self._TERMS[:] = 0.0
-        for i in range(self.num_envs):
-            self._reset_one(i)
+        self._reset_rows(range(self.num_envs))
         self._started = True
         return self._OBS.copy(), {}
 
@@ -655,9 +668,7 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
         if a.shape != (self.num_envs, s.n_act):
             raise ValueError(f"actions must have shape ({self.num_envs}, {s.n_act}), got {a.shape}")
         self._A[...] = a
-        if self._step_fn(s.kind, self._X, self._U, self._A, self._A_prev, *s.kernel_args,
-                         s.model.dt, s.n_sub, s.model.method_id, s.cfg_array, self._EP, self._G,
-                         self._OBS, self._REW, self._TERMS, self._CODE, self._SCR) < 0:  # fmt: skip
+        if self._step_fn(*self._step_args) < 0:
             raise ValueError("actions must be finite")
         code = self._CODE
         terminated = (code != END.RUNNING) & (code != END.TIME_LIMIT)
@@ -687,8 +698,7 @@ class GTMStallRecoveryVectorEnv(gym.vector.VectorEnv):
             final_info["_commands"] = terminated | truncated
             infos["final_info"] = final_info
             infos["_final_info"] = terminated | truncated
-            for i in done:
-                self._reset_one(int(i))
+            self._reset_rows(done)
         return self._OBS.copy(), self._REW.copy(), terminated, truncated, infos
 
     def close_extras(self, **kwargs: Any) -> None:
