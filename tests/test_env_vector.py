@@ -181,3 +181,26 @@ def test_parallel_step_equals_serial(env_id):
         r0, r1 = (env.step(a) for env in envs)
         for x, y in zip(r0[:4], r1[:4], strict=True):
             np.testing.assert_array_equal(x, y)
+
+
+def test_vector_pickle_round_trip():
+    """A pickled vector env continues exactly, resets included: its state arrays are views of
+    one buffer, and the views are rebuilt on unpickling (numpy would copy them apart)."""
+    import pickle
+
+    env = _make_vec(FULL_ID, 8)
+    env.reset(seed=2)
+    rng = np.random.default_rng(5)
+    acts = rng.uniform(-1, 1, (80, 8, 4))
+    for a in acts[:10]:
+        env.step(a)
+    clone = pickle.loads(pickle.dumps(env))
+    ends = 0
+    for a in acts[10:]:
+        r0, r1 = env.step(a), clone.step(a)
+        for x, y in zip(r0[:4], r1[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        np.testing.assert_array_equal(r0[4]["reward_terms"]["attitude"],
+                                      r1[4]["reward_terms"]["attitude"])  # fmt: skip
+        ends += int(np.sum(r0[2] | r0[3]))
+    assert ends > 0  # autoresets happened in both
