@@ -14,7 +14,8 @@ value is parsed as YAML).
 The run directory ``runs/<name>-<YYYYmmdd-HHMMSS>/`` gets: config.yaml (resolved),
 command.txt, TensorBoard logs, model.zip, vecnormalize.pkl, best_model.zip (+
 best_vecnormalize.pkl), metrics.csv (the evaluation curve), each written atomically.
-Ctrl-C saves the model and statistics and exits with status 130.
+Ctrl-C saves the model and statistics and exits with status 130 (during training it stops
+at the next env step, after a validation already running; a second Ctrl-C stops at once).
 """
 
 from __future__ import annotations
@@ -192,6 +193,8 @@ def make_eval_callback(cfg: dict, run_dir: Path, vecnorm, rows: list[dict], t0: 
             self.best = max((float(r["success_rate"]) for r in rows), default=-1.0)
 
         def _on_step(self) -> bool:
+            if _STOP.requested:
+                return False  # Ctrl-C: learn() returns, main() saves and exits 130
             if self.num_timesteps >= self.next_eval:
                 self.next_eval += int(ev["freq"])
                 self.evaluate()
@@ -267,15 +270,31 @@ def parse_args(argv):
     return args
 
 
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
+class _StopRequest:
+    """Ctrl-C / SIGTERM handler. While learning, the first signal asks the callback to stop
+    at the next env step: a KeyboardInterrupt raised at an arbitrary point inside SB3, torch
+    or TensorBoard's writer can leave a lock held and hang the exit. Outside learning, or on
+    a second signal, it raises KeyboardInterrupt at once."""
+
+    def __init__(self) -> None:
+        self.learning = False
+        self.requested = False
+
+    def __call__(self, signum, frame) -> None:
+        if self.learning and not self.requested:
+            self.requested = True
+            return
+        raise KeyboardInterrupt
+
+
+_STOP = _StopRequest()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     # Ctrl-C (and SIGTERM, and SIGINT even in a background job) -> KeyboardInterrupt -> save
-    signal.signal(signal.SIGINT, _interrupt)
-    signal.signal(signal.SIGTERM, _interrupt)
+    signal.signal(signal.SIGINT, _STOP)
+    signal.signal(signal.SIGTERM, _STOP)
     import stable_baselines3 as sb3
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
@@ -328,9 +347,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     start_steps = model.num_timesteps
     try:
         if remaining > 0:
-            model.learn(total_timesteps=remaining, callback=callback,
-                        progress_bar=bool(cfg["progress_bar"]), tb_log_name="tb",
-                        reset_num_timesteps=not args.resume)  # fmt: skip
+            _STOP.learning = True
+            try:
+                model.learn(total_timesteps=remaining, callback=callback,
+                            progress_bar=bool(cfg["progress_bar"]), tb_log_name="tb",
+                            reset_num_timesteps=not args.resume)  # fmt: skip
+            finally:
+                _STOP.learning = False
+        if _STOP.requested:
+            raise KeyboardInterrupt
         callback.evaluate()  # the final point of the curve
     except KeyboardInterrupt:
         print("\ngtm-train: interrupted, saving model and statistics", file=sys.stderr)
