@@ -1,5 +1,7 @@
 # PPO on the 6-DoF environment (all scenarios), sized for a 2-core CPU.
-# Reproduces agents/pretrained/full (same seed).
+# agents/pretrained/full was trained with this config before the altitude-loss reward stopped
+# counting steps outside the data's envelope; a run today gives a different, weaker policy
+# (re-run 2026-12-14: best validation 88 % vs 95 %; see agents/pretrained/README.md).
 env_id: GTMStallRecovery-v0
 env_kwargs:
   scenario: mixed

@@ -1,5 +1,6 @@
-# PPO on the longitudinal environment, sized for a 2-core CPU (3-5k steps/s on a loaded
-# machine; NUMBA_NUM_THREADS=1 there). Reproduces agents/pretrained/longitudinal (same seed).
+# PPO on the longitudinal environment, sized for a 2-core CPU (9 500 steps/s beside another
+# training run, 2026-12-14; NUMBA_NUM_THREADS=1). Reproduces agents/pretrained/longitudinal
+# exactly (same seed; re-run 2026-12-14).
 env_id: GTMStallRecoveryLongitudinal-v0
 env_kwargs:
   scenario: mixed
