@@ -19,7 +19,6 @@ import math
 import os
 import pickle
 import sys
-import tempfile
 import zipfile
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
@@ -30,6 +29,7 @@ import numpy as np
 import yaml
 
 import gtm_gym  # noqa: F401  (registers the environments)
+from gtm_gym._atomic import temp_beside
 
 EXIT_BAD_MODEL = 2
 
@@ -43,7 +43,7 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Any], None], mode: st
     """Write ``path`` through ``write(fileobj)`` into a temp file, then ``os.replace`` it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = temp_beside(path)
     try:
         with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as f:
             write(f)

@@ -22,11 +22,12 @@ import csv
 import io
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from gtm_gym._atomic import temp_beside
 
 FULL_VARIABLES = ("alpha", "beta", "xi", "eta", "zeta", "phat", "qhat", "rhat")
 FULL_OUTPUTS = ("X", "Y", "Z", "l", "m", "n")
@@ -167,7 +168,7 @@ class CoefficientTable:
 def write_text_atomic(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` so that readers never see a partial file."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = temp_beside(path)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)

@@ -48,6 +48,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from gtm_gym._atomic import temp_beside
 from gtm_gym.dynamics import quaternion_from_euler
 from gtm_gym.envs.core import EP, TERM_NAMES, G
 from gtm_gym.envs.gtm_env import G_NAMES
@@ -403,7 +404,7 @@ def _jsonable(x):
 
 
 def _write_atomic(target: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    fd, tmp = temp_beside(target)
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
@@ -447,7 +448,7 @@ class _Writer:
 
     def write_blueprint(self, target: Path) -> None:
         """The default layout as a ``.rbl`` file (``rerun *.rrd target.rbl`` applies it)."""
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+        fd, tmp = temp_beside(target)
         os.close(fd)
         try:
             blueprint(self.variant).save(APPLICATION_ID, tmp)
