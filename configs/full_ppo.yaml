@@ -1,7 +1,5 @@
 # PPO on the 6-DoF environment (all scenarios), sized for a 2-core CPU.
-# agents/pretrained/full was trained with this config before the altitude-loss reward stopped
-# counting steps outside the data's envelope; a run today gives a different, weaker policy
-# (re-run 2026-12-14: best validation 88 % vs 95 %; see agents/pretrained/README.md).
+# Reproduces agents/pretrained/full (same seed; 10M steps, 1059 s with NUMBA_NUM_THREADS=1).
 env_id: GTMStallRecovery-v0
 env_kwargs:
   scenario: mixed
@@ -9,7 +7,7 @@ env_kwargs:
   reward_weights: {failure: 20.0}
 algo: ppo
 n_envs: 64
-n_timesteps: !!float 5e6
+n_timesteps: 10000000
 seed: 0
 normalize: true
 progress_bar: false

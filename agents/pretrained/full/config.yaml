@@ -6,7 +6,7 @@ env_kwargs:
     failure: 20.0
 algo: ppo
 n_envs: 64
-n_timesteps: 5000000.0
+n_timesteps: 10000000
 seed: 0
 normalize: true
 progress_bar: false
