@@ -533,16 +533,21 @@ _N_EP, _N_G, _N_TERM = int(EP.N), int(G.N), int(TERM.N)
 @njit(cache=True, nogil=True)
 def state_layout(kind, n):
     """Block offsets in ``buf`` for ``n`` aircraft: X, U, A, A_prev, EP, G, REW, TERMS,
-    scratch (one row per aircraft), then the total length."""
+    scratch (one row per aircraft), then the total length. A tuple: every step unpacks it,
+    and an array would be an allocation per call."""
     full = kind == FULL
     n_state = _N_FS if full else _N_LS
     n_ctrl = _N_FC if full else _N_LC
     n_act = 4 if full else 2
-    widths = (n_state, n_ctrl, n_act, n_act, _N_EP, _N_G, 1, _N_TERM, SCRATCH_SIZE)
-    offsets = np.zeros(len(widths) + 1, dtype=np.int64)
-    for k in range(len(widths)):
-        offsets[k + 1] = offsets[k] + n * widths[k]
-    return offsets
+    o1 = n * n_state
+    o2 = o1 + n * n_ctrl
+    o3 = o2 + n * n_act
+    o4 = o3 + n * n_act
+    o5 = o4 + n * _N_EP
+    o6 = o5 + n * _N_G
+    o7 = o6 + n
+    o8 = o7 + n * _N_TERM
+    return (0, o1, o2, o3, o4, o5, o6, o7, o8, o8 + n * SCRATCH_SIZE)
 
 
 @njit(cache=True, nogil=True, inline="always")
