@@ -165,7 +165,25 @@ def read_metrics(path: Path) -> list[dict]:
 
 
 # --------------------------------------------------------------------------- callback
-def make_eval_callback(cfg: dict, run_dir: Path, vecnorm, rows: list[dict], t0: float):
+class _StopRequest:
+    """Ctrl-C / SIGTERM handler. While learning, the first signal asks the callback to stop
+    at the next env step: a KeyboardInterrupt raised at an arbitrary point inside SB3, torch
+    or TensorBoard's writer can leave a lock held and hang the exit. Outside learning, or on
+    a second signal, it raises KeyboardInterrupt at once."""
+
+    def __init__(self) -> None:
+        self.learning = False
+        self.requested = False
+
+    def __call__(self, signum, frame) -> None:
+        if self.learning and not self.requested:
+            self.requested = True
+            return
+        raise KeyboardInterrupt
+
+
+def make_eval_callback(cfg: dict, run_dir: Path, vecnorm, rows: list[dict], t0: float,
+                       stop: _StopRequest | None = None):  # fmt: skip
     from stable_baselines3.common.callbacks import BaseCallback
 
     ev = cfg["eval"]
@@ -193,7 +211,7 @@ def make_eval_callback(cfg: dict, run_dir: Path, vecnorm, rows: list[dict], t0: 
             self.best = max((float(r["success_rate"]) for r in rows), default=-1.0)
 
         def _on_step(self) -> bool:
-            if _STOP.requested:
+            if stop is not None and stop.requested:
                 return False  # Ctrl-C: learn() returns, main() saves and exits 130
             if self.num_timesteps >= self.next_eval:
                 self.next_eval += int(ev["freq"])
@@ -270,31 +288,12 @@ def parse_args(argv):
     return args
 
 
-class _StopRequest:
-    """Ctrl-C / SIGTERM handler. While learning, the first signal asks the callback to stop
-    at the next env step: a KeyboardInterrupt raised at an arbitrary point inside SB3, torch
-    or TensorBoard's writer can leave a lock held and hang the exit. Outside learning, or on
-    a second signal, it raises KeyboardInterrupt at once."""
-
-    def __init__(self) -> None:
-        self.learning = False
-        self.requested = False
-
-    def __call__(self, signum, frame) -> None:
-        if self.learning and not self.requested:
-            self.requested = True
-            return
-        raise KeyboardInterrupt
-
-
-_STOP = _StopRequest()
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     # Ctrl-C (and SIGTERM, and SIGINT even in a background job) -> KeyboardInterrupt -> save
-    signal.signal(signal.SIGINT, _STOP)
-    signal.signal(signal.SIGTERM, _STOP)
+    stop = _StopRequest()  # per run: an interrupted earlier main() in this process is forgotten
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
     import stable_baselines3 as sb3
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
@@ -342,19 +341,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     # 4. learn, evaluating on the fixed validation upsets ------------------------
     rows = read_metrics(run_dir / "metrics.csv") if args.resume else []
     t0 = time.time()
-    callback = make_eval_callback(cfg, run_dir, vecnorm, rows, t0)
+    callback = make_eval_callback(cfg, run_dir, vecnorm, rows, t0, stop)
     status = 0
     start_steps = model.num_timesteps
     try:
         if remaining > 0:
-            _STOP.learning = True
+            stop.learning = True
             try:
                 model.learn(total_timesteps=remaining, callback=callback,
                             progress_bar=bool(cfg["progress_bar"]), tb_log_name="tb",
                             reset_num_timesteps=not args.resume)  # fmt: skip
             finally:
-                _STOP.learning = False
-        if _STOP.requested:
+                stop.learning = False
+        if stop.requested:
             raise KeyboardInterrupt
         callback.evaluate()  # the final point of the curve
     except KeyboardInterrupt:

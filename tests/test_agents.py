@@ -252,3 +252,14 @@ def test_pretrained_policies_load(variant):
     assert norm is not None
     (m,) = ev.evaluate(str(pol), env_id, "deep_stall", [0])
     assert "recovered" in m
+
+
+def test_stop_request_defers_only_the_first_signal_while_learning():
+    stop = train._StopRequest()
+    with pytest.raises(KeyboardInterrupt):
+        stop(2, None)  # before learning: interrupt at once
+    stop.learning = True
+    stop(2, None)  # first Ctrl-C while learning: a request the callback reads
+    assert stop.requested
+    with pytest.raises(KeyboardInterrupt):
+        stop(2, None)  # the second one does not wait
