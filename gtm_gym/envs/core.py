@@ -466,8 +466,9 @@ def _check_actions(A):
 
 
 # ------------------------------------------------------------------ packed arguments
-# Numba unboxes every array argument on each call (~0.15 us each here): the step once
-# took 17 arrays, 2.9 us of a 30 us single-env step. It now takes five: ``si`` / ``sf``,
+# Numba unboxes every array argument on each call: an empty call costs 2.6 us with 17
+# arrays, the step's old count, and 1.4 us with 5 (`benchmarks/env_profile.py`), against a
+# ~25 us single-env step. The step now takes five: ``si`` / ``sf``,
 # the constants (model tables, parameters, configuration) packed once per env; ``buf``,
 # every per-aircraft float64 array in contiguous blocks (layout :func:`state_layout`); the
 # observations (float32) and outcome codes (int64). The kernels unpack views, free.
