@@ -482,13 +482,13 @@ class GTMStallRecoveryEnv(_PackedState, gym.Env):
     def step(self, action):
         if self._needs_reset:
             raise RuntimeError("call reset() before step() (the episode has ended or not started)")
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != self._act_shape:
-            raise ValueError(f"action must have shape {self._act_shape}, got {a.shape}")
-        self._A0[:] = a
+        shape = np.shape(action)
+        if shape != self._act_shape:
+            raise ValueError(f"action must have shape {self._act_shape}, got {shape}")
+        self._A0[:] = action  # converted in place (no float64 copy of the action per step)
         # the kernel checks finiteness and clips before it changes anything
         if core.env_step(*self._step_args) < 0:
-            raise ValueError(f"action must be finite, got {a}")
+            raise ValueError(f"action must be finite, got {action}")
         code = int(self._CODE[0])
         terminated = code != _RUNNING and code != _TIME_LIMIT
         truncated = code == _TIME_LIMIT
