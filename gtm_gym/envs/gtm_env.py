@@ -664,10 +664,10 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
         if not self._started:
             raise RuntimeError("call reset() before step()")
         s = self._setup
-        a = np.asarray(actions, dtype=np.float64)
-        if a.shape != (self.num_envs, s.n_act):
-            raise ValueError(f"actions must have shape ({self.num_envs}, {s.n_act}), got {a.shape}")
-        self._A[...] = a
+        shape = np.shape(actions)
+        if shape != (self.num_envs, s.n_act):
+            raise ValueError(f"actions must have shape ({self.num_envs}, {s.n_act}), got {shape}")
+        self._A[...] = actions  # converted in place, as in the single env
         if self._step_fn(*self._step_args) < 0:
             raise ValueError("actions must be finite")
         code = self._CODE
