@@ -675,7 +675,8 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
         truncated = code == END.TIME_LIMIT
         infos: dict = {
             "termination_reason": self._end_names[code],
-            "reward_terms": {t: self._TERMS[:, k].copy() for k, t in enumerate(TERM_NAMES)},
+            # one copy, columns as views (not one array per term)
+            "reward_terms": dict(zip(TERM_NAMES, self._TERMS.copy().T, strict=True)),
         }
         done = np.flatnonzero(terminated | truncated)
         if done.size:
@@ -692,7 +693,7 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
             final_info["_episode_metrics"] = terminated | truncated
             # the flight quantities and commands of the last step, before the reset below
             # overwrites them (info["flight"] of the single env; commands after the action map)
-            final_info["flight"] = {name: self._G[:, k].copy() for k, name in enumerate(G_NAMES)}
+            final_info["flight"] = dict(zip(G_NAMES, self._G.copy().T, strict=True))
             final_info["_flight"] = terminated | truncated
             final_info["commands"] = self._U.copy()
             final_info["_commands"] = terminated | truncated
