@@ -14,13 +14,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from gtmpw_util import reference
 
 from gtm_gym import aero
 from gtm_gym.aero import AeroModel, Envelope, from_gtmpw
 from gtm_gym.aero.table import FULL_OUTPUTS, FULL_VARIABLES, PIECES
 
-REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference" / "gtmpw"
-LISTINGS = ("fullenvelope_xzm.m", "fullenvelope_yln.m")
 DATA = Path(__file__).resolve().parents[1] / "gtm_gym" / "aero" / "data"
 D = math.radians
 
@@ -46,16 +45,6 @@ OMITTED_BELOW = 0.01
 # of the envelope is 0.022 (C_X post; C_Z pre 0.018, C_m pre 0.014, the others <= 0.009).
 # The exact check is the per-state rounding bound in test_seed_matches_v1_within_rounding.
 ABS_CAP = 0.025
-
-
-def reference(version: str) -> Path:
-    folder = REFERENCE / version
-    if not all((folder / f).is_file() for f in LISTINGS):
-        pytest.skip(
-            f"GTMpw reference listings not found in {folder} (they live in shared/reference/ "
-            "beside the checkout in CI and are not part of the repository)"
-        )
-    return folder
 
 
 @pytest.fixture(scope="module")
