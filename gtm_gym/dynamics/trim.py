@@ -214,36 +214,33 @@ def _newton(fun, z0, h, max_step, what: str) -> np.ndarray:
     )
 
 
-def _check_speed(V: float) -> float:
+def _finite(name: str, value: float, what: str) -> float:
+    """``value`` as a float, or a ValueError saying ``name must be <what>``."""
     try:
-        V = float(V)
+        x = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"V must be a finite airspeed > 0 m/s, got {V!r}") from None
-    if not (math.isfinite(V) and V > 0.0):
+        raise ValueError(f"{name} must be {what}, got {value!r}") from None
+    if not math.isfinite(x):
+        raise ValueError(f"{name} must be {what}, got {value!r}")
+    return x
+
+
+def _check_speed(V: float) -> float:
+    V = _finite("V", V, "a finite airspeed > 0 m/s")
+    if not V > 0.0:
         raise ValueError(f"V must be a finite airspeed > 0 m/s, got {V!r}")
     return V
 
 
 def _check_angle(name: str, value: float, limit: float | None = None) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite angle in rad, got {value!r}") from None
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite angle in rad, got {value!r}")
+    value = _finite(name, value, "a finite angle in rad")
     if limit is not None and not abs(value) < limit:
         raise ValueError(f"{name} must satisfy |{name}| < {limit:.6g} rad, got {value!r}")
     return value
 
 
 def _check_altitude(altitude: float) -> float:
-    try:
-        altitude = float(altitude)
-    except (TypeError, ValueError):
-        raise ValueError(f"altitude must be a finite height in m, got {altitude!r}") from None
-    if not math.isfinite(altitude):
-        raise ValueError(f"altitude must be a finite height in m, got {altitude!r}")
-    return altitude
+    return _finite("altitude", altitude, "a finite height in m")
 
 
 # ------------------------------------------------------------------ level trim
@@ -339,12 +336,7 @@ def equilibria(
     """
     sym = _Symmetric(model)
     eta = _check_angle("eta", eta)
-    try:
-        T = float(thrust_n)
-    except (TypeError, ValueError):
-        raise ValueError(f"thrust_n must be a finite thrust in N, got {thrust_n!r}") from None
-    if not math.isfinite(T):
-        raise ValueError(f"thrust_n must be a finite thrust in N, got {thrust_n!r}")
+    T = _finite("thrust_n", thrust_n, "a finite thrust in N")
     altitude = _check_altitude(altitude)
     if int(n_grid) != n_grid or n_grid < 10:
         raise ValueError(f"n_grid must be an integer >= 10, got {n_grid!r}")
