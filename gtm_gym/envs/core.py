@@ -489,9 +489,11 @@ class SF(IntEnum):
     N = 3
 
 
-def pack_constants(kind, par, ints, vals, dints, dvals, alpha0, blend_width, six_dof,
-                   surf_ideal, eng_ideal, dt_phys, n_sub, method,
-                   cfg) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def pack_constants(kind: int, par: np.ndarray, ints: np.ndarray, vals: np.ndarray,
+                   dints: np.ndarray, dvals: np.ndarray, alpha0: float, blend_width: float,
+                   six_dof: bool, surf_ideal: bool, eng_ideal: bool, dt_phys: float,
+                   n_sub: int, method: int,
+                   cfg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """(si, sf) for the packed kernels: everything of a step that is fixed per env."""
     head = np.zeros(SI.N, dtype=np.int64)
     head[SI.KIND] = kind
