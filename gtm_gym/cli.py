@@ -16,7 +16,7 @@ import sys
 from collections.abc import Callable, Sequence
 
 PROG = "gtm-gym"
-RESERVED_NAMES = ("seed",)
+RESERVED_NAMES = ("seed", "cunis2018", "cunis2019")  # the built-in models and their alias
 
 
 class CLIError(Exception):

@@ -461,10 +461,10 @@ def data_dir(tmp_path, monkeypatch):
 def test_unknown_name_lists_available(data_dir, seed):
     with pytest.raises(ValueError, match="nonexistent") as e:
         aero.load("nonexistent")
-    assert "available are seed" in str(e.value)
-    assert aero.available() == ["seed"]
+    assert "available are cunis2018, cunis2019, seed" in str(e.value)
+    assert aero.available() == ["cunis2018", "cunis2019", "seed"]
     seed.table.save(data_dir / "aero" / "mine.csv")
-    assert aero.available() == ["seed", "mine"]
+    assert aero.available() == ["cunis2018", "cunis2019", "seed", "mine"]
     with pytest.raises(ValueError, match="nonexistent") as e:
         aero.load("nonexistent")
     assert "seed" in str(e.value) and "mine" in str(e.value)

@@ -113,12 +113,12 @@ def test_missing_path(tmp_path, data_dir, capsys):
 
 def test_list_aero(tmp_path, data_dir, capsys):
     assert main(["list-aero"]) == 0
-    assert capsys.readouterr().out.splitlines() == ["seed"]
+    assert capsys.readouterr().out.splitlines() == ["cunis2018", "cunis2019", "seed"]
     assert main(["import-gtmpw", str(write_listing(tmp_path / "l")), "--name", "zz"]) == 0
     assert main(["import-gtmpw", str(write_listing(tmp_path / "l")), "--name", "aa"]) == 0
     capsys.readouterr()
     assert main(["list-aero"]) == 0
-    assert capsys.readouterr().out.splitlines() == ["seed", "aa", "zz"]
+    assert capsys.readouterr().out.splitlines() == ["cunis2018", "cunis2019", "seed", "aa", "zz"]
 
 
 def test_usage_errors(capsys):
@@ -147,7 +147,12 @@ def test_subprocess(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "stored aero model 'sub'" in done.stdout
     done = run_cli("list-aero", env=env)
-    assert done.returncode == 0 and done.stdout.splitlines() == ["seed", "sub"]
+    assert done.returncode == 0 and done.stdout.splitlines() == [
+        "cunis2018",
+        "cunis2019",
+        "seed",
+        "sub",
+    ]
     done = run_cli("import-gtmpw", str(src), "--name", "sub", env=env)
     assert done.returncode == 2
     assert "already exists" in one_error_line(done.stderr)

@@ -19,6 +19,7 @@ from gtm_gym.dynamics.trim import (
     eigenvalues,
     equilibria,
     linearize,
+    stall_speed,
     trim_level,
 )
 
@@ -41,5 +42,6 @@ __all__ = [
     "equilibria",
     "linearize",
     "quaternion_from_euler",
+    "stall_speed",
     "trim_level",
 ]

@@ -87,7 +87,10 @@ class _Model:
         method: str,
         dt: float,
     ) -> None:
-        self.params = params if params is not None else Parameters.seed()
+        # no parameters given: the set the aero fit is meant for (cunis2019: NASA design values)
+        if params is None:
+            params = Parameters.named(getattr(aero, "params_name", "seed"))
+        self.params = params
         if not isinstance(self.params, Parameters):
             raise TypeError(f"params must be a Parameters, got {type(self.params).__name__}")
         self.par = self.params.as_array()

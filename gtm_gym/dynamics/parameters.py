@@ -130,6 +130,14 @@ class Parameters:
             ]
         )
 
+    @classmethod
+    def named(cls, name: str) -> Parameters:
+        """A preset by name: ``"seed"`` (the report's values) or ``"gtm_design"``."""
+        presets = {"seed": cls.seed, "gtm_design": cls.gtm_design}
+        if name not in presets:
+            raise ValueError(f"params must be one of {', '.join(presets)}, got {name!r}")
+        return presets[name]()
+
     def stall_speed(self, cl_max: float) -> float:
         """1-g stall speed (m/s) for a maximum lift coefficient."""
         return math.sqrt(2.0 * self.m * self.g / (self.rho * self.S * cl_max))

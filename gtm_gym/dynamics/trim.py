@@ -30,10 +30,14 @@ from gtm_gym.dynamics.parameters import P
 
 Model = FullModel | LongitudinalModel
 
-#: Newton stops at this max-abs of the equations (m/s^2, rad/s^2); results must reach 1e-9.
+#: Newton stops at this max-abs of the equations (m/s^2, rad/s^2).
 NEWTON_TOL = 1e-13
-#: Required residual of every returned trim or equilibrium (m/s^2, rad/s^2).
+#: Required residual of every returned trim or equilibrium (m/s^2, rad/s^2), at least; the
+#: tolerance grows with the dynamic pressure (see :func:`residual_tolerance`).
 RESIDUAL_TOL = 1e-9
+#: Coefficient-level tolerance: tables carry terms a symmetric trim cannot cancel (an imported
+#: GTMpw 2018 listing has ~1e-11 constants in its lateral blocks, 7e-9 rad/s^2 of roll at 35 m/s).
+COEFFICIENT_TOL = 1e-10
 _MAX_ITER = 60
 _V_REF = 30.0  # m/s, reference speed of the equilibrium scan (the result does not depend on it)
 
@@ -149,6 +153,9 @@ class _Symmetric:
     def residual(self, x: np.ndarray, u: np.ndarray) -> float:
         return float(np.max(np.abs(self.free.derivatives(x, u)[self.steady])))
 
+    def tolerance(self, V: float) -> float:
+        return residual_tolerance(self.model.params, V)
+
     def result(self, alpha, V, gamma, eta, thrust, altitude=1000.0) -> TrimResult:
         x, u = self.state_controls(alpha, V, gamma, eta, thrust, altitude)
         p = self.model.params
@@ -169,7 +176,22 @@ class _Symmetric:
         )
 
 
-def _newton(fun, z0, h, max_step, what: str) -> np.ndarray:
+def residual_tolerance(params, V: float) -> float:
+    """Residual a trim at speed ``V`` must reach (m/s^2, rad/s^2).
+
+    The larger of :data:`RESIDUAL_TOL` and the acceleration that a coefficient error of
+    :data:`COEFFICIENT_TOL` gives at this dynamic pressure (force over mass, moments over the
+    smallest inertia), so the test scales with the problem instead of being absolute.
+    """
+    p = params
+    qbar_s = 0.5 * p.rho * float(V) ** 2 * p.S
+    per_coefficient = max(
+        qbar_s / p.m, qbar_s * p.b / p.I_x, qbar_s * p.c_A / p.I_y, qbar_s * p.b / p.I_z
+    )
+    return max(RESIDUAL_TOL, COEFFICIENT_TOL * per_coefficient)
+
+
+def _newton(fun, z0, h, max_step, what: str, tol: float = RESIDUAL_TOL) -> np.ndarray:
     """Damped Newton on ``fun((k, 3)) -> (k, 3)`` with a central-difference Jacobian.
 
     ``h`` are the difference steps and ``max_step`` caps each component of a
@@ -206,7 +228,7 @@ def _newton(fun, z0, h, max_step, what: str) -> np.ndarray:
         else:  # no decrease along the Newton direction: at the rounding floor or stuck
             break
         z, f, norm = zn, fn, nn
-    if norm <= RESIDUAL_TOL:
+    if norm <= tol:
         return z
     raise TrimError(
         f"{what}: Newton did not converge (max |equation| = {norm:.3g} after the last "
@@ -255,7 +277,7 @@ def trim_level(
     (:class:`LongitudinalModel`) vanish; the others then vanish by symmetry.
     Damped Newton with a central-difference Jacobian, started on the pre-stall
     branch: alpha from the lift balance with eta = 0 on alpha <= alpha0, thrust
-    from the drag. The result has ``residual`` < 1e-9. Near and below the
+    from the drag. The result has ``residual`` below :func:`residual_tolerance`. Near and below the
     1-g stall speed Newton may end on the post-stall branch (alpha > alpha0;
     for the seed FullModel at 25 m/s, alpha = 24.4 deg): check ``alpha``, or
     use :func:`equilibria` for every branch.
@@ -299,11 +321,37 @@ def trim_level(
         h=np.array([1e-6, 1e-6, 1e-4]),
         max_step=np.array([math.radians(3.0), math.radians(10.0), 50.0]),
         what=f"trim_level(V={V}, gamma={gamma})",
+        tol=sym.tolerance(V),
     )
     res = sym.result(z[0], V, gamma, z[1], z[2], altitude)
-    if not res.residual < RESIDUAL_TOL:
+    if not res.residual < sym.tolerance(V):
         raise TrimError(f"trim_level(V={V}, gamma={gamma}): residual {res.residual:.3g}")
     return res
+
+
+# ------------------------------------------------------------------ stall speed
+def stall_speed(model: Model, n_grid: int = 4001) -> tuple[float, float]:
+    """1-g stall speed (m/s) and the angle of attack of maximum lift (rad).
+
+    From the largest lift coefficient of the attached-flow piece, alpha in
+    [alpha_min, alpha0] (alpha0 the boundary of the piecewise fit), at eta = 0 and zero rates:
+    ``V_s = sqrt(2 m g / (rho S C_L,max))``. The post-stall piece is left out on purpose: its
+    lift rises again past 30 deg (C_L 1.18-1.21 near 34 deg on both fits), a regime no aircraft
+    is flown in, and a search over 0..30 deg put the maximum on the window's edge (25.8 m/s).
+    cunis2018 with the report's parameters gives 27.6 m/s, cunis2019 with the design values
+    28.1 m/s; the GTM's published 1-g stall speed is about 28.6 m/s (MODEL_NOTES §8).
+    """
+    aero = model.aero
+    alpha = np.linspace(aero.envelope.alpha_min_rad, aero.alpha0, int(n_grid))
+    c = aero.coefficients_pre(alpha)
+    if c.shape[-1] == 3:  # longitudinal fit: (C_L, C_D, C_m)
+        cl = c[..., 0]
+    else:  # body axes: C_L = C_X sin(alpha) - C_Z cos(alpha)
+        cl = c[..., 0] * np.sin(alpha) - c[..., 2] * np.cos(alpha)
+    i = int(np.argmax(cl))
+    if not cl[i] > 0.0:
+        raise TrimError(f"stall_speed: the attached-flow piece has no positive lift (max {cl[i]})")
+    return model.params.stall_speed(float(cl[i])), float(alpha[i])
 
 
 # ------------------------------------------------------------------ equilibria
@@ -319,7 +367,8 @@ def equilibria(
     m g (sin gamma, cos gamma) leaves one equation in alpha: |force| = m g.
     Its sign changes on a grid of ``n_grid`` angles are bisected, gamma is
     the direction of the force, and each root is refined by Newton on
-    (alpha, V, gamma) with the model's own derivatives (residual < 1e-9).
+    (alpha, V, gamma) with the model's own derivatives (residual below
+    :func:`residual_tolerance`).
     The force and moment per unit dynamic pressure and per newton of thrust
     are read off the model's derivatives, so this works for both models and
     any aero table. With no thrust moment (T = 0 or l_t = 0) the aero moment
@@ -399,9 +448,10 @@ def equilibria(
             h=np.array([1e-7, 1e-6 * V0, 1e-7]),
             max_step=np.array([math.radians(1.0), 0.1 * V0, math.radians(5.0)]),
             what=f"equilibria(eta={eta}, thrust_n={T}) at alpha={math.degrees(r):.4f} deg",
+            tol=sym.tolerance(V0),
         )
         res = sym.result(z[0], z[1], z[2], eta, T, altitude)
-        if not res.residual < RESIDUAL_TOL:
+        if not res.residual < sym.tolerance(z[1]):
             raise TrimError(f"equilibrium at alpha={r}: residual {res.residual:.3g}")
         if all(abs(res.alpha - o.alpha) > 1e-8 for o in out):
             out.append(res)
@@ -549,5 +599,7 @@ __all__ = [
     "eigenvalues",
     "equilibria",
     "linearize",
+    "residual_tolerance",
+    "stall_speed",
     "trim_level",
 ]

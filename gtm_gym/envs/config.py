@@ -36,8 +36,8 @@ REWARD_PRESETS: dict[str, dict[str, float]] = {
 }  # fmt: skip
 
 DEFAULTS: dict[str, Any] = {
-    "aero": "seed",
-    "params": "seed",
+    "aero": "cunis2018",
+    "params": None,  # None: the parameter set the aero model is meant for
     "scenario": "mixed",
     "curriculum": 1.0,
     "reward": "dense",
@@ -45,7 +45,7 @@ DEFAULTS: dict[str, Any] = {
     "observation": "full",
     "action_mode": "absolute",
     "agent_hz": 20.0,
-    "physics_hz": 200.0,
+    "physics_hz": None,  # None: the aero model's default (PHYSICS_HZ_BY_MODEL, else 200)
     "integrator": "ros2",
     "max_episode_seconds": 30.0,
     "surface_lag": True,
@@ -71,6 +71,13 @@ DEFAULTS: dict[str, Any] = {
     "render_mode": None,
 }
 
+# Physics rate per built-in model when ``physics_hz`` is not given. The corrected 2019 fit is far
+# less stiff than the 2018 one (roll pole -4 1/s against -175): ROS2 at 10 ms keeps its errors
+# 19-84x below what 5 ms gives on the 2018 fit (benchmarks/results/integration.md), at half the
+# cost. Everything else, imported tables included, runs at 200 Hz.
+PHYSICS_HZ_BY_MODEL = {"cunis2019": 100.0}
+DEFAULT_PHYSICS_HZ = 200.0
+
 _NUMBER_RANGES: dict[str, tuple[float, float]] = {
     "curriculum": (0.0, 1.0),
     "agent_hz": (1.0, 100.0),
@@ -92,7 +99,7 @@ _NUMBER_RANGES: dict[str, tuple[float, float]] = {
     "failure.overspeed_mps": (10.0, 300.0),
 }
 _CHOICES: dict[str, tuple] = {
-    "params": ("seed", "gtm_design"),
+    "params": (None, "seed", "gtm_design"),
     "observation": ("full", "sensor"),
     "action_mode": ("absolute", "delta"),
     "integrator": ("ros2", "rk4"),
@@ -154,6 +161,9 @@ def resolve(config: str | os.PathLike | Mapping | None, kwargs: Mapping[str, Any
                     merged[key][sub] = v
             else:
                 merged[key] = value
+    if merged["physics_hz"] is None and isinstance(merged["aero"], str):
+        name = {"seed": "cunis2018"}.get(merged["aero"], merged["aero"])
+        merged["physics_hz"] = PHYSICS_HZ_BY_MODEL.get(name, DEFAULT_PHYSICS_HZ)
     validate(merged)
     return merged
 

@@ -15,7 +15,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from gtm_gym import aero as aero_pkg
-from gtm_gym.dynamics import FullModel, LongitudinalModel, Parameters
+from gtm_gym.dynamics import FullModel, LongitudinalModel, Parameters, stall_speed
 from gtm_gym.dynamics.kernels import FC, FS, LC, LS
 from gtm_gym.envs import config as config_mod
 from gtm_gym.envs import core
@@ -40,7 +40,7 @@ REPORT_LONGITUDINAL = "report-longitudinal"
 
 @functools.lru_cache(maxsize=16)
 def _params(name: str) -> Parameters:
-    return Parameters.gtm_design() if name == "gtm_design" else Parameters.seed()
+    return Parameters.named(name)
 
 
 @functools.lru_cache(maxsize=16)
@@ -50,17 +50,20 @@ def _aero(name: str, blend_width_rad: float):
     return aero_pkg.load(name, blend_width_rad=blend_width_rad)
 
 
+def _params_name(aero_name: str, params_name: str | None) -> str:
+    """The parameter set in use: as given, else the one the aero model is meant for."""
+    if params_name is not None:
+        return params_name
+    if aero_name == REPORT_LONGITUDINAL:
+        return "seed"
+    return aero_pkg.model.default_params_name(aero_name)
+
+
 @functools.lru_cache(maxsize=16)
 def _stall_speed(aero_name: str, params_name: str) -> float:
-    """1-g stall speed from the model's maximum C_L at eta = 0 (alpha 0..30 deg)."""
-    alpha = np.radians(np.linspace(0.0, 30.0, 601))
-    model = _aero(aero_name, 0.0)
-    c = model.coefficients(alpha)
-    if c.shape[-1] == 3:
-        cl = c[..., 0]
-    else:
-        cl = c[..., 0] * np.sin(alpha) - c[..., 2] * np.cos(alpha)
-    return _params(params_name).stall_speed(float(cl.max()))
+    """1-g stall speed of the model (:func:`gtm_gym.dynamics.stall_speed`), cached per process."""
+    cls = LongitudinalModel if aero_name == REPORT_LONGITUDINAL else FullModel
+    return stall_speed(cls(_aero(aero_name, 0.0), _params(params_name)))[0]
 
 
 @functools.lru_cache(maxsize=512)
@@ -96,7 +99,8 @@ class _Setup:
             aero = _aero(cfg["aero"], math.radians(cfg["blend_width_deg"]))
         except ValueError as e:
             raise config_mod.ConfigError(f"aero: {e}") from e
-        params = _params(cfg["params"])
+        self.params_name = _params_name(cfg["aero"], cfg["params"])
+        params = _params(self.params_name)
         model_cls = FullModel if self.kind == FULL else LongitudinalModel
         self.model = model_cls(
             aero, params, surface_lag=cfg["surface_lag"], engine_lag=cfg["engine_lag"],
@@ -106,7 +110,7 @@ class _Setup:
         self.n_sub = int(round(cfg["physics_hz"] / cfg["agent_hz"]))
         self.dt_agent = 1.0 / cfg["agent_hz"]
         self.max_steps = int(round(cfg["max_episode_seconds"] * cfg["agent_hz"]))
-        self.stall_speed_mps = _stall_speed(cfg["aero"], cfg["params"])
+        self.stall_speed_mps = _stall_speed(cfg["aero"], self.params_name)
         self.n_act = 4 if self.kind == FULL else 2
         obs_mode = core.OBS_FULL if cfg["observation"] == "full" else core.OBS_SENSOR
         self.obs_names = OBS_LAYOUT[(self.kind, obs_mode)]
@@ -164,7 +168,7 @@ class _Setup:
         rows = [
             _top_equilibrium(
                 self.cfg["aero"],
-                self.cfg["params"],
+                self.params_name,
                 self.model.aero.blend_width_rad,
                 float(d),
                 round(throttle, 6),

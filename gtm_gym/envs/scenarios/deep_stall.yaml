@@ -1,8 +1,11 @@
 name: deep_stall
 description: >
-  Settled in the model's stable high-angle-of-attack equilibrium with full or
-  nearly full nose-up elevator held and idle power (the 2018 fit has it near
-  alpha = 40 deg; MODEL_NOTES §7). Small perturbations around the equilibrium.
+  Settled in the chosen model's own high-angle-of-attack equilibrium with full or
+  nearly full nose-up elevator held and idle power: near alpha = 41 deg on
+  cunis2018, near 22 deg on cunis2019 (MODEL_NOTES §7, §7b). Small perturbations
+  around the equilibrium. The equilibrium is longitudinally stable on both fits;
+  on cunis2019 it is laterally unstable in 6-DoF (a real root near +0.7 1/s): the
+  aircraft rolls off into a steep spiral within seconds if nothing is done.
 variants: [full, longitudinal]
 equilibrium:
   eta_deg: [-30.0, -22.0]
