@@ -163,6 +163,43 @@ def resolve_policy(policy, env_id: str, env_kwargs: dict | None = None):
 
 
 # --------------------------------------------------------------------------- rollouts
+class ElevatorActivity:
+    """How smoothly a policy flies the elevator: the actual deflection, once per agent step.
+
+    ``elevator_rate_mean_dps``: mean |d eta / dt| over the episode (deg/s).
+    ``elevator_reversals_per_s``: sign changes of the deflection's motion per second, motion
+    below ``dead_band_deg`` per step not counted (0.05 deg per 50 ms step = 1 deg/s: slower
+    drift is not a reversal). A bang-bang elevator limit cycle shows as several per second.
+    """
+
+    def __init__(self, eta_rad: float, dt_s: float, dead_band_deg: float = 0.05) -> None:
+        self.last = eta_rad
+        self.dt = dt_s
+        self.band = math.radians(dead_band_deg)
+        self.travel = 0.0
+        self.steps = 0
+        self.reversals = 0
+        self.sign = 0
+
+    def add(self, eta_rad: float) -> None:
+        d = eta_rad - self.last
+        self.last = eta_rad
+        self.travel += abs(d)
+        self.steps += 1
+        if abs(d) > self.band:
+            sign = 1 if d > 0 else -1
+            if self.sign and sign != self.sign:
+                self.reversals += 1
+            self.sign = sign
+
+    def metrics(self) -> dict:
+        t = max(self.steps * self.dt, 1e-9)
+        return {
+            "elevator_rate_mean_dps": math.degrees(self.travel) / t,
+            "elevator_reversals_per_s": self.reversals / t,
+        }
+
+
 def run_episodes(
     predict: Callable[[np.ndarray], np.ndarray],
     env_id: str,
@@ -199,6 +236,7 @@ def run_episodes(
     results: list[dict | None] = [None] * n
     first = []
     active = []
+    elevator = {}  # per episode: ElevatorActivity of the actual elevator deflection
     for k, env in enumerate(envs):
         seed = int(seeds[k]) if states is None else (int(seeds[k]) if seeds else 0)
         try:
@@ -211,6 +249,7 @@ def run_episodes(
             continue
         first.append(obs)
         active.append(k)
+        elevator[k] = ElevatorActivity(info["flight"]["eta_rad"], env.unwrapped.dt)
     obs = np.stack(first).astype(np.float32)
     returns = np.zeros(n)
     traj: dict[int, list] = {k: [] for k in active}
@@ -233,12 +272,14 @@ def run_episodes(
             o, r, term, trunc, info = envs[k].step(a)
             obs[k] = o
             returns[k] += r
+            elevator[k].add(info["flight"]["eta_rad"])
             if record:
                 _rec(k, envs[k])
             if term or trunc:
                 m = dict(info["episode_metrics"])
                 m.update(seed=int(seeds[k]) if seeds else 0, scenario=scenario,
                          **{"return": float(returns[k])})  # fmt: skip
+                m.update(elevator[k].metrics())
                 if record:
                     t = np.asarray(traj[k])
                     m["trajectory"] = {"t": t[:, 0], "altitude_m": t[:, 1],
@@ -277,6 +318,8 @@ def summarize(results: list[dict]) -> dict:
     ttr = np.array([m.get("time_to_recover_s", np.nan) for m in results], dtype=float)
     nz = np.array([m.get("nz_max", np.nan) for m in results], dtype=float)
     ret = np.array([m.get("return", np.nan) for m in results], dtype=float)
+    elev_rate = np.array([m.get("elevator_rate_mean_dps", np.nan) for m in results], dtype=float)
+    elev_rev = np.array([m.get("elevator_reversals_per_s", np.nan) for m in results], dtype=float)
     failures = collections.Counter(m["termination_reason"] for m in results if not m["recovered"])
 
     def _f(x):
@@ -290,6 +333,12 @@ def summarize(results: list[dict]) -> dict:
         "time_to_recover_mean_s": _f(np.nanmean(ttr[rec])) if rec.any() else None,
         "peak_load_factor_g": _f(np.nanmax(nz)) if np.isfinite(nz).any() else None,
         "mean_return": _f(np.nanmean(ret)) if np.isfinite(ret).any() else None,
+        "elevator_rate_mean_dps": _f(np.nanmean(elev_rate))
+        if np.isfinite(elev_rate).any()
+        else None,
+        "elevator_reversals_per_s": _f(np.nanmean(elev_rev))
+        if np.isfinite(elev_rev).any()
+        else None,
         "failures": dict(failures),
     }
 
@@ -305,8 +354,9 @@ def markdown(policy_desc: str, suite: dict, summaries: dict[str, dict]) -> str:
         f"env: `{suite['env_id']}`, env_kwargs: `{suite.get('env_kwargs') or {}}`",
         "",
         "| scenario | episodes | success | alt loss mean (m) | alt loss p95 (m) "
-        "| time to recover (s) | peak nz (g) | failures |",
-        "|---|---|---|---|---|---|---|---|",
+        "| time to recover (s) | peak nz (g) | elevator rate (deg/s) | elevator reversals (1/s) "
+        "| failures |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, s in summaries.items():
         fails = ", ".join(f"{k}: {v}" for k, v in sorted(s["failures"].items())) or "-"
@@ -314,7 +364,8 @@ def markdown(policy_desc: str, suite: dict, summaries: dict[str, dict]) -> str:
             f"| {name} | {s['episodes']} | {s['success_rate']:.0%} "
             f"| {_fmt(s['altitude_loss_mean_m'])} | {_fmt(s['altitude_loss_p95_m'])} "
             f"| {_fmt(s['time_to_recover_mean_s'], '.2f')} "
-            f"| {_fmt(s['peak_load_factor_g'], '.2f')} | {fails} |"
+            f"| {_fmt(s['peak_load_factor_g'], '.2f')} | {_fmt(s['elevator_rate_mean_dps'])} "
+            f"| {_fmt(s['elevator_reversals_per_s'], '.2f')} | {fails} |"
         )
     return "\n".join(lines) + "\n"
 

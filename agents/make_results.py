@@ -1,9 +1,11 @@
-"""Evaluate the pretrained policies and the baseline on the frozen suites; write RESULTS.md.
+"""Evaluate the pretrained policies and the baseline on the frozen suites of both fits.
 
-Run: ``python -m agents.make_results [--out runs/results]``. Each (policy, suite) pair is
-one ``gtm-eval`` run (results.json, results.md, plots, rerun recordings in
-``OUT/<variant>-<policy>/``); ``agents/pretrained/RESULTS.md`` is assembled from the
-``results.md`` files verbatim, with the commands.
+Run: ``python -m agents.make_results [--out runs/results]``. Each (policy, suite) pair is one
+``gtm-eval`` run (results.json, results.md, plots, rerun recordings in
+``OUT/<suite>-<policy>/``). Every policy flies both fits: its own, and the other one (the cross
+terms). ``agents/pretrained/RESULTS.md`` gets the side-by-side summary and every run's
+``results.md`` verbatim, with the commands; the README's results block (between its
+``results:begin`` / ``results:end`` markers) gets the summary table.
 """
 
 from __future__ import annotations
@@ -15,45 +17,134 @@ from pathlib import Path
 from agents.evaluate import atomic_write_text, load_suite, run_suite
 
 ROOT = Path(__file__).resolve().parents[1]
-PAIRS = [
-    ("longitudinal", "agents/pretrained/longitudinal"),
-    ("longitudinal", "baseline"),
-    ("full", "agents/pretrained/full"),
-    ("full", "baseline"),
-]
+FITS = ("cunis2018", "cunis2019")
+# variant -> (suite per fit, policies: label -> path)
+VARIANTS = {
+    "longitudinal": (
+        {"cunis2018": "longitudinal", "cunis2019": "longitudinal_cunis2019"},
+        {
+            "policy 2018": "agents/pretrained/longitudinal",
+            "policy 2019": "agents/pretrained/longitudinal_cunis2019",
+            "baseline": "baseline",
+        },
+    ),
+    "6-DoF": (
+        {"cunis2018": "full", "cunis2019": "full_cunis2019"},
+        {
+            "policy 2018": "agents/pretrained/full",
+            "policy 2019": "agents/pretrained/full_cunis2019",
+            "baseline": "baseline",
+        },
+    ),
+}
+README_BEGIN = "<!-- results:begin (python -m agents.make_results) -->"
+README_END = "<!-- results:end -->"
+
+
+def _cell(s: dict) -> str:
+    loss = s.get("altitude_loss_mean_m")
+    return f"{s['success_rate']:.0%} / {'-' if loss is None else f'{loss:.1f}'}"
+
+
+def summary_tables(reports: dict) -> list[str]:
+    """Markdown: success / mean altitude loss per variant, scenario, fit and policy."""
+    lines = [
+        "Success rate / mean altitude loss (m), 50 seeded upsets per scenario; the policies "
+        "trained on one fit are also flown on the other (cross terms, in italics).",
+        "",
+        "| variant | scenario | fit flown | baseline | policy 2018 | policy 2019 |",
+        "|---|---|---|---:|---:|---:|",
+    ]
+    for variant, (_, policies) in VARIANTS.items():
+        scenarios = list(reports[(variant, FITS[0], "baseline")]["summary"])
+        for sc in scenarios:
+            for fit in FITS:
+                cells = []
+                for label in policies:
+                    s = reports[(variant, fit, label)]["summary"][sc]
+                    cross = label != "baseline" and not label.endswith(fit[-4:])
+                    cells.append(f"*{_cell(s)}*" if cross else _cell(s))
+                lines.append(f"| {variant} | {sc} | {fit} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "Elevator smoothness on each policy's own fit (mean |elevator rate| in deg/s / elevator "
+        "reversals per second; `agents.evaluate.ElevatorActivity`):",
+        "",
+        "| variant | scenario | fit | baseline | policy |",
+        "|---|---|---|---:|---:|",
+    ]
+    for variant in VARIANTS:
+        scenarios = list(reports[(variant, FITS[0], "baseline")]["summary"])
+        for fit in FITS:
+            own = "policy 2018" if fit == "cunis2018" else "policy 2019"
+            for sc in scenarios:
+                row = []
+                for label in ("baseline", own):
+                    s = reports[(variant, fit, label)]["summary"][sc]
+                    rate, rev = s.get("elevator_rate_mean_dps"), s.get("elevator_reversals_per_s")
+                    row.append("-" if rate is None else f"{rate:.1f} / {rev:.2f}")
+                lines.append(f"| {variant} | {sc} | {fit} | " + " | ".join(row) + " |")
+    return lines
+
+
+def update_readme(table: list[str]) -> None:
+    path = ROOT / "README.md"
+    text = path.read_text(encoding="utf-8")
+    if README_BEGIN not in text or README_END not in text:
+        print("README.md has no results markers; not updated")
+        return
+    head, rest = text.split(README_BEGIN, 1)
+    _, tail = rest.split(README_END, 1)
+    atomic_write_text(
+        path, head + README_BEGIN + "\n" + "\n".join(table) + "\n" + README_END + tail
+    )
+    print("updated the results block of README.md")
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="runs/results")
+    ap.add_argument("--no-readme", action="store_true", help="leave README.md as it is")
     args = ap.parse_args(argv)
     out = Path(args.out)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
                             capture_output=True, text=True).stdout.strip()  # fmt: skip
+    reports, sections = {}, []
+    for variant, (suites, policies) in VARIANTS.items():
+        for fit in FITS:
+            suite_path = f"configs/benchmarks/{suites[fit]}.yaml"
+            for label, policy in policies.items():
+                run_dir = out / f"{suites[fit]}-{Path(policy).name}"
+                print(f"== {policy} on {suite_path}")
+                suite = load_suite(ROOT / suite_path)
+                reports[(variant, fit, label)] = run_suite(policy, suite, run_dir, n_rerun=1)
+                sections += [
+                    "",
+                    f"## {variant} on {fit}: {label} (`{policy}`)",
+                    "",
+                    f"`gtm-eval --policy {policy} --suite {suite_path} --out {run_dir}`",
+                    "",
+                    (run_dir / "results.md").read_text().strip().replace("# Eval", "### Eval"),
+                ]
+    table = summary_tables(reports)
     parts = [
-        "# Pretrained policies: benchmark results",
+        "# Pretrained policies: benchmark results on both fits",
         "",
-        "Made by `python -m agents.make_results` (commit "
-        f"`{commit or 'unknown'}`): each table is the `results.md` that `gtm-eval` writes, for the",
-        "frozen suites `configs/benchmarks/*.yaml` (50 seeded upsets per scenario), each policy",
-        "next to the classical baseline (`agents/baseline.py`) on the same upsets.",
+        f"Made by `python -m agents.make_results` (commit `{commit or 'unknown'}`): every policy "
+        "and the classical baseline (`agents/baseline.py`) on the frozen suites "
+        "`configs/benchmarks/*.yaml` (50 seeded upsets per scenario; the `_cunis2019` suites "
+        "use the same seeds on the corrected fit).",
+        "",
+        "## Summary",
+        "",
+        *table,
+        *sections,
     ]
-    for variant, policy in PAIRS:
-        suite_path = f"configs/benchmarks/{variant}.yaml"
-        name = Path(policy).name
-        run_dir = out / f"{variant}-{name}"
-        print(f"== {policy} on {suite_path}")
-        run_suite(policy, load_suite(ROOT / suite_path), run_dir, n_rerun=1)
-        parts += [
-            "",
-            f"## {variant}: `{policy}`",
-            "",
-            f"`gtm-eval --policy {policy} --suite {suite_path} --out {run_dir}`",
-            "",
-            (run_dir / "results.md").read_text().strip().replace("# Evaluation", "### Evaluation"),
-        ]
     atomic_write_text(ROOT / "agents" / "pretrained" / "RESULTS.md", "\n".join(parts) + "\n")
     print("wrote agents/pretrained/RESULTS.md")
+    if not args.no_readme:
+        update_readme(table)
+    print("\n".join(table))
     return 0
 
 
