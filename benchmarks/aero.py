@@ -22,7 +22,6 @@ import math
 import os
 import platform
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -32,7 +31,6 @@ from gtm_gym.aero.table import CoefficientTable
 
 BATCH = 4096
 REPEATS = 25
-V2 = Path(__file__).resolve().parents[2] / "shared" / "reference" / "gtmpw" / "v2"
 GOAL_BATCH_US = 0.3
 GOAL_SINGLE_US = 3.0
 
@@ -169,11 +167,7 @@ def main() -> None:
         f"# Aero coefficient evaluation ({platform.processor() or platform.machine()}, "
         f"{os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f}, best of {REPEATS})\n"
     )
-    models = [aero.load()]
-    if all((V2 / f).is_file() for f in ("fullenvelope_xzm.m", "fullenvelope_yln.m")):
-        models.append(aero.from_gtmpw(V2, name="gtmpw-v2"))
-    else:
-        print(f"GTMpw v2 table: skipped (no listing in {V2})")
+    models = [aero.load("cunis2018"), aero.load("cunis2019")]
     table = []
     for model in models:
         rows = bench(model)

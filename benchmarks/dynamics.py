@@ -19,6 +19,7 @@ a batch, <= 10 us per single-state step from Python.
 
 from __future__ import annotations
 
+import argparse
 import math
 import os
 import platform
@@ -77,8 +78,8 @@ def batch_states(model: FullModel, n: int, seed: int = 0) -> tuple[np.ndarray, n
     return x, u
 
 
-def bench(method: str, dt: float) -> list[tuple[str, str, float]]:
-    model = FullModel(method=method, dt=dt)
+def bench(method: str, dt: float, aero: str = "cunis2018") -> list[tuple[str, str, float]]:
+    model = FullModel(aero=aero, method=method, dt=dt)
     mid = model.method_id
     si, ei = model._flags
     a = model.aero
@@ -143,16 +144,19 @@ def wall_30s(method: str, dt: float) -> tuple[float, float, int]:
 
 
 def main() -> None:
-    default = FullModel()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--aero", default="cunis2018", help="built-in or imported aero model name")
+    aero = ap.parse_args().aero
+    default = FullModel(aero=aero)
     dts = {"ros2": default.dt, "rk4": RK4_DT}
     print(
         f"# Full-model integrator steps ({platform.machine()}, {os.cpu_count()} CPUs, "
-        f"load {os.getloadavg()[0]:.2f}; seed aero, actuator lags on, best of {REPEATS})\n"
+        f"load {os.getloadavg()[0]:.2f}; {aero} aero, actuator lags on, best of {REPEATS})\n"
     )
     print("| method | dt | path | states | us/state-step | state-steps/s | goal us | met |")
     print("|---|---:|---|---:|---:|---:|---:|---|")
     for method, dt in dts.items():
-        for path, n, us in bench(method, dt):
+        for path, n, us in bench(method, dt, aero):
             goal = GOAL_SINGLE_US if n == "1" else GOAL_BATCH_US
             met = "yes" if us <= goal else "**no**"
             print(

@@ -69,8 +69,10 @@ def main() -> None:
     args = ap.parse_args()
     s, r, n = args.seconds, args.repeats, args.num_envs
 
-    def vec(env_id):
-        return lambda: gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+    def vec(env_id, **kw):
+        return lambda: gym.make_vec(
+            env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw
+        )
 
     rows = [
         ("`gym.make('GTMStallRecovery-v0')`", "steps/s",
@@ -83,6 +85,11 @@ def main() -> None:
          best(_vector_rate, vec("GTMStallRecovery-v0"), s, r)),
         (f"`GTMStallRecoveryLongitudinal-v0` vector env, {n} aircraft", "env-steps/s",
          best(_vector_rate, vec("GTMStallRecoveryLongitudinal-v0"), s, r)),
+        (f"`GTMStallRecovery-v0` vector env, {n} aircraft, aero=cunis2019", "env-steps/s",
+         best(_vector_rate, vec("GTMStallRecovery-v0", aero="cunis2019"), s, r)),
+        (f"`GTMStallRecoveryLongitudinal-v0` vector env, {n} aircraft, aero=cunis2019",
+         "env-steps/s",
+         best(_vector_rate, vec("GTMStallRecoveryLongitudinal-v0", aero="cunis2019"), s, r)),
         ("`gym.make('Pendulum-v1')` (reference)", "steps/s",
          best(_single_rate, lambda: gym.make("Pendulum-v1"), s, r)),
     ]  # fmt: skip

@@ -15,8 +15,8 @@ With the seed (2018) fit some cases blow up in finite time whatever the integrat
 reference, its half step and RK4 at 0.01 ms agree on the time): the q_hat^2 terms of C_Z make
 the aerodynamic force push the aircraft along its velocity at high alpha. For those cases the
 errors are taken over the time up to ``BLOWUP_MARGIN_S`` before the reference leaves the sane
-range. If the GTMpw v2 listing is beside the checkout, the study is repeated with it (the
-corrected fit; imported at run time, not shipped).
+range. The study is repeated with the built-in corrected fit (cunis2019, with the NASA design
+parameters it is meant for); its results set that model's default physics rate (100 Hz).
 
 All cases run together as one batch through ``kernels.full_step_batch`` in chunks of one
 record interval; wall times are measured separately per case (one aircraft, one compiled
@@ -52,7 +52,6 @@ RATE_MAX = 50.0  # rad/s
 BLOWUP_MARGIN_S = 0.5  # errors are compared up to this long before the reference blows up
 RESULTS = Path(__file__).resolve().parent / "results" / "integration.md"
 V1 = Path(__file__).resolve().parents[2] / "shared" / "reference" / "gtmpw" / "v1"
-V2 = V1.parent / "v2"
 D = math.radians
 
 
@@ -406,15 +405,10 @@ def main() -> None:
             + ": the blow-ups belong to the 2018 fit, not to the transcription.",
             "",
         ]
-    if has_listing(V2):
-        from gtm_gym.aero import from_gtmpw
-
-        sections += study(
-            FullModel(aero=from_gtmpw(V2, name="gtmpw-v2")),
-            "GTMpw v2 aero (the authors' corrected 2019 fit, imported at run time)",
-        )
-    else:
-        sections += ["## GTMpw v2 aero", "", f"Skipped: no listing in {V2}.", ""]
+    sections += study(
+        FullModel(aero="cunis2019"),
+        "cunis2019 aero (the authors' corrected 2019 fit, built in; NASA design parameters)",
+    )
     case_rows = ["| case | initial state; fixed controls |", "|---|---|"] + [
         f"| {c.name} | {c.describe()} |" for c in CASES
     ]

@@ -281,7 +281,8 @@ _DOC = """Stall and upset recovery of NASA's Generic Transport Model (GTM T2, 5.
     The aircraft starts in an upset drawn from a named scenario (deep stall, stall, nose high,
     nose low, high bank, steep spiral, or a mixture) and the agent must recover it to steady,
     wings-level flight and hold it. The physics is the piecewise polynomial aerodynamic model
-    of Cunis, Burlion and Condomines (2018) with rigid-body equations of motion
+    of Cunis, Burlion and Condomines (the 2018 report by default, ``aero="cunis2019"`` for
+    their corrected 2019 fit) with rigid-body equations of motion
     (:mod:`gtm_gym.dynamics`), integrated with a semi-implicit ROS2 step at ``physics_hz``.
 
     ## Action Space
@@ -324,8 +325,9 @@ _DOC = """Stall and upset recovery of NASA's Generic Transport Model (GTM T2, 5.
 
     ## Episode End
     Terminated on success: alpha < 12 deg, |bank| < 10 deg, gamma > -5 deg, pitch < 25 deg (no
-    longer a nose-high upset), |p|, |q|, |r| < 15 deg/s and V >= 1.1 x the 1-g stall speed,
-    held for 3 s (``success``); or on failure:
+    longer a nose-high upset), |p|, |q|, |r| < 15 deg/s and V >= 1.1 x the model's 1-g stall
+    speed (:func:`gtm_gym.dynamics.stall_speed`: 27.6 m/s on cunis2018, 28.1 m/s on
+    cunis2019), held for 3 s (``success``); or on failure:
     altitude below ``failure.altitude_floor_m`` (300 m), leaving the aero data's envelope
     (alpha -5..85 deg, |beta| 45 deg, |p_hat| 0.107, |q_hat| 0.0075, |r_hat| 0.112), load factor
     outside [-1, 2.5] g, V above ``failure.overspeed_mps`` (75 m/s), or a non-finite state.
@@ -337,10 +339,13 @@ _DOC = """Stall and upset recovery of NASA's Generic Transport Model (GTM T2, 5.
 
     ## Arguments
     ``gym.make("GTMStallRecovery-v0", **kwargs)`` or ``config=`` (a YAML path or dict with the
-    same keys; keyword arguments win): ``aero`` ("seed" or a name imported with
-    ``gtm-gym import-gtmpw``), ``params`` ("seed" | "gtm_design"), ``scenario``, ``curriculum``,
-    ``reward``, ``reward_weights``, ``observation``, ``action_mode``, ``agent_hz`` (20),
-    ``physics_hz`` (200, an integer multiple of agent_hz), ``integrator`` ("ros2" | "rk4"),
+    same keys; keyword arguments win): ``aero`` ("cunis2018", the default, alias "seed": the
+    2018 report; "cunis2019": the authors' corrected fit; or a name imported with
+    ``gtm-gym import-gtmpw``), ``params`` (None: the set the aero model is meant for, "seed"
+    for cunis2018, "gtm_design" for cunis2019; or "seed" | "gtm_design"), ``scenario``,
+    ``curriculum``, ``reward``, ``reward_weights``, ``observation``, ``action_mode``,
+    ``agent_hz`` (20), ``physics_hz`` (None: 100 on cunis2019, 200 otherwise; an integer
+    multiple of agent_hz), ``integrator`` ("ros2" | "rk4"),
     ``max_episode_seconds``, ``surface_lag``, ``engine_lag``, ``blend_width_deg`` (smooth
     blend of the aero pieces), ``success`` and ``failure`` mappings (keys as above),
     ``delta_surface_rate_dps``, ``delta_throttle_rate``, ``render_mode``. Unknown keys, wrong
