@@ -46,6 +46,44 @@ def _cell(s: dict) -> str:
     return f"{s['success_rate']:.0%} / {'-' if loss is None else f'{loss:.1f}'}"
 
 
+def paired(policy: dict, baseline: dict, scenario: str) -> tuple[float, float, int]:
+    """Mean altitude loss of policy and baseline over the seeds both recover, and their count."""
+    base = {e["seed"]: e for e in baseline["episodes"][scenario]}
+    pairs = [
+        (e["altitude_loss_m"], base[e["seed"]]["altitude_loss_m"])
+        for e in policy["episodes"][scenario]
+        if e["recovered"] and e["seed"] in base and base[e["seed"]]["recovered"]
+    ]
+    if not pairs:
+        return float("nan"), float("nan"), 0
+    a = [p for p, _ in pairs]
+    b = [q for _, q in pairs]
+    return sum(a) / len(a), sum(b) / len(b), len(pairs)
+
+
+def goal_table(reports: dict) -> list[str]:
+    """Each policy against the baseline on its own fit (the issue's goals)."""
+    lines = [
+        "Each policy against the baseline on its own fit: success, and mean altitude loss (m) "
+        "over the upsets both recover.",
+        "",
+        "| variant | fit | scenario | policy success | baseline success | both recover "
+        "| policy alt loss | baseline alt loss |",
+        "|---|---|---|---:|---:|---:|---:|---:|",
+    ]
+    for variant in VARIANTS:
+        for fit in FITS:
+            own = "policy 2018" if fit == "cunis2018" else "policy 2019"
+            pol, base = reports[(variant, fit, own)], reports[(variant, fit, "baseline")]
+            for sc in pol["summary"]:
+                a, b, n = paired(pol, base, sc)
+                lines.append(
+                    f"| {variant} | {fit} | {sc} | {pol['summary'][sc]['success_rate']:.0%} "
+                    f"| {base['summary'][sc]['success_rate']:.0%} | {n} | {a:.1f} | {b:.1f} |"
+                )
+    return lines
+
+
 def summary_tables(reports: dict) -> list[str]:
     """Markdown: success / mean altitude loss per variant, scenario, fit and policy."""
     lines = [
@@ -127,6 +165,7 @@ def main(argv: list[str] | None = None) -> int:
                     (run_dir / "results.md").read_text().strip().replace("# Eval", "### Eval"),
                 ]
     table = summary_tables(reports)
+    goals = goal_table(reports)
     parts = [
         "# Pretrained policies: benchmark results on both fits",
         "",
@@ -138,6 +177,8 @@ def main(argv: list[str] | None = None) -> int:
         "## Summary",
         "",
         *table,
+        "",
+        *goals,
         *sections,
     ]
     atomic_write_text(ROOT / "agents" / "pretrained" / "RESULTS.md", "\n".join(parts) + "\n")
