@@ -73,7 +73,7 @@ DEFAULTS: dict[str, Any] = {
 
 # Physics rate per built-in model when ``physics_hz`` is not given. The corrected 2019 fit is far
 # less stiff than the 2018 one (roll pole -4 1/s against -175): ROS2 at 10 ms keeps its errors
-# 19-84x below what 5 ms gives on the 2018 fit (benchmarks/results/integration.md), at half the
+# 13-89x below what 5 ms gives on the 2018 fit (benchmarks/results/integration.md), at half the
 # cost. Everything else, imported tables included, runs at 200 Hz.
 PHYSICS_HZ_BY_MODEL = {"cunis2019": 100.0}
 DEFAULT_PHYSICS_HZ = 200.0
