@@ -44,7 +44,7 @@ def _vector_rate(venv, seconds: float, seed: int) -> float:
     t0, c0 = time.perf_counter(), time.process_time()
     deadline = t0 + seconds
     while time.perf_counter() < deadline:
-        venv.step(acts[n % 16])  # autoreset SAME_STEP: resets are inside step
+        venv.step(acts[n % 16])  # default autoreset (NEXT_STEP): resets are inside step
         n += 1
     # CPU time counts every thread: its rate is per core of work
     return n * venv.num_envs / (time.perf_counter() - t0), n * venv.num_envs / (

@@ -36,7 +36,10 @@ def test_sb3_vec_env_with_vecmonitor_and_terminal_obs():
     venv = make_sb3_vec_env(LONG, num_envs=n, seed=3)
     assert isinstance(venv, SB3VecEnv)
     assert venv.observation_space.shape == (11,) and venv.action_space.shape == (2,)
-    ref = gym.make_vec(LONG, num_envs=n, vectorization_mode="vector_entry_point")
+    assert venv.venv.autoreset_mode == gym.vector.AutoresetMode.SAME_STEP
+    ref = gym.make_vec(
+        LONG, num_envs=n, vectorization_mode="vector_entry_point", autoreset_mode="same_step"
+    )
     mon = VecMonitor(venv)
     obs = mon.reset()
     ref_obs, _ = ref.reset(seed=3)
@@ -61,6 +64,35 @@ def test_sb3_vec_env_with_vecmonitor_and_terminal_obs():
     assert mon.env_is_wrapped(gym.Wrapper) == [False] * n
     assert venv.get_attr("observation_names", [0, 1])[0][1] == "alpha"
     mon.close()
+
+
+@pytest.mark.parametrize("mode", ["next_step", "disabled"])
+def test_sb3_vec_env_same_transitions_in_every_autoreset_mode(mode):
+    """SB3VecEnv over a NEXT_STEP or DISABLED env gives SB3 exactly what it gets over the
+    SAME_STEP env make_sb3_vec_env builds (no dummy reset transition, same next episodes)."""
+    n, kw = 3, {"max_episode_seconds": 2.0}
+    ref = make_sb3_vec_env(LONG, num_envs=n, seed=4, **kw)
+    other = SB3VecEnv(
+        gym.make_vec(LONG, num_envs=n, vectorization_mode="vector_entry_point",
+                     autoreset_mode=mode, **kw)
+    )  # fmt: skip
+    other.seed(4)
+    np.testing.assert_array_equal(ref.reset(), other.reset())
+    rng = np.random.default_rng(2)
+    ends = 0
+    for _ in range(120):
+        a = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+        (o1, r1, d1, i1), (o2, r2, d2, i2) = ref.step(a), other.step(a)
+        np.testing.assert_array_equal(o1, o2)
+        np.testing.assert_array_equal(r1, r2)
+        np.testing.assert_array_equal(d1, d2)
+        for i in np.flatnonzero(d1):
+            ends += 1
+            np.testing.assert_array_equal(i1[i]["terminal_observation"],
+                                          i2[i]["terminal_observation"])  # fmt: skip
+            assert i1[i]["TimeLimit.truncated"] == i2[i]["TimeLimit.truncated"]
+            assert i1[i]["episode_metrics"]["duration_s"] == i2[i]["episode_metrics"]["duration_s"]
+    assert ends >= 2 * n
 
 
 def test_sb3_vec_env_seed_then_reset_reproduces():

@@ -28,7 +28,9 @@ def _make_vec(env_id, n, **kwargs):
 def test_vector_spaces_and_metadata(env_id):
     venv = _make_vec(env_id, 3)
     single = gym.make(env_id)
-    assert venv.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
+    # Gymnasium's default, so its vector wrappers and libraries assuming it work unmodified
+    assert venv.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    assert venv.autoreset_mode is AutoresetMode.NEXT_STEP
     assert venv.single_observation_space == single.observation_space
     assert venv.single_action_space == single.action_space
     assert venv.observation_space.shape == (3, *single.observation_space.shape)
@@ -50,7 +52,7 @@ def test_vector_spaces_and_metadata(env_id):
 def test_vector_equals_single(env_id, kwargs):
     n, seed, n_steps = 4, 100, 200
     kwargs = dict(kwargs, max_episode_seconds=3.0)  # short episodes: several autoresets
-    venv = _make_vec(env_id, n, **kwargs)
+    venv = _make_vec(env_id, n, autoreset_mode="same_step", **kwargs)
     singles = [gym.make(env_id, **kwargs) for _ in range(n)]
     obs, _ = venv.reset(seed=seed)
     for i, env in enumerate(singles):
@@ -90,6 +92,156 @@ def test_vector_equals_single(env_id, kwargs):
     assert "time_limit" in n_ends
 
 
+@pytest.mark.parametrize(
+    ("mode", "expected"),
+    [
+        (AutoresetMode.SAME_STEP, AutoresetMode.SAME_STEP),
+        ("NEXT_STEP", AutoresetMode.NEXT_STEP),
+        ("next_step", AutoresetMode.NEXT_STEP),
+        ("SameStep", AutoresetMode.SAME_STEP),
+        ("disabled", AutoresetMode.DISABLED),
+    ],
+)
+def test_autoreset_mode_argument(mode, expected):
+    venv = _make_vec(LONG_ID, 2, autoreset_mode=mode)
+    assert venv.autoreset_mode is expected
+    assert venv.metadata["autoreset_mode"] is expected
+    # the class default is untouched by an instance's choice
+    assert type(venv).metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
+
+
+def test_autoreset_mode_refused_with_its_name():
+    with pytest.raises(ConfigError, match="autoreset_mode"):
+        _make_vec(LONG_ID, 2, autoreset_mode="sometimes")
+
+
+def _ended_run(env_id, mode, n, seed, kwargs, n_steps, rng_seed=0):
+    """Step a vector env in ``mode`` and the single envs s + i alongside, checking each step
+    against Gymnasium's definition of the mode; returns the number of episode ends."""
+    venv = _make_vec(env_id, n, autoreset_mode=mode, **kwargs)
+    singles = [gym.make(env_id, **kwargs) for _ in range(n)]
+    obs, _ = venv.reset(seed=seed)
+    for i, env in enumerate(singles):
+        np.testing.assert_array_equal(obs[i], env.reset(seed=seed + i)[0])
+    rng = np.random.default_rng(rng_seed)
+    pending = np.zeros(n, dtype=bool)  # ended at the previous step
+    ends = 0
+    for _ in range(n_steps):
+        actions = rng.uniform(-1.0, 1.0, size=venv.action_space.shape).astype(np.float32)
+        if mode == "disabled" and pending.any():
+            with pytest.raises(RuntimeError, match="reset_mask"):
+                venv.step(actions)
+            obs, infos = venv.reset(options={"reset_mask": pending.copy()})
+            for i in np.flatnonzero(pending):
+                np.testing.assert_array_equal(obs[i], singles[i].reset()[0])
+            pending[:] = False
+        obs, rew, term, trunc, infos = venv.step(actions)
+        for i, env in enumerate(singles):
+            if pending[i]:  # NEXT_STEP: this step resets env i; its action is ignored
+                o, _ = env.reset()
+                assert (rew[i], term[i], trunc[i]) == (0.0, False, False)
+                assert infos["termination_reason"][i] == "running"
+                assert not infos.get("_episode_metrics", np.zeros(n, bool))[i]
+                np.testing.assert_array_equal(obs[i], o)
+                continue
+            o, r, te, tr, info = env.step(actions[i])
+            assert (rew[i], term[i], trunc[i]) == (r, te, tr)
+            if not (te or tr):
+                np.testing.assert_array_equal(obs[i], o)
+                continue
+            ends += 1
+            if mode == "same_step":
+                np.testing.assert_array_equal(infos["final_obs"][i], o)
+                last = infos["final_info"]
+                o, _ = env.reset()  # the returned observation starts the next episode
+                np.testing.assert_array_equal(obs[i], o)
+            else:
+                assert "final_obs" not in infos and "final_info" not in infos
+                np.testing.assert_array_equal(obs[i], o)  # the last observation itself
+                last = infos
+            assert last["_episode_metrics"][i] and last["_flight"][i] and last["_commands"][i]
+            for key, value in info["episode_metrics"].items():
+                got = last["episode_metrics"][key][i]
+                assert got == value or (value != value and got != got)
+            for key, value in info["flight"].items():
+                assert last["flight"][key][i] == value
+        pending = (term | trunc) if mode != "same_step" else pending
+    return ends
+
+
+@pytest.mark.parametrize("mode", ["next_step", "same_step", "disabled"])
+@pytest.mark.parametrize("env_id", IDS)
+def test_autoreset_modes_follow_gymnasium(env_id, mode):
+    """Each mode's observation at an episode end, final_obs/final_info and the step after;
+    env i seeded s equals a single env seeded s + i throughout."""
+    ends = _ended_run(env_id, mode, 3, 40, {"max_episode_seconds": 2.0}, 140)
+    assert ends >= 6  # 2 s episodes over 7 s: every env ended at least twice
+
+
+def test_next_step_ignores_the_action_of_the_reset_step():
+    outs = []
+    for a in (-1.0, 1.0):
+        venv = _make_vec(LONG_ID, 2, max_episode_seconds=1.0)
+        venv.reset(seed=1)
+        for _ in range(20):
+            *_, term, trunc, _ = venv.step(np.zeros((2, 2)))
+        assert (term | trunc).all()
+        outs.append(venv.step(np.full((2, 2), a))[:2])
+    np.testing.assert_array_equal(outs[0][0], outs[1][0])
+    np.testing.assert_array_equal(outs[0][1], [0.0, 0.0])
+
+
+def test_reset_mask_is_checked_and_resets_only_the_masked_envs():
+    venv = _make_vec(LONG_ID, 3)
+    obs0, _ = venv.reset(seed=0)
+    for _ in range(5):
+        obs, *_ = venv.step(np.zeros((3, 2)))
+    obs2, _ = venv.reset(seed=[None, 7, None], options={"reset_mask": np.array([0, 1, 0], bool)})
+    np.testing.assert_array_equal(obs2[[0, 2]], obs[[0, 2]])
+    np.testing.assert_array_equal(obs2[1], gym.make(LONG_ID).reset(seed=7)[0])
+    for bad, err in [([True, False, True], TypeError), (np.zeros(3, bool), ValueError),
+                     (np.ones(2, bool), ValueError), (np.ones(3, int), TypeError)]:  # fmt: skip
+        with pytest.raises(err, match="reset_mask"):
+            venv.reset(options={"reset_mask": bad})
+
+
+def test_gymnasium_vector_wrappers_work_in_the_default_mode():
+    """NormalizeObservation (which refuses anything but NEXT_STEP), FlattenObservation and
+    RecordEpisodeStatistics on the native env: the running statistics are those of the raw
+    observations of a twin env (reset observations included), episodes are counted once."""
+    from gymnasium.wrappers.vector import (
+        FlattenObservation,
+        NormalizeObservation,
+        RecordEpisodeStatistics,
+    )
+
+    n, kw = 4, {"max_episode_seconds": 2.0}
+    venv = RecordEpisodeStatistics(
+        NormalizeObservation(FlattenObservation(_make_vec(LONG_ID, n, **kw)))
+    )
+    twin = _make_vec(LONG_ID, n, **kw)
+    obs, _ = venv.reset(seed=0)
+    raw = [twin.reset(seed=0)[0]]
+    rng = np.random.default_rng(0)
+    episodes = 0
+    for _ in range(100):
+        a = rng.uniform(-1, 1, (n, 2))
+        obs, _, term, trunc, infos = venv.step(a)
+        raw.append(twin.step(a)[0])
+        if "_episode" in infos:
+            episodes += int(infos["_episode"].sum())
+            # 2 s at 20 Hz is the longest episode: the reset step is not counted in it
+            assert (infos["episode"]["l"][infos["_episode"]] <= 40).all()
+    assert episodes >= n
+    rms = venv.env.obs_rms
+    x = np.concatenate(raw).astype(np.float64)
+    # float32 running sums over 404 rows: agreement to ~1e-5 relative
+    np.testing.assert_allclose(rms.mean, x.mean(axis=0), rtol=1e-4, atol=1e-5)
+    np.testing.assert_allclose(rms.var, x.var(axis=0), rtol=1e-3, atol=1e-6)
+    expect = (raw[-1] - rms.mean) / np.sqrt(rms.var + venv.env.epsilon)
+    np.testing.assert_allclose(obs, expect, rtol=1e-5, atol=1e-5)
+
+
 def test_vector_seed_list_and_max_episode_steps():
     venv = _make_vec(FULL_ID, 2, max_episode_steps=30)
     env = gym.make(FULL_ID, max_episode_seconds=1.5)
@@ -111,7 +263,7 @@ def test_vector_scenario_and_curriculum_options():
 
 
 def _fuzz(env_id, scenario, n_envs, n_steps, seed):
-    venv = _make_vec(env_id, n_envs, scenario=scenario)
+    venv = _make_vec(env_id, n_envs, scenario=scenario, autoreset_mode=AutoresetMode.SAME_STEP)
     venv.reset(seed=seed)
     rng = np.random.default_rng(seed)
     ends = collections.Counter()

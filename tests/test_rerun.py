@@ -248,12 +248,14 @@ def test_blueprint_once_per_directory(tmp_path):
         RerunRecorder(gym.make("GTMStallRecovery-v0"), tmp_path, blueprint="bogus")
 
 
-def test_vector_recording_equals_single(tmp_path):
+@pytest.mark.parametrize("mode", ["same_step", "next_step"])
+def test_vector_recording_equals_single(tmp_path, mode):
     """Env i of a vector env reset with seed s records the same files as a single env, s + i."""
     n, seed, n_steps, kwargs = 3, 10, 150, {"max_episode_seconds": 3.0}
     venv = gym.make_vec(
-        "GTMStallRecovery-v0", num_envs=n, vectorization_mode="vector_entry_point", **kwargs
-    )
+        "GTMStallRecovery-v0", num_envs=n, vectorization_mode="vector_entry_point",
+        autoreset_mode=mode, **kwargs
+    )  # fmt: skip
     vdir = tmp_path / "vec"
     venv = VectorRerunRecorder(venv, vdir, indices=[0, 2], strict=True)
     venv.reset(seed=seed)
@@ -266,10 +268,18 @@ def test_vector_recording_equals_single(tmp_path):
         sdir = tmp_path / f"single_{i}"
         env = RerunRecorder(gym.make("GTMStallRecovery-v0", **kwargs), sdir, strict=True)
         env.reset(seed=seed + i)
+        restart = False
         for a in actions[:, i]:
+            if restart:  # NEXT_STEP: the vector env's step after an end is the reset
+                env.reset()
+                restart = False
+                continue
             *_, term, trunc, _ = env.step(a)
             if term or trunc:
-                env.reset()
+                if mode == "same_step":
+                    env.reset()
+                else:
+                    restart = True
         env.close()
         vfiles = sorted(p.name for p in vdir.glob(f"env_{i:03d}_episode_*.rrd"))
         sfiles = sorted(p.name for p in sdir.glob("episode_*.rrd"))
@@ -304,6 +314,7 @@ def test_vector_recorder_selection_and_errors(tmp_path):
         if term[1] or trunc[1]:
             assert not rec.written  # episode 0 is not recorded
             break
+    rec.step(np.zeros(rec.action_space.shape))  # NEXT_STEP (default): episode 1 starts here
     rec.close()
     assert [p.name for p in rec.written] == ["env_001_episode_0001.rrd"]
     assert "unfinished" in str(_contents(rec.written[0])[("/episode/termination", True)])

@@ -271,6 +271,34 @@ def _metrics(ep: np.ndarray, g: np.ndarray, code: int, n_act: int) -> dict:
     }
 
 
+def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
+    """An AutoresetMode from the enum, its value ("NextStep") or its name ("next_step")."""
+    if isinstance(mode, AutoresetMode):
+        return mode
+    if isinstance(mode, str):
+        key = mode.replace("-", "_").replace(" ", "_").lower()
+        for m in AutoresetMode:
+            if key in (m.name.lower(), m.value.lower()):
+                return m
+    allowed = ", ".join(f"{m.name} ({m.value!r})" for m in AutoresetMode)
+    raise config_mod.ConfigError(f"autoreset_mode must be one of {allowed}, got {mode!r}")
+
+
+def _reset_mask(mask, n: int) -> np.ndarray | None:
+    """``options["reset_mask"]`` checked as Gymnasium's SyncVectorEnv checks it."""
+    if mask is None:
+        return None
+    if not isinstance(mask, np.ndarray):
+        raise TypeError(f"options['reset_mask'] must be a numpy array, got {type(mask)}")
+    if mask.shape != (n,):
+        raise ValueError(f"options['reset_mask'] must have shape ({n},), got {mask.shape}")
+    if mask.dtype != np.bool_:
+        raise TypeError(f"options['reset_mask'] must have dtype bool, got {mask.dtype}")
+    if not mask.any():
+        raise ValueError("options['reset_mask'] must have at least one True value")
+    return mask
+
+
 _DOC = """Stall and upset recovery of NASA's Generic Transport Model (GTM T2, 5.5 % scale, 26 kg).
 
     ## Description
@@ -343,13 +371,15 @@ _DOC = """Stall and upset recovery of NASA's Generic Transport Model (GTM T2, 5.
     types and out-of-range values raise ``gtm_gym.envs.config.ConfigError`` naming the key.
 
     ## Vectorized environment
-    ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` gives
-    :class:`GTMStallRecoveryVectorEnv`: all aircraft in one compiled call, autoreset mode
-    SAME_STEP (a finished env's last observation is in ``infos["final_obs"]``, its info in
+    ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point",
+    autoreset_mode=...)`` gives :class:`GTMStallRecoveryVectorEnv`: all aircraft in one
+    compiled call. ``autoreset_mode`` NEXT_STEP (default, Gymnasium's: the step after an end
+    resets that env), SAME_STEP (the last observation in ``infos["final_obs"]``, its info in
     ``infos["final_info"]``: ``episode_metrics``, ``flight`` (the single env's
     ``info["flight"]`` as arrays) and ``commands`` (the commands of the last step, after the
-    action map); the returned observation starts the next episode). Env i
-    reset with seed s equals a single env reset with seed s + i.
+    action map); the returned observation starts the next episode) or DISABLED (reset with
+    ``options={"reset_mask": mask}``). Env i reset with seed s equals a single env reset with
+    seed s + i.
     ``gtm_gym.envs.sb3.SB3VecEnv`` adapts it to Stable-Baselines3.
 
     ## Version History
@@ -559,12 +589,25 @@ class GTMStallRecoveryLongitudinalEnv(GTMStallRecoveryEnv):
 class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
     """N aircraft stepped in one compiled call; see :class:`GTMStallRecoveryEnv`.
 
-    Autoreset mode SAME_STEP: when env i ends, ``infos["final_obs"][i]`` and
-    ``infos["final_info"]`` hold its last observation and info (``episode_metrics``,
-    ``flight`` keyed by ``G_NAMES``, ``commands``; masks ``_episode_metrics``, ``_flight``,
-    ``_commands``), and ``obs[i]``
-    is the first observation of its next episode (drawn from env i's own
-    generator). Env i reset with seed s equals a single env reset with seed s + i.
+    ``autoreset_mode`` (a ``gymnasium.vector.AutoresetMode`` or its name/value, e.g.
+    ``"next_step"``, ``"SameStep"``), as Gymnasium 1.x defines the modes; in
+    ``self.autoreset_mode`` and ``metadata["autoreset_mode"]``:
+
+    * ``NEXT_STEP`` (default, Gymnasium's): the step where env i ends returns its last
+      observation, with ``episode_metrics``, ``flight`` (keyed by ``G_NAMES``) and
+      ``commands`` in ``infos`` (masks ``_episode_metrics``, ``_flight``, ``_commands``). The
+      next ``step`` resets env i instead of stepping it (its action is ignored): first
+      observation of the new episode, reward 0, terminated and truncated False.
+    * ``SAME_STEP``: the step where env i ends already returns the next episode's first
+      observation; the last one is in ``infos["final_obs"][i]``, its info in
+      ``infos["final_info"]`` (``episode_metrics``, ``flight``, ``commands`` with their
+      masks), masks ``_final_obs``, ``_final_info``.
+    * ``DISABLED``: as NEXT_STEP at the end, but nothing resets by itself: call
+      ``reset(options={"reset_mask": mask})``; stepping an ended env raises RuntimeError.
+
+    ``reset(options={"reset_mask": mask})`` (bool array of shape (num_envs,)) resets only
+    the masked envs in any mode. New episodes are drawn from env i's own generator, so env i
+    reset with seed s equals a single env reset with seed s + i in every mode.
 
     ``parallel``: step the aircraft on numba's threads (bit-identical results). Default:
     from 256 aircraft on a multi-core machine; pass ``False`` when a learner shares the
@@ -572,13 +615,17 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
     arguments are the single env's.
     """
 
-    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
     variant = "full"
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, config=None,
-                 parallel: bool | None = None, **kwargs: Any) -> None:  # fmt: skip
+                 parallel: bool | None = None,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+                 **kwargs: Any) -> None:  # fmt: skip
         if not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        self.autoreset_mode = _autoreset_mode(autoreset_mode)
+        self.metadata = dict(type(self).metadata, autoreset_mode=self.autoreset_mode)
         if kwargs.get("render_mode") is not None:
             raise ValueError("the vector env does not render; use a single env or RerunRecorder")
         if max_episode_steps is not None:
@@ -600,6 +647,9 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
         self._curriculum = s.cfg["curriculum"]
         self._end_names = np.array(END_NAMES)
         self._started = False
+        # envs that ended at the last step (NEXT_STEP resets them at the next one)
+        self._ended = np.zeros(n, dtype=bool)
+        self._any_ended = False
         # threads: bit-identical results either way; they pay off for large batches on an
         # otherwise idle machine, and hurt next to a learner on the same cores
         if parallel is None:
@@ -630,9 +680,20 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
                 return
         raise RuntimeError(f"no valid draw in {MAX_DRAWS}")
 
-    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
-        # VectorEnv.reset seeds its own generator and accepts only an int
-        super().reset(seed=seed[0] if isinstance(seed, (list, tuple)) and seed else seed)
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
+        """Reset every env, or with ``options={"reset_mask": mask}`` only the masked ones.
+
+        ``seed``: an int s seeds env i with s + i; a list gives one seed (or None) per env.
+        """
+        options = dict(options or {})
+        mask = _reset_mask(options.pop("reset_mask", None), self.num_envs)
+        unknown = set(options) - {"scenario", "curriculum"}
+        if unknown:
+            raise ValueError(
+                "reset options: unknown keys "
+                f"{sorted(unknown)}; allowed scenario, curriculum, reset_mask"
+            )
+        seeds: list | None = None
         if seed is not None:
             seeds = (
                 list(seed)
@@ -641,22 +702,28 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
             )
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed list must have {self.num_envs} entries")
-            self._rngs = [seeding.np_random(int(sd))[0] for sd in seeds]
-        options = dict(options or {})
-        unknown = set(options) - {"scenario", "curriculum"}
-        if unknown:
-            raise ValueError(
-                f"reset options: unknown keys {sorted(unknown)}; allowed scenario, curriculum"
-            )
-        if "scenario" in options:
-            self._sampler = Sampler(options["scenario"], self.variant, self._setup.equilibrium)
+        curriculum = self._curriculum
         if "curriculum" in options:
             c = options["curriculum"]
             if not isinstance(c, (int, float)) or not 0.0 <= c <= 1.0:
                 raise ValueError(f"options['curriculum'] must be in [0, 1], got {c!r}")
-            self._curriculum = float(c)
-        self._TERMS[:] = 0.0
-        self._reset_rows(range(self.num_envs))
+            curriculum = float(c)
+        sampler = self._sampler
+        if "scenario" in options:
+            sampler = Sampler(options["scenario"], self.variant, self._setup.equilibrium)
+        # everything validated: change state from here on
+        first = seeds[0] if seeds else None
+        super().reset(seed=first if isinstance(first, int) else None)
+        rows = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
+        if seeds is not None:
+            for i in rows.tolist():
+                if seeds[i] is not None:
+                    self._rngs[i] = seeding.np_random(int(seeds[i]))[0]
+        self._sampler, self._curriculum = sampler, curriculum
+        self._TERMS[rows] = 0.0
+        self._reset_rows(rows)
+        self._ended[rows] = False
+        self._any_ended = bool(self._ended.any())
         self._started = True
         return self._OBS.copy(), {}
 
@@ -667,9 +734,31 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
         shape = np.shape(actions)
         if shape != (self.num_envs, s.n_act):
             raise ValueError(f"actions must have shape ({self.num_envs}, {s.n_act}), got {shape}")
+        mode = self.autoreset_mode
         self._A[...] = actions  # converted in place, as in the single env
+        restart = None
+        if self._any_ended:
+            if mode is AutoresetMode.DISABLED:
+                raise RuntimeError(
+                    f"envs {np.flatnonzero(self._ended).tolist()} have ended and autoreset_mode "
+                    "is DISABLED: reset them with reset(options={'reset_mask': mask})"
+                )
+            if not np.isfinite(self._A).all():  # before the resets below change anything
+                raise ValueError("actions must be finite")
+            # NEXT_STEP: the envs that ended last step start a new episode instead of stepping
+            restart = np.flatnonzero(self._ended)
+            self._reset_rows(restart)
+            kept = [a[restart] for a in (self._X, self._U, self._A_prev, self._EP, self._G,
+                                         self._OBS)]  # fmt: skip
         if self._step_fn(*self._step_args) < 0:
             raise ValueError("actions must be finite")
+        if restart is not None:
+            for a, k in zip((self._X, self._U, self._A_prev, self._EP, self._G, self._OBS),
+                            kept, strict=True):  # fmt: skip
+                a[restart] = k
+            self._REW[restart] = 0.0
+            self._TERMS[restart] = 0.0
+            self._CODE[restart] = _RUNNING
         code = self._CODE
         terminated = (code != END.RUNNING) & (code != END.TIME_LIMIT)
         truncated = code == END.TIME_LIMIT
@@ -678,29 +767,42 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
             # one copy, columns as views (not one array per term)
             "reward_terms": dict(zip(TERM_NAMES, self._TERMS.copy().T, strict=True)),
         }
-        done = np.flatnonzero(terminated | truncated)
+        ended = terminated | truncated
+        done = np.flatnonzero(ended)
         if done.size:
-            final_obs = self._OBS.copy()
-            metrics = [_metrics(self._EP[i], self._G[i], int(code[i]), s.n_act) for i in done]
-            infos["final_obs"] = final_obs
-            infos["_final_obs"] = terminated | truncated
-            final_info: dict = {"episode_metrics": {}}
-            for key in metrics[0]:
-                col = np.zeros(self.num_envs, dtype=object)
-                for i, m in zip(done, metrics, strict=True):
-                    col[i] = m[key]
-                final_info["episode_metrics"][key] = col
-            final_info["_episode_metrics"] = terminated | truncated
-            # the flight quantities and commands of the last step, before the reset below
-            # overwrites them (info["flight"] of the single env; commands after the action map)
-            final_info["flight"] = dict(zip(G_NAMES, self._G.copy().T, strict=True))
-            final_info["_flight"] = terminated | truncated
-            final_info["commands"] = self._U.copy()
-            final_info["_commands"] = terminated | truncated
-            infos["final_info"] = final_info
-            infos["_final_info"] = terminated | truncated
-            self._reset_rows(done)
+            last = self._final_info(done, ended)
+            if mode is AutoresetMode.SAME_STEP:
+                infos["final_obs"] = self._OBS.copy()
+                infos["_final_obs"] = ended
+                infos["final_info"] = last
+                infos["_final_info"] = ended.copy()
+                self._reset_rows(done)
+            else:
+                infos.update(last)
+        if mode is not AutoresetMode.SAME_STEP:
+            self._ended = ended.copy()
+            self._any_ended = bool(done.size)
         return self._OBS.copy(), self._REW.copy(), terminated, truncated, infos
+
+    def _final_info(self, done: np.ndarray, ended: np.ndarray) -> dict:
+        """The info of the envs ``done`` at their last step (the single env's, batched)."""
+        s = self._setup
+        code = self._CODE
+        metrics = [_metrics(self._EP[i], self._G[i], int(code[i]), s.n_act) for i in done]
+        out: dict = {"episode_metrics": {}}
+        for key in metrics[0]:
+            col = np.zeros(self.num_envs, dtype=object)
+            for i, m in zip(done, metrics, strict=True):
+                col[i] = m[key]
+            out["episode_metrics"][key] = col
+        out["_episode_metrics"] = ended.copy()
+        # the flight quantities and commands of the last step, before a reset overwrites
+        # them (info["flight"] of the single env; commands after the action map)
+        out["flight"] = dict(zip(G_NAMES, self._G.copy().T, strict=True))
+        out["_flight"] = ended.copy()
+        out["commands"] = self._U.copy()
+        out["_commands"] = ended.copy()
+        return out
 
     def close_extras(self, **kwargs: Any) -> None:
         pass

@@ -1,10 +1,12 @@
 """Stable-Baselines3 adapter for the native vector environments.
 
 :class:`SB3VecEnv` wraps :class:`~gtm_gym.envs.gtm_env.GTMStallRecoveryVectorEnv`
-(autoreset SAME_STEP) as a ``stable_baselines3.common.vec_env.VecEnv``: all
-aircraft are stepped in one compiled call, and finished envs carry SB3's
-``terminal_observation`` and ``TimeLimit.truncated`` in their info, plus the
-env's ``episode_metrics``.
+as a ``stable_baselines3.common.vec_env.VecEnv``: all aircraft are stepped in one
+compiled call, and finished envs carry SB3's ``terminal_observation`` and
+``TimeLimit.truncated`` in their info, plus the env's ``episode_metrics``.
+:func:`make_sb3_vec_env` builds the env in autoreset mode SAME_STEP (SB3's own
+convention); a vector env in NEXT_STEP or DISABLED mode is also handled (finished
+envs are reset at once with ``reset_mask``), with the same transitions.
 
     >>> from gtm_gym.envs.sb3 import make_sb3_vec_env  # doctest: +SKIP
     >>> venv = make_sb3_vec_env("GTMStallRecoveryLongitudinal-v0", num_envs=8, seed=0)  # +SKIP
@@ -23,6 +25,7 @@ except ImportError as e:  # pragma: no cover - exercised only without the extra
     raise ImportError("gtm_gym.envs.sb3 needs Stable-Baselines3: pip install gtm-gym[train]") from e
 
 import gymnasium as gym
+from gymnasium.vector import AutoresetMode
 
 
 class SB3VecEnv(VecEnv):
@@ -38,6 +41,10 @@ class SB3VecEnv(VecEnv):
         self.observation_names = getattr(venv, "observation_names", None)
         super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
         self._actions: np.ndarray | None = None
+        # Gymnasium's default when a vector env does not declare its mode
+        self._same_step = (
+            venv.metadata.get("autoreset_mode", AutoresetMode.NEXT_STEP) == AutoresetMode.SAME_STEP
+        )
 
     # ------------------------------------------------------------- core API
     def reset(self) -> np.ndarray:
@@ -74,8 +81,15 @@ class SB3VecEnv(VecEnv):
             for i in range(self.num_envs):
                 infos[i]["termination_reason"] = str(reasons[i])
         if dones.any():
-            final_obs = vinfos["final_obs"]
-            metrics = vinfos.get("final_info", {}).get("episode_metrics", {})
+            if self._same_step:
+                final_obs = vinfos["final_obs"]
+                metrics = vinfos.get("final_info", {}).get("episode_metrics", {})
+            else:
+                # NEXT_STEP / DISABLED: obs holds the last observations; start the finished
+                # envs' next episodes now, as SB3 expects (the same draws as SAME_STEP)
+                final_obs = obs
+                metrics = vinfos.get("episode_metrics", {})
+                obs, _ = self.venv.reset(options={"reset_mask": dones.copy()})
             for i in np.flatnonzero(dones):
                 info = infos[i]
                 info["terminal_observation"] = np.asarray(final_obs[i], dtype=np.float32)
@@ -126,9 +140,13 @@ class SB3VecEnv(VecEnv):
 def make_sb3_vec_env(
     env_id: str, num_envs: int = 1, seed: int | None = None, **env_kwargs: Any
 ) -> SB3VecEnv:
-    """Build the native vector env for ``env_id`` and adapt it to SB3 (seeded if given)."""
+    """Build the native vector env for ``env_id`` and adapt it to SB3 (seeded if given).
+
+    The env is made in autoreset mode SAME_STEP unless ``autoreset_mode`` is given.
+    """
     import gtm_gym  # noqa: F401  (registers the ids)
 
+    env_kwargs.setdefault("autoreset_mode", AutoresetMode.SAME_STEP)
     venv = gym.make_vec(
         env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **env_kwargs
     )

@@ -621,8 +621,10 @@ class VectorRerunRecorder(gym.vector.VectorWrapper):
     as :class:`RerunRecorder` on a single env (env ``i`` of a vector env reset with seed
     ``s`` is the single env reset with seed ``s + i``). The rows of the last step come from
     ``infos["final_info"]`` (``flight``, ``commands``, ``episode_metrics``), written by the
-    vector env before its same-step autoreset; the others from the env's arrays after each
-    step. Episodes still running at ``reset``/``close`` are written marked ``unfinished``.
+    vector env before its same-step autoreset (in NEXT_STEP or DISABLED mode from ``infos``
+    itself; the next episode starts at the step, or the masked reset, that restarts env i);
+    the others from the env's arrays after each step. Episodes still running at
+    ``reset``/``close`` are written marked ``unfinished``.
     """
 
     def __init__(
@@ -698,11 +700,14 @@ class VectorRerunRecorder(gym.vector.VectorWrapper):
             self._writer.submit(b, self.episode_path(i, self._count[i]), reason, metrics)
 
     def reset(self, *, seed=None, options=None):
+        mask = (options or {}).get("reset_mask")  # only these envs restart
         for i in self.indices:
-            if self._bufs[i] is not None:
+            if self._bufs[i] is not None and (mask is None or mask[i]):
                 self._finish(i, "unfinished", None)
         obs, infos = self.env.reset(seed=seed, options=options)
         for i in self.indices:
+            if mask is not None and not mask[i]:
+                continue
             if isinstance(seed, (list, tuple)):
                 self._seeds[i] = seed[i]
             else:
@@ -711,11 +716,16 @@ class VectorRerunRecorder(gym.vector.VectorWrapper):
         return obs, infos
 
     def step(self, actions):
-        obs, rew, terminated, truncated, infos = self.env.step(actions)
         uw = self.env.unwrapped
+        same_step = uw.autoreset_mode == gym.vector.AutoresetMode.SAME_STEP
+        restarted = set() if same_step else set(np.flatnonzero(uw._ended).tolist())
+        obs, rew, terminated, truncated, infos = self.env.step(actions)
         G_, U_, T_, EP_ = uw._G, uw._U, uw._TERMS, uw._EP
-        final = infos.get("final_info")
+        final = infos.get("final_info") if same_step else infos
         for i in self.indices:
+            if i in restarted:  # NEXT_STEP: this step started env i's next episode
+                self._start(i)
+                continue
             done = bool(terminated[i] or truncated[i])
             b = self._bufs[i]
             if not done:
@@ -728,7 +738,8 @@ class VectorRerunRecorder(gym.vector.VectorWrapper):
                 terms = [infos["reward_terms"][name][i] for name in TERM_NAMES]
                 b.append(m["duration_s"], g, final["commands"][i], terms, rew[i])
                 self._finish(i, str(infos["termination_reason"][i]), m)
-            self._start(i)  # the autoreset's new episode (its first row is in _G now)
+            if same_step:
+                self._start(i)  # the autoreset's new episode (its first row is in _G now)
         return obs, rew, terminated, truncated, infos
 
     def close(self, **kwargs):
