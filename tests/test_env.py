@@ -142,6 +142,32 @@ def test_bad_arguments_refused(env_id, kwargs, key):
         gym.make(env_id, **kwargs)
 
 
+@pytest.mark.parametrize("env_id", IDS)
+def test_unknown_arguments_are_also_type_errors(env_id):
+    """An unknown keyword is a TypeError as in plain Python (and still a ConfigError), so a
+    wrapper that probes an argument and falls back on TypeError works (TorchRL's GymEnv
+    tries ``frameskip``); bad values of known keys stay ValueErrors only."""
+    for make in (
+        gym.make,
+        lambda i, **kw: gym.make_vec(i, 2, vectorization_mode="vector_entry_point", **kw),
+    ):
+        for kwargs in ({"frameskip": 4}, {"success": {"hold": 1.0}}):
+            with pytest.raises(TypeError, match="unknown argument") as e:
+                make(env_id, **kwargs)
+            assert isinstance(e.value, ConfigError)
+    with pytest.raises(ConfigError) as e:
+        gym.make(env_id, agent_hz=-1.0)
+    assert not isinstance(e.value, TypeError)
+
+    def probe(**kwargs):  # the pattern of TorchRL's GymEnv._build_env
+        try:
+            return gym.make(env_id, frameskip=2, **kwargs)
+        except TypeError:
+            return gym.make(env_id, **kwargs)
+
+    assert probe(max_episode_seconds=2.0).unwrapped.config["max_episode_seconds"] == 2.0
+
+
 def test_scenario_not_for_variant():
     with pytest.raises(ConfigError, match="high_bank"):
         gym.make(LONG_ID, scenario="high_bank")

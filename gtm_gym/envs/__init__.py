@@ -1,6 +1,6 @@
 """Gymnasium environments: scenarios, rewards, termination, the Env and the vector env."""
 
-from gtm_gym.envs.config import ConfigError
+from gtm_gym.envs.config import ConfigError, UnknownArgumentError
 from gtm_gym.envs.gtm_env import (
     GTMStallRecoveryEnv,
     GTMStallRecoveryLongitudinalEnv,
@@ -14,4 +14,5 @@ __all__ = [
     "GTMStallRecoveryLongitudinalEnv",
     "GTMStallRecoveryLongitudinalVectorEnv",
     "GTMStallRecoveryVectorEnv",
+    "UnknownArgumentError",
 ]

@@ -105,6 +105,12 @@ class ConfigError(ValueError):
     """An environment argument that is unknown, of the wrong type or out of range."""
 
 
+class UnknownArgumentError(ConfigError, TypeError):
+    """An unknown environment argument: a :class:`ConfigError` and also a ``TypeError``, as
+    Python raises for an unexpected keyword, so wrappers that probe arguments (TorchRL's
+    ``GymEnv`` passes ``frameskip`` and falls back on ``TypeError``) work."""
+
+
 def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
@@ -139,7 +145,7 @@ def resolve(config: str | os.PathLike | Mapping | None, kwargs: Mapping[str, Any
     for layer in layers:
         for key, value in layer.items():
             if key not in DEFAULTS:
-                raise ConfigError(
+                raise UnknownArgumentError(
                     f"unknown argument {key!r}; allowed: {', '.join(sorted(DEFAULTS))}"
                 )
             if isinstance(DEFAULTS[key], dict) and key != "reward_weights":
@@ -147,7 +153,7 @@ def resolve(config: str | os.PathLike | Mapping | None, kwargs: Mapping[str, Any
                     raise ConfigError(f"{key} must be a mapping, got {value!r}")
                 for sub, v in value.items():
                     if sub not in DEFAULTS[key]:
-                        raise ConfigError(
+                        raise UnknownArgumentError(
                             f"unknown argument {key}.{sub}; allowed: "
                             f"{', '.join(sorted(DEFAULTS[key]))}"
                         )
