@@ -155,6 +155,8 @@ def test_unknown_arguments_are_also_type_errors(env_id):
             with pytest.raises(TypeError, match="unknown argument") as e:
                 make(env_id, **kwargs)
             assert isinstance(e.value, ConfigError)
+            if "frameskip" in kwargs:  # Python's wording, which TorchRL's GymEnv matches
+                assert "unexpected keyword argument 'frameskip'" in str(e.value)
     with pytest.raises(ConfigError) as e:
         gym.make(env_id, agent_hz=-1.0)
     assert not isinstance(e.value, TypeError)

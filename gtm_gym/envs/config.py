@@ -145,8 +145,10 @@ def resolve(config: str | os.PathLike | Mapping | None, kwargs: Mapping[str, Any
     for layer in layers:
         for key, value in layer.items():
             if key not in DEFAULTS:
+                # Python's wording for a bad keyword, which argument probers match on
                 raise UnknownArgumentError(
-                    f"unknown argument {key!r}; allowed: {', '.join(sorted(DEFAULTS))}"
+                    f"got an unexpected keyword argument {key!r} (unknown argument {key!r}; "
+                    f"allowed: {', '.join(sorted(DEFAULTS))})"
                 )
             if isinstance(DEFAULTS[key], dict) and key != "reward_weights":
                 if not isinstance(value, Mapping):
