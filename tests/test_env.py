@@ -170,6 +170,32 @@ def test_unknown_arguments_are_also_type_errors(env_id):
     assert probe(max_episode_seconds=2.0).unwrapped.config["max_episode_seconds"] == 2.0
 
 
+@pytest.mark.parametrize("env_id", IDS)
+def test_minimal_info_single(env_id):
+    """info="minimal": empty info every step and at reset, episode_metrics at the end, the
+    same trajectory as with the full info."""
+    kw = {"max_episode_seconds": 1.0}
+    full, lean = gym.make(env_id, **kw), gym.make(env_id, info="minimal", **kw)
+    o1, i1 = full.reset(seed=4)
+    o2, i2 = lean.reset(seed=4)
+    np.testing.assert_array_equal(o1, o2)
+    assert "flight" in i1 and i2 == {}
+    a = np.zeros(full.action_space.shape, dtype=np.float32)
+    for _ in range(20):
+        r1, r2 = full.step(a), lean.step(a)
+        for x, y in zip(r1[:4], r2[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        if r1[2] or r1[3]:
+            break
+        assert r2[4] == {}
+    assert r1[3] and list(r2[4]) == ["episode_metrics"]
+    for key, value in r1[4]["episode_metrics"].items():
+        got = r2[4]["episode_metrics"][key]
+        assert got == value or (got != got and value != value), key
+    with pytest.raises(ConfigError, match="info"):
+        gym.make(env_id, info="lean")
+
+
 def test_scenario_not_for_variant():
     with pytest.raises(ConfigError, match="high_bank"):
         gym.make(LONG_ID, scenario="high_bank")

@@ -356,3 +356,33 @@ def test_vector_pickle_round_trip():
                                       r1[4]["reward_terms"]["attitude"])  # fmt: skip
         ends += int(np.sum(r0[2] | r0[3]))
     assert ends > 0  # autoresets happened in both
+
+
+@pytest.mark.parametrize("mode", ["next_step", "same_step"])
+def test_minimal_info_vector(mode):
+    """info="minimal": no per-step keys, only the autoreset keys and episode_metrics at ends;
+    the numbers are those of the full-info env."""
+    kw = {"max_episode_seconds": 1.0, "autoreset_mode": mode}
+    full, lean = _make_vec(LONG_ID, 3, **kw), _make_vec(LONG_ID, 3, info="minimal", **kw)
+    np.testing.assert_array_equal(full.reset(seed=2)[0], lean.reset(seed=2)[0])
+    ends = 0
+    for _ in range(45):
+        a = np.zeros((3, 2))
+        f, m = full.step(a), lean.step(a)
+        for x, y in zip(f[:4], m[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        done = f[2] | f[3]
+        if not done.any():
+            assert m[4] == {}
+            continue
+        ends += 1
+        last_f = f[4]["final_info"] if mode == "same_step" else f[4]
+        last_m = m[4]["final_info"] if mode == "same_step" else m[4]
+        assert set(last_m) == {"episode_metrics", "_episode_metrics"}
+        expected = {"final_obs", "_final_obs", "final_info", "_final_info"}
+        assert set(m[4]) == (expected if mode == "same_step" else set(last_m))
+        for i in np.flatnonzero(done):
+            for key, value in last_f["episode_metrics"].items():
+                got = last_m["episode_metrics"][key][i]
+                assert got == value[i] or (got != got and value[i] != value[i]), key
+    assert ends >= 2

@@ -318,3 +318,14 @@ def test_vector_recorder_selection_and_errors(tmp_path):
     rec.close()
     assert [p.name for p in rec.written] == ["env_001_episode_0001.rrd"]
     assert "unfinished" in str(_contents(rec.written[0])[("/episode/termination", True)])
+
+
+def test_recorders_refuse_minimal_info(tmp_path):
+    """The recorders read the per-step info; a minimal-info env is refused up front."""
+    with pytest.raises(ValueError, match="info='full'"):
+        RerunRecorder(gym.make("GTMStallRecovery-v0", info="minimal"), tmp_path)
+    venv = gym.make_vec(
+        "GTMStallRecovery-v0", num_envs=2, vectorization_mode="vector_entry_point", info="minimal"
+    )
+    with pytest.raises(ValueError, match="info='full'"):
+        VectorRerunRecorder(venv, tmp_path)

@@ -69,6 +69,9 @@ DEFAULTS: dict[str, Any] = {
     "delta_surface_rate_dps": 120.0,
     "delta_throttle_rate": 1.0,
     "render_mode": None,
+    # "full": termination_reason, time_s, flight, reward_terms every step; "minimal": nothing
+    # but episode_metrics at an episode's end (faster under Gymnasium's Sync/AsyncVectorEnv)
+    "info": "full",
 }
 
 _NUMBER_RANGES: dict[str, tuple[float, float]] = {
@@ -97,6 +100,7 @@ _CHOICES: dict[str, tuple] = {
     "action_mode": ("absolute", "delta"),
     "integrator": ("ros2", "rk4"),
     "render_mode": (None, "rgb_array", "human"),
+    "info": ("full", "minimal"),
 }
 _BOOLS = ("surface_lag", "engine_lag")
 

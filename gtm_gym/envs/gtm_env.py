@@ -367,8 +367,12 @@ _DOC = """Stall and upset recovery of NASA's Generic Transport Model (GTM T2, 5.
     ``physics_hz`` (200, an integer multiple of agent_hz), ``integrator`` ("ros2" | "rk4"),
     ``max_episode_seconds``, ``surface_lag``, ``engine_lag``, ``blend_width_deg`` (smooth
     blend of the aero pieces), ``success`` and ``failure`` mappings (keys as above),
-    ``delta_surface_rate_dps``, ``delta_throttle_rate``, ``render_mode``. Unknown keys, wrong
-    types and out-of-range values raise ``gtm_gym.envs.config.ConfigError`` naming the key.
+    ``delta_surface_rate_dps``, ``delta_throttle_rate``, ``render_mode``, ``info`` ("full"
+    default; "minimal": ``info`` is empty except ``episode_metrics`` at an episode's end, for
+    speed under Gymnasium's Sync/AsyncVectorEnv; the vector env then returns only the
+    autoreset keys and ``episode_metrics``). Unknown keys, wrong types and out-of-range
+    values raise ``gtm_gym.envs.config.ConfigError`` naming the key (unknown keys also
+    ``TypeError``: :class:`~gtm_gym.envs.config.UnknownArgumentError`).
 
     ## Vectorized environment
     ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point",
@@ -453,6 +457,7 @@ class GTMStallRecoveryEnv(_PackedState, gym.Env):
         self._scenario_name = s.cfg["scenario"]
         self._ic: InitialCondition | None = None
         self._renderer = None
+        self._minimal = s.cfg["info"] == "minimal"
 
     def _bind(self) -> None:
         super()._bind()
@@ -493,6 +498,8 @@ class GTMStallRecoveryEnv(_PackedState, gym.Env):
                     f"scenario {self._scenario_name!r}: no valid draw in {MAX_DRAWS}"
                 )
         self._needs_reset = False
+        if self._minimal:
+            return self._OBS[0].copy(), {}
         info = self._info(END.RUNNING)
         info["scenario"] = ic.scenario
         info["initial_condition"] = ic.as_dict()
@@ -522,7 +529,7 @@ class GTMStallRecoveryEnv(_PackedState, gym.Env):
         code = int(self._CODE[0])
         terminated = code != _RUNNING and code != _TIME_LIMIT
         truncated = code == _TIME_LIMIT
-        info = self._info(code)
+        info = {} if self._minimal else self._info(code)
         if terminated or truncated:
             self._needs_reset = True
             info["episode_metrics"] = _metrics(self._EP[0], self._G[0], code, self._setup.n_act)
@@ -650,6 +657,7 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
         # envs that ended at the last step (NEXT_STEP resets them at the next one)
         self._ended = np.zeros(n, dtype=bool)
         self._any_ended = False
+        self._minimal = s.cfg["info"] == "minimal"
         # threads: bit-identical results either way; they pay off for large batches on an
         # otherwise idle machine, and hurt next to a learner on the same cores
         if parallel is None:
@@ -762,11 +770,15 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
         code = self._CODE
         terminated = (code != END.RUNNING) & (code != END.TIME_LIMIT)
         truncated = code == END.TIME_LIMIT
-        infos: dict = {
-            "termination_reason": self._end_names[code],
-            # one copy, columns as views (not one array per term)
-            "reward_terms": dict(zip(TERM_NAMES, self._TERMS.copy().T, strict=True)),
-        }
+        infos: dict = (
+            {}
+            if self._minimal
+            else {
+                "termination_reason": self._end_names[code],
+                # one copy, columns as views (not one array per term)
+                "reward_terms": dict(zip(TERM_NAMES, self._TERMS.copy().T, strict=True)),
+            }
+        )
         ended = terminated | truncated
         done = np.flatnonzero(ended)
         if done.size:
@@ -796,6 +808,8 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
                 col[i] = m[key]
             out["episode_metrics"][key] = col
         out["_episode_metrics"] = ended.copy()
+        if self._minimal:
+            return out
         # the flight quantities and commands of the last step, before a reset overwrites
         # them (info["flight"] of the single env; commands after the action map)
         out["flight"] = dict(zip(G_NAMES, self._G.copy().T, strict=True))

@@ -527,6 +527,7 @@ class RerunRecorder(gym.Wrapper):
         self.path = path
         _check_writable(path.parent if self._single_file else path, "RerunRecorder")
         uw = env.unwrapped
+        _check_full_info(uw, "RerunRecorder")
         self._variant = getattr(uw, "variant", "full")
         self._writer = _Writer(self._variant, strict, background, blueprint)
         if blueprint == "directory":
@@ -605,6 +606,11 @@ class RerunRecorder(gym.Wrapper):
         self._writer.submit(b, self.episode_path(self._episode), reason, metrics)
 
 
+def _check_full_info(uw, who: str) -> None:
+    if getattr(uw, "config", {}).get("info", "full") != "full":
+        raise ValueError(f"{who} reads the per-step info: make the env with info='full'")
+
+
 class VectorRerunRecorder(gym.vector.VectorWrapper):
     """Record chosen sub-environments of a :class:`GTMStallRecoveryVectorEnv` to ``.rrd``.
 
@@ -645,6 +651,7 @@ class VectorRerunRecorder(gym.vector.VectorWrapper):
                 raise TypeError(
                     f"VectorRerunRecorder needs a GTMStallRecovery vector env, got {type(uw)!r}"
                 )
+        _check_full_info(uw, "VectorRerunRecorder")
         n = env.num_envs
         self.indices = tuple(range(n)) if indices is None else tuple(int(i) for i in indices)
         bad = [i for i in self.indices if not 0 <= i < n]
