@@ -193,10 +193,38 @@ def _replay(args: argparse.Namespace) -> int:
 
 
 #: Functions that each add one subcommand; extend this to add commands.
+# ------------------------------------------------------------------------ warmup
+def _add_warmup(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "warmup",
+        help="compile every numba kernel now (container images, cluster nodes)",
+        description=(
+            "Drive both environments (single and vector, serial and threaded, both "
+            "integrators) once so that numba compiles every kernel into its on-disk cache; "
+            "prints each compiled function and the time taken."
+        ),
+    )
+    p.set_defaults(func=_warmup)
+
+
+def _warmup(args: argparse.Namespace) -> int:
+    from gtm_gym.warmup import warmup
+
+    rows, seconds = warmup()
+    for r in rows:
+        src = "compiled" if r.cache_misses else "from cache"
+        print(f"{r.name}: {r.signatures} signature(s), {src}")
+    compiled = sum(r.cache_misses for r in rows)
+    print(f"{len(rows)} kernels ready in {seconds:.1f} s ({compiled} signatures compiled now, "
+          f"{sum(r.cache_hits for r in rows)} loaded from the cache)")  # fmt: skip
+    return 0
+
+
 SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     _add_import_gtmpw,
     _add_list_aero,
     _add_replay,
+    _add_warmup,
 ]
 
 
