@@ -29,9 +29,11 @@ import numpy as np
 import yaml
 
 import gtm_gym  # noqa: F401  (registers the environments)
+from agents.stats import bootstrap_ci, wilson_interval
 from gtm_gym._atomic import temp_beside
 
 EXIT_BAD_MODEL = 2
+BOOTSTRAP_SEED = 0  # the altitude-loss interval's resampling: same results, same interval
 
 
 class PolicyLoadError(RuntimeError):
@@ -282,10 +284,14 @@ def summarize(results: list[dict]) -> dict:
     def _f(x):
         return None if x is None or not np.isfinite(x) else float(x)
 
+    ci_alt = bootstrap_ci(alt, seed=BOOTSTRAP_SEED)
     return {
         "episodes": len(results),
         "success_rate": float(rec.mean()) if len(rec) else 0.0,
+        # 95 % intervals: Wilson for the rate, seeded bootstrap for the mean loss
+        "success_rate_ci95": list(wilson_interval(int(rec.sum()), len(rec))),
         "altitude_loss_mean_m": _f(np.nanmean(alt)) if np.isfinite(alt).any() else None,
+        "altitude_loss_mean_ci95_m": None if ci_alt is None else list(ci_alt),
         "altitude_loss_p95_m": _f(np.nanpercentile(alt, 95)) if np.isfinite(alt).any() else None,
         "time_to_recover_mean_s": _f(np.nanmean(ttr[rec])) if rec.any() else None,
         "peak_load_factor_g": _f(np.nanmax(nz)) if np.isfinite(nz).any() else None,
@@ -298,21 +304,34 @@ def _fmt(x, spec=".1f"):
     return "-" if x is None else format(x, spec)
 
 
+def _ci(ci, spec=".0%") -> str:
+    """``[lo, hi]`` of an interval (``spec`` per bound), empty for None."""
+    if ci is None:
+        return ""
+    if spec == ".0%":
+        return f"[{ci[0] * 100:.0f}, {ci[1] * 100:.0f}]"
+    return f"[{format(ci[0], spec)}, {format(ci[1], spec)}]"
+
+
 def markdown(policy_desc: str, suite: dict, summaries: dict[str, dict]) -> str:
     lines = [
         f"# Evaluation of `{policy_desc}`",
         "",
         f"env: `{suite['env_id']}`, env_kwargs: `{suite.get('env_kwargs') or {}}`",
         "",
-        "| scenario | episodes | success | alt loss mean (m) | alt loss p95 (m) "
-        "| time to recover (s) | peak nz (g) | failures |",
+        "95 % intervals in brackets: Wilson for success, seeded bootstrap for the mean "
+        "altitude loss.",
+        "",
+        "| scenario | episodes | success [95 % CI] | alt loss mean [95 % CI] (m) "
+        "| alt loss p95 (m) | time to recover (s) | peak nz (g) | failures |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for name, s in summaries.items():
         fails = ", ".join(f"{k}: {v}" for k, v in sorted(s["failures"].items())) or "-"
         lines.append(
-            f"| {name} | {s['episodes']} | {s['success_rate']:.0%} "
-            f"| {_fmt(s['altitude_loss_mean_m'])} | {_fmt(s['altitude_loss_p95_m'])} "
+            f"| {name} | {s['episodes']} | {s['success_rate']:.0%} {_ci(s['success_rate_ci95'])} "
+            f"| {_fmt(s['altitude_loss_mean_m'])} {_ci(s['altitude_loss_mean_ci95_m'], '.1f')} "
+            f"| {_fmt(s['altitude_loss_p95_m'])} "
             f"| {_fmt(s['time_to_recover_mean_s'], '.2f')} "
             f"| {_fmt(s['peak_load_factor_g'], '.2f')} | {fails} |"
         )
@@ -435,8 +454,10 @@ def run_suite(policy, suite: dict, out: Path | None, plots: bool = True,
         all_results[name] = res
         s = summaries[name]
         print(
-            f"{name:>12}: success {s['success_rate']:6.1%}  alt loss mean "
-            f"{_fmt(s['altitude_loss_mean_m'])} m p95 {_fmt(s['altitude_loss_p95_m'])} m  "
+            f"{name:>12}: success {s['success_rate']:6.1%} {_ci(s['success_rate_ci95'])}  "
+            f"alt loss mean {_fmt(s['altitude_loss_mean_m'])} "
+            f"{_ci(s['altitude_loss_mean_ci95_m'], '.1f')} m p95 "
+            f"{_fmt(s['altitude_loss_p95_m'])} m  "
             f"t_rec {_fmt(s['time_to_recover_mean_s'], '.2f')} s  peak nz "
             f"{_fmt(s['peak_load_factor_g'], '.2f')} g  failures {s['failures'] or '-'}"
         )

@@ -295,3 +295,19 @@ def test_stop_request_defers_only_the_first_signal_while_learning():
     assert stop.requested
     with pytest.raises(KeyboardInterrupt):
         stop(2, None)  # the second one does not wait
+
+
+def test_summary_and_tables_carry_intervals():
+    res = [
+        {"recovered": i < 30, "altitude_loss_m": 20.0 + i, "nz_max": 2.0,
+         "termination_reason": "success" if i < 30 else "altitude_floor"}
+        for i in range(50)
+    ]  # fmt: skip
+    s = ev.summarize(res)
+    assert s["success_rate"] == 0.6
+    assert s["success_rate_ci95"] == pytest.approx([0.4618, 0.7239], abs=1e-4)  # Wilson
+    lo, hi = s["altitude_loss_mean_ci95_m"]
+    assert lo < s["altitude_loss_mean_m"] == 44.5 < hi
+    assert ev.summarize(res)["altitude_loss_mean_ci95_m"] == [lo, hi]  # seeded
+    md = ev.markdown("p", {"env_id": LONG}, {"nose_low": s})
+    assert "| nose_low | 50 | 60% [46, 72] | 44.5 [" in md

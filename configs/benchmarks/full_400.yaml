@@ -1,0 +1,13 @@
+# Larger 6-DoF suite: 400 episodes per scenario (seeds 0-399, the frozen
+# full.yaml's 50 among them), so that each success rate's 95 % Wilson interval is at
+# most +-4.9 points (the frozen 50 give up to +-13.4). An option; the frozen suite stays.
+env_id: GTMStallRecovery-v0
+env_kwargs: {}
+scenarios:
+  mixed: {seed_start: 0, n_episodes: 400}
+  deep_stall: {seed_start: 0, n_episodes: 400}
+  stall: {seed_start: 0, n_episodes: 400}
+  nose_high: {seed_start: 0, n_episodes: 400}
+  nose_low: {seed_start: 0, n_episodes: 400}
+  high_bank: {seed_start: 0, n_episodes: 400}
+  spiral: {seed_start: 0, n_episodes: 400}
