@@ -142,6 +142,60 @@ def test_bad_arguments_refused(env_id, kwargs, key):
         gym.make(env_id, **kwargs)
 
 
+@pytest.mark.parametrize("env_id", IDS)
+def test_unknown_arguments_are_also_type_errors(env_id):
+    """An unknown keyword is a TypeError as in plain Python (and still a ConfigError), so a
+    wrapper that probes an argument and falls back on TypeError works (TorchRL's GymEnv
+    tries ``frameskip``); bad values of known keys stay ValueErrors only."""
+    for make in (
+        gym.make,
+        lambda i, **kw: gym.make_vec(i, 2, vectorization_mode="vector_entry_point", **kw),
+    ):
+        for kwargs in ({"frameskip": 4}, {"success": {"hold": 1.0}}):
+            with pytest.raises(TypeError, match="unknown argument") as e:
+                make(env_id, **kwargs)
+            assert isinstance(e.value, ConfigError)
+            if "frameskip" in kwargs:  # Python's wording, which TorchRL's GymEnv matches
+                assert "unexpected keyword argument 'frameskip'" in str(e.value)
+    with pytest.raises(ConfigError) as e:
+        gym.make(env_id, agent_hz=-1.0)
+    assert not isinstance(e.value, TypeError)
+
+    def probe(**kwargs):  # the pattern of TorchRL's GymEnv._build_env
+        try:
+            return gym.make(env_id, frameskip=2, **kwargs)
+        except TypeError:
+            return gym.make(env_id, **kwargs)
+
+    assert probe(max_episode_seconds=2.0).unwrapped.config["max_episode_seconds"] == 2.0
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_minimal_info_single(env_id):
+    """info="minimal": empty info every step and at reset, episode_metrics at the end, the
+    same trajectory as with the full info."""
+    kw = {"max_episode_seconds": 1.0}
+    full, lean = gym.make(env_id, **kw), gym.make(env_id, info="minimal", **kw)
+    o1, i1 = full.reset(seed=4)
+    o2, i2 = lean.reset(seed=4)
+    np.testing.assert_array_equal(o1, o2)
+    assert "flight" in i1 and i2 == {}
+    a = np.zeros(full.action_space.shape, dtype=np.float32)
+    for _ in range(20):
+        r1, r2 = full.step(a), lean.step(a)
+        for x, y in zip(r1[:4], r2[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        if r1[2] or r1[3]:
+            break
+        assert r2[4] == {}
+    assert r1[3] and list(r2[4]) == ["episode_metrics"]
+    for key, value in r1[4]["episode_metrics"].items():
+        got = r2[4]["episode_metrics"][key]
+        assert got == value or (got != got and value != value), key
+    with pytest.raises(ConfigError, match="info"):
+        gym.make(env_id, info="lean")
+
+
 def test_scenario_not_for_variant():
     with pytest.raises(ConfigError, match="high_bank"):
         gym.make(LONG_ID, scenario="high_bank")

@@ -69,6 +69,9 @@ DEFAULTS: dict[str, Any] = {
     "delta_surface_rate_dps": 120.0,
     "delta_throttle_rate": 1.0,
     "render_mode": None,
+    # "full": termination_reason, time_s, flight, reward_terms every step; "minimal": nothing
+    # but episode_metrics at an episode's end (faster under Gymnasium's Sync/AsyncVectorEnv)
+    "info": "full",
 }
 
 # Physics rate per built-in model when ``physics_hz`` is not given. The corrected 2019 fit is far
@@ -104,12 +107,19 @@ _CHOICES: dict[str, tuple] = {
     "action_mode": ("absolute", "delta"),
     "integrator": ("ros2", "rk4"),
     "render_mode": (None, "rgb_array", "human"),
+    "info": ("full", "minimal"),
 }
 _BOOLS = ("surface_lag", "engine_lag")
 
 
 class ConfigError(ValueError):
     """An environment argument that is unknown, of the wrong type or out of range."""
+
+
+class UnknownArgumentError(ConfigError, TypeError):
+    """An unknown environment argument: a :class:`ConfigError` and also a ``TypeError``, as
+    Python raises for an unexpected keyword, so wrappers that probe arguments (TorchRL's
+    ``GymEnv`` passes ``frameskip`` and falls back on ``TypeError``) work."""
 
 
 def _is_number(v: Any) -> bool:
@@ -146,15 +156,17 @@ def resolve(config: str | os.PathLike | Mapping | None, kwargs: Mapping[str, Any
     for layer in layers:
         for key, value in layer.items():
             if key not in DEFAULTS:
-                raise ConfigError(
-                    f"unknown argument {key!r}; allowed: {', '.join(sorted(DEFAULTS))}"
+                # Python's wording for a bad keyword, which argument probers match on
+                raise UnknownArgumentError(
+                    f"got an unexpected keyword argument {key!r} (unknown argument {key!r}; "
+                    f"allowed: {', '.join(sorted(DEFAULTS))})"
                 )
             if isinstance(DEFAULTS[key], dict) and key != "reward_weights":
                 if not isinstance(value, Mapping):
                     raise ConfigError(f"{key} must be a mapping, got {value!r}")
                 for sub, v in value.items():
                     if sub not in DEFAULTS[key]:
-                        raise ConfigError(
+                        raise UnknownArgumentError(
                             f"unknown argument {key}.{sub}; allowed: "
                             f"{', '.join(sorted(DEFAULTS[key]))}"
                         )
