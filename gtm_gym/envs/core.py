@@ -50,6 +50,14 @@ class G(IntEnum):
     N = 22
 
 
+#: Names (with units) of the :class:`G` slots, in order: the keys of ``info["flight"]``.
+G_NAMES = (
+    "V_mps", "alpha_rad", "beta_rad", "gamma_rad", "phi_rad", "theta_rad", "p_rad_s",
+    "q_rad_s", "r_rad_s", "phat", "qhat", "rhat", "altitude_m", "nz_g", "vertical_speed_mps",
+    "xi_rad", "eta_rad", "zeta_rad", "thrust_n", "psi_rad", "north_m", "east_m",
+)  # fmt: skip
+
+
 class EP(IntEnum):
     """Episode accumulators."""
 

@@ -19,14 +19,20 @@ from gtm_gym.dynamics import FullModel, LongitudinalModel, Parameters, stall_spe
 from gtm_gym.dynamics.kernels import FC, FS, LC, LS
 from gtm_gym.envs import config as config_mod
 from gtm_gym.envs import core
-from gtm_gym.envs.core import CF, END, END_NAMES, EP, FULL, LONGITUDINAL, OBS_LAYOUT, TERM_NAMES, G
+from gtm_gym.envs.core import (
+    CF,
+    END,
+    END_NAMES,
+    EP,
+    FULL,
+    G_NAMES,
+    LONGITUDINAL,
+    OBS_LAYOUT,
+    TERM_NAMES,
+    G,
+)
 from gtm_gym.envs.scenarios import InitialCondition, Sampler
 
-G_NAMES = (
-    "V_mps", "alpha_rad", "beta_rad", "gamma_rad", "phi_rad", "theta_rad", "p_rad_s",
-    "q_rad_s", "r_rad_s", "phat", "qhat", "rhat", "altitude_m", "nz_g", "vertical_speed_mps",
-    "xi_rad", "eta_rad", "zeta_rad", "thrust_n", "psi_rad", "north_m", "east_m",
-)  # fmt: skip
 STATE_KEYS = ("V", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "altitude", "xi",
               "eta", "zeta", "throttle")  # fmt: skip
 assert len(G_NAMES) == G.N and len(TERM_NAMES) == core.TERM.N

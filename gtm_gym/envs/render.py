@@ -253,35 +253,18 @@ class Renderer:
                 )
                 self._warned = True
                 return
-            import rerun as rr
+            # the optional rerun layer, loaded only when this mode is used (extra "rerun")
+            try:
+                from gtm_gym.rerun.scene import LiveStream
+            except ImportError as e:
+                raise ImportError(
+                    "render_mode='human' needs rerun-sdk: pip install 'gtm-gym[rerun]'"
+                ) from e
 
-            from gtm_gym.rerun.recorder import aircraft_geometry, blueprint
-
-            self._rec = rr.RecordingStream("gtm_gym")
-            self._rec.spawn(default_blueprint=blueprint(self.variant))
-            self._rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-            self._rec.log("/world/aircraft/body", aircraft_geometry(), static=True)
-        import rerun as rr
-
-        from gtm_gym.rerun.recorder import pose_from_g
-
-        rec = self._rec
-        rec.set_time("sim_time", duration=float(ep[EP.T]))
-        pos, quat = pose_from_g(g[None, :])
-        rec.log("/world/aircraft", rr.Transform3D(translation=pos[0], quaternion=quat[0]))
-        for name, k, scale in (
-            ("airspeed", G.V, 1.0),
-            ("altitude", G.ALT, 1.0),
-            ("load_factor", G.NZ, 1.0),
-        ):
-            rec.log(f"/plots/{name}", rr.Scalars(float(g[k]) * scale))
-        rec.log(
-            "/plots/angles",
-            rr.Scalars(np.degrees(g[[G.ALPHA, G.BETA, G.GAMMA, G.PHI, G.THETA, G.PSI]])),
-        )
+            self._rec = LiveStream(self.variant)
+        self._rec.log(g, float(ep[EP.T]))
 
     def close(self) -> None:
         if self._rec is not None:
-            self._rec.flush()
-            self._rec.disconnect()
+            self._rec.close()
             self._rec = None

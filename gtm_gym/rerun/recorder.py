@@ -1,11 +1,6 @@
 """Record episodes of the GTM environments to rerun ``.rrd`` files.
 
-Coordinates. The model flies in north-east-down (NED) earth axes with altitude up. The
-recording uses rerun's ``RIGHT_HAND_Z_UP`` view coordinates on ``/world`` with
-``x = north``, ``y = -east`` (west) and ``z = altitude`` (m). The aircraft mesh is logged in
-body axes (x forward, y right wing, z down), and its pose quaternion (x, y, z, w) is the body
--> world rotation ``q_x(180 deg) * q_nb(phi, theta, psi)``: the usual body -> NED Euler
-(z-y-x) quaternion followed by the NED -> view flip (a half turn about north).
+Coordinates, airframe, poses and the default layout: :mod:`gtm_gym.rerun.scene`.
 
 Entities written per episode (``sim_time`` duration timeline, seconds):
 
@@ -46,109 +41,22 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 
 from gtm_gym._atomic import temp_beside
-from gtm_gym.dynamics import quaternion_from_euler
-from gtm_gym.envs.core import EP, TERM_NAMES, G
-from gtm_gym.envs.gtm_env import G_NAMES
+from gtm_gym.envs.core import EP, G_NAMES, TERM_NAMES, G
+from gtm_gym.rerun.scene import (
+    APPLICATION_ID,
+    FLIGHT_SERIES,
+    SURFACES,
+    TIMELINE,
+    aircraft_geometry,
+    blueprint,
+    pose_from_g,
+    velocity_from_g,
+)
 
-APPLICATION_ID = "gtm_gym"
-TIMELINE = "sim_time"
 VELOCITY_ARROW_S = 0.1
 BLUEPRINT_MODES = ("embed", "directory", None)
-
-#: (entity, series names, G slots, scale) of the per-row flight series.
-FLIGHT_SERIES = (
-    ("/plots/airspeed", ("V (m/s)",), (G.V,), 1.0),
-    (
-        "/plots/angles",
-        ("alpha", "beta", "gamma", "bank", "pitch", "heading"),
-        (G.ALPHA, G.BETA, G.GAMMA, G.PHI, G.THETA, G.PSI),
-        math.degrees(1.0),
-    ),
-    ("/plots/rates", ("p", "q", "r"), (G.P, G.Q, G.R), math.degrees(1.0)),
-    ("/plots/altitude", ("altitude (m)",), (G.ALT,), 1.0),
-    ("/plots/load_factor", ("nz (g)",), (G.NZ,), 1.0),
-)
-_SURFACES = {
-    "full": (("aileron", G.XI), ("elevator", G.ETA), ("rudder", G.ZETA)),
-    "longitudinal": (("elevator", G.ETA),),
-}
-
-
-# --------------------------------------------------------------------- geometry
-def pose_from_g(g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(positions (N, 3), quaternions (N, 4) xyzw) in view coordinates from rows of ``G``."""
-    pos = np.column_stack([g[:, G.NORTH], -g[:, G.EAST], g[:, G.ALT]])
-    w, x, y, z = np.moveaxis(quaternion_from_euler(g[:, G.PHI], g[:, G.THETA], g[:, G.PSI]), -1, 0)
-    # q_x(pi) * q with q_x(pi) = (w 0, x 1, y 0, z 0): (w, x, y, z) -> (-x, w, -z, y).
-    return pos, np.column_stack([w, -z, y, -x])
-
-
-def velocity_from_g(g: np.ndarray) -> np.ndarray:
-    """Velocity vectors (N, 3) in view coordinates (m/s) from rows of ``G``."""
-    v, a, b = g[:, G.V], g[:, G.ALPHA], g[:, G.BETA]
-    vb = np.column_stack([v * np.cos(a) * np.cos(b), v * np.sin(b), v * np.sin(a) * np.cos(b)])
-    f, t, p = g[:, G.PHI], g[:, G.THETA], g[:, G.PSI]
-    cf, sf, ct, st, cp, sp = np.cos(f), np.sin(f), np.cos(t), np.sin(t), np.cos(p), np.sin(p)
-    r = np.empty((len(g), 3, 3))  # body -> NED
-    r[:, 0] = np.column_stack([ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp])
-    r[:, 1] = np.column_stack([ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp])
-    r[:, 2] = np.column_stack([-st, sf * ct, cf * ct])
-    ned = np.einsum("nij,nj->ni", r, vb)
-    return ned * np.array([1.0, -1.0, -1.0])
-
-
-def aircraft_geometry() -> rr.Boxes3D:
-    """The GTM T2 airframe at true scale as boxes in body axes (x fwd, y right, z down), m."""
-    # centre (x, y, z), half size, colour: fuselage, wing, horizontal tail, fin, two engines.
-    parts = [
-        ((-0.10, 0.0, 0.0), (0.975, 0.10, 0.11), (200, 200, 210)),
-        ((0.0, 0.0, 0.06), (0.14, 1.044, 0.015), (60, 90, 200)),
-        ((-0.92, 0.0, -0.02), (0.09, 0.37, 0.01), (60, 90, 200)),
-        ((-0.93, 0.0, -0.27), (0.11, 0.01, 0.17), (200, 50, 50)),
-        ((0.12, 0.33, 0.12), (0.12, 0.04, 0.04), (80, 80, 80)),
-        ((0.12, -0.33, 0.12), (0.12, 0.04, 0.04), (80, 80, 80)),
-    ]
-    return rr.Boxes3D(
-        centers=[p[0] for p in parts],
-        half_sizes=[p[1] for p in parts],
-        colors=[p[2] for p in parts],
-        fill_mode="solid",
-    )
-
-
-def blueprint(variant: str = "full") -> rrb.Blueprint:
-    """The default layout: 3D view on the left, time series on the right."""
-
-    def ts(origin: str, name: str) -> rrb.TimeSeriesView:
-        return rrb.TimeSeriesView(origin=origin, name=name)
-
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Vertical(
-                rrb.Spatial3DView(origin="/world", name="Aircraft"),
-                rrb.TextDocumentView(origin="/episode", name="Episode"),
-                row_shares=[4, 1],
-            ),
-            rrb.Vertical(
-                ts("/plots/angles", "Angles (deg)"),
-                rrb.Horizontal(
-                    ts("/plots/airspeed", "Airspeed"), ts("/plots/altitude", "Altitude")
-                ),
-                rrb.Tabs(
-                    ts("/plots/rates", "Rates (deg/s)"),
-                    ts("/plots/surfaces", "Surfaces (deg)"),
-                    ts("/plots/thrust", "Thrust (N)"),
-                    ts("/plots/load_factor", "Load factor"),
-                ),
-                rrb.Tabs(ts("/plots/reward", "Reward"), ts("/plots/reward_terms", "Reward terms")),
-            ),
-            column_shares=[3, 2],
-        ),
-        collapse_panels=False,
-    )
 
 
 # ------------------------------------------------------------ cached rerun data
@@ -156,7 +64,7 @@ def _series_names(variant: str) -> dict[str, tuple[str, ...]]:
     """The series names of every ``/plots`` entity (logged once as static SeriesLines)."""
     names = {path: tuple(n) for path, n, _, _ in FLIGHT_SERIES}
     surf = []
-    for name, _ in _SURFACES[variant]:
+    for name, _ in SURFACES[variant]:
         surf += [f"{name} commanded", f"{name} actual"]
     names["/plots/surfaces"] = tuple(surf)
     names["/plots/thrust"] = ("commanded", "actual")
@@ -351,7 +259,7 @@ def _log_episode(rec: rr.RecordingStream, ep: _Episode, variant: str, reason, me
         gs = g[1:]
         cmd = ep.cmd[:n]
         sv = []
-        for k, (_, slot) in enumerate(_SURFACES[variant]):
+        for k, (_, slot) in enumerate(SURFACES[variant]):
             sv += [np.degrees(cmd[:, k]), np.degrees(gs[:, slot])]
         cols("/plots/surfaces", arrow_time_s, np.column_stack(sv))
         cols("/plots/thrust", arrow_time_s, np.column_stack([cmd[:, -1], gs[:, G.THRUST]]))
