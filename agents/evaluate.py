@@ -30,6 +30,7 @@ import yaml
 
 import gtm_gym  # noqa: F401  (registers the environments)
 from gtm_gym._atomic import temp_beside
+from gtm_gym.envs.core import G
 
 EXIT_BAD_MODEL = 2
 
@@ -256,8 +257,8 @@ def run_episodes(
 
     def _rec(k, env):
         env = env.unwrapped
-        f = env._G[0]  # noqa: SLF001 (the env's flight quantities, SI units)
-        traj[k].append((env._EP[0, 0], f[12], math.degrees(f[1]), f[0]))  # noqa: SLF001
+        f = env.flight  # the env's current flight quantities (SI units, read-only)
+        traj[k].append((env.episode.time_s, f[G.ALT], math.degrees(f[G.ALPHA]), f[G.V]))
 
     if record:
         for k in active:

@@ -32,6 +32,7 @@ from gtm_gym.envs.core import (
     G,
 )
 from gtm_gym.envs.scenarios import InitialCondition, Sampler
+from gtm_gym.envs.views import COMMAND_NAMES, EpisodeStatus, read_only
 
 STATE_KEYS = ("V", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "altitude", "xi",
               "eta", "zeta", "throttle")  # fmt: skip
@@ -357,6 +358,13 @@ _DOC = """Stall and upset recovery of NASA's Generic Transport Model (GTM T2, 5.
     ``delta_surface_rate_dps``, ``delta_throttle_rate``, ``render_mode``. Unknown keys, wrong
     types and out-of-range values raise ``gtm_gym.envs.config.ConfigError`` naming the key.
 
+    ## Current state (read-only)
+    ``env.unwrapped.flight`` (flight quantities, indexed by ``gtm_gym.envs.core.G``, names
+    ``flight_names``), ``commands`` (after the action map, names ``command_names``),
+    ``reward_terms`` (names ``reward_term_names``) are live read-only numpy views (one row,
+    or ``(num_envs, ...)`` for the vector env); ``episode`` gives ``time_s``, ``step``,
+    ``max_steps`` and ``initial_condition`` (:mod:`gtm_gym.envs.views`).
+
     ## Vectorized environment
     ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` gives
     :class:`GTMStallRecoveryVectorEnv`: all aircraft in one compiled call, autoreset mode
@@ -378,9 +386,17 @@ class _PackedState:
     ``_X, _U, _A, _A_prev, _EP, _G, _REW, _TERMS`` are views of ``_buf`` (layout
     :func:`core.state_layout`); ``_OBS`` and ``_CODE`` are separate (other dtypes).
     Views do not survive pickling (numpy copies them), so they are rebuilt from the buffer.
+
+    The public read-only views (:mod:`gtm_gym.envs.views`): ``flight``, ``commands``,
+    ``reward_terms`` (rows of ``_G``, ``_U``, ``_TERMS``: one for the single env, all for
+    the vector env), built once per binding so reading them costs an attribute lookup.
     """
 
     _VIEWS = ("_X", "_U", "_A", "_A_prev", "_EP", "_G", "_REW", "_TERMS")
+    _SINGLE = False  # the public views show row 0 only
+    #: names of the ``flight`` and ``reward_terms`` entries (keys of info["flight"] / ...)
+    flight_names = G_NAMES
+    reward_term_names = TERM_NAMES
 
     def _allocate(self, n: int) -> None:
         s = self._setup
@@ -397,15 +413,49 @@ class _PackedState:
             block = self._buf[o[k] : o[k + 1]]
             setattr(self, name, block if name == "_REW" else block.reshape(n, -1))
         self._step_args = (s.si, s.sf, self._buf, self._OBS, self._CODE)
+        rows = 0 if self._SINGLE else slice(None)
+        self._public = tuple(read_only(a[rows]) for a in (self._G, self._U, self._TERMS))
 
     def _observe(self, rows: np.ndarray, codes: np.ndarray) -> None:
         """Flight quantities, observations and episode start of ``rows``; outcomes -> codes."""
         s = self._setup
         core.observe(s.si, s.sf, self._buf, self._OBS, rows, True, codes)
 
+    # ------------------------------------------------------- public read-only views
+    @property
+    def flight(self) -> np.ndarray:
+        """The current flight quantities (SI units, rad), indexed by :class:`core.G`.
+
+        A live read-only view: ``(G.N,)`` for the single env, ``(num_envs, G.N)`` for
+        the vector env; entry names in ``flight_names``.
+        """
+        return self._public[0]
+
+    @property
+    def commands(self) -> np.ndarray:
+        """The current commands after the action map (rad, thrust N); names in
+        ``command_names``. A live read-only view (one row, or one per env)."""
+        return self._public[1]
+
+    @property
+    def reward_terms(self) -> np.ndarray:
+        """The last step's reward terms (zero after a reset); names in
+        ``reward_term_names``. A live read-only view (one row, or one per env)."""
+        return self._public[2]
+
+    @property
+    def command_names(self) -> tuple[str, ...]:
+        """Names (with units) of the ``commands`` entries."""
+        return COMMAND_NAMES[self._setup.variant]
+
+    @property
+    def max_steps(self) -> int:
+        """Agent steps after which an episode is truncated."""
+        return self._setup.max_steps
+
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
-        for key in (*self._VIEWS, "_step_args", "_A0", "_G0", "_TERMS0"):
+        for key in (*self._VIEWS, "_step_args", "_public", "_A0", "_G0", "_TERMS0"):
             state.pop(key, None)
         return state
 
@@ -439,9 +489,17 @@ class GTMStallRecoveryEnv(_PackedState, gym.Env):
         self._ic: InitialCondition | None = None
         self._renderer = None
 
+    _SINGLE = True
+
     def _bind(self) -> None:
         super()._bind()
         self._A0, self._G0, self._TERMS0 = self._A[0], self._G[0], self._TERMS[0]
+
+    @property
+    def episode(self) -> EpisodeStatus:
+        """Time, steps, step limit and initial condition of the current episode."""
+        ep = self._EP[0]
+        return EpisodeStatus(float(ep[EP.T]), int(ep[EP.STEPS]), self._setup.max_steps, self._ic)
 
     # --------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -620,6 +678,16 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
         if parallel is None:
             parallel = n >= PARALLEL_MIN_ENVS and (os.cpu_count() or 1) > 1
         self._step_fn = core.env_step_parallel if parallel else core.env_step
+
+    @property
+    def episode(self) -> EpisodeStatus:
+        """Per env: time (read-only view), steps, and initial conditions; the step limit."""
+        return EpisodeStatus(
+            read_only(self._EP[:, EP.T]),
+            self._EP[:, EP.STEPS].astype(np.int64),
+            self._setup.max_steps,
+            tuple(self._ics),
+        )
 
     def _reset_rows(self, rows) -> None:
         """New episodes for envs ``rows``, each drawn from its own generator (redrawn until

@@ -43,7 +43,7 @@ import numpy as np
 import rerun as rr
 
 from gtm_gym._atomic import temp_beside
-from gtm_gym.envs.core import EP, G_NAMES, TERM_NAMES, G
+from gtm_gym.envs.core import G_NAMES, TERM_NAMES, G
 from gtm_gym.rerun.scene import (
     APPLICATION_ID,
     FLIGHT_SERIES,
@@ -289,6 +289,13 @@ def _log_episode(rec: rr.RecordingStream, ep: _Episode, variant: str, reason, me
 
 
 # --------------------------------------------------------------------- writing
+def _check_views(uw, who: str, what: str) -> None:
+    """The env must offer the read-only views of :mod:`gtm_gym.envs.views`."""
+    for attr in ("flight", "commands", "reward_terms", "episode", "command_names"):
+        if not hasattr(uw, attr):
+            raise TypeError(f"{who} needs a GTMStallRecovery {what}, got {type(uw)!r}")
+
+
 def _check_writable(directory: Path, who: str) -> None:
     try:
         directory.mkdir(parents=True, exist_ok=True)
@@ -443,11 +450,12 @@ class RerunRecorder(gym.Wrapper):
         self.background = self._writer.background
         self._episode = -1
         self._buf: _Episode | None = None
-        # Rows of the env's state arrays (updated in place by every step): the same numbers
-        # as info["flight"] / info["reward_terms"], read without building the dicts; _U holds
-        # the commands after the action map.
+        # The env's read-only live views (updated in place by every step): the same numbers
+        # as info["flight"] / info["reward_terms"], read without building the dicts, and the
+        # commands after the action map.
+        _check_views(uw, "RerunRecorder", "env")
         self._uw = uw
-        self._rows = (uw._G[0], uw._U[0], uw._TERMS[0])
+        self._rows = (uw.flight, uw.commands, uw.reward_terms)
 
     @property
     def written(self) -> list[Path]:
@@ -465,11 +473,10 @@ class RerunRecorder(gym.Wrapper):
         self._episode += 1
         if self._episodes is None or self._episode in self._episodes:
             uw = self._uw
-            self._rows = (uw._G[0], uw._U[0], uw._TERMS[0])
-            setup = getattr(uw, "_setup", None)
+            self._rows = (uw.flight, uw.commands, uw.reward_terms)
             self._buf = _Episode(
-                getattr(setup, "max_steps", 64),
-                uw._U.shape[1],
+                uw.max_steps,
+                len(uw.command_names),
                 info["time_s"],
                 list(info["flight"].values()),
                 info.get("scenario", ""),
@@ -546,11 +553,7 @@ class VectorRerunRecorder(gym.vector.VectorWrapper):
     ) -> None:
         super().__init__(env)
         uw = env.unwrapped
-        for attr in ("_G", "_U", "_TERMS", "_EP", "_ics"):
-            if not hasattr(uw, attr):
-                raise TypeError(
-                    f"VectorRerunRecorder needs a GTMStallRecovery vector env, got {type(uw)!r}"
-                )
+        _check_views(uw, "VectorRerunRecorder", "vector env")
         n = env.num_envs
         self.indices = tuple(range(n)) if indices is None else tuple(int(i) for i in indices)
         bad = [i for i in self.indices if not 0 <= i < n]
@@ -588,12 +591,13 @@ class VectorRerunRecorder(gym.vector.VectorWrapper):
             self._bufs[i] = None
             return
         uw = self.env.unwrapped
-        ic = uw._ics[i]
+        episode = uw.episode
+        ic = episode.initial_condition[i]
         self._bufs[i] = _Episode(
-            uw._setup.max_steps,
-            uw._U.shape[1],
-            float(uw._EP[i, EP.T]),
-            uw._G[i],
+            episode.max_steps,
+            len(uw.command_names),
+            float(episode.time_s[i]),
+            uw.flight[i],
             ic.scenario if ic is not None else "",
             ic.as_dict() if ic is not None else {},
             seed,
@@ -621,14 +625,14 @@ class VectorRerunRecorder(gym.vector.VectorWrapper):
     def step(self, actions):
         obs, rew, terminated, truncated, infos = self.env.step(actions)
         uw = self.env.unwrapped
-        G_, U_, T_, EP_ = uw._G, uw._U, uw._TERMS, uw._EP
+        G_, U_, T_, time_s = uw.flight, uw.commands, uw.reward_terms, uw.episode.time_s
         final = infos.get("final_info")
         for i in self.indices:
             done = bool(terminated[i] or truncated[i])
             b = self._bufs[i]
             if not done:
                 if b is not None:
-                    b.append(EP_[i, EP.T], G_[i], U_[i], T_[i], rew[i])
+                    b.append(time_s[i], G_[i], U_[i], T_[i], rew[i])
                 continue
             if b is not None:
                 m = {k: v[i] for k, v in final["episode_metrics"].items()}
