@@ -29,7 +29,7 @@ import numpy as np
 import yaml
 
 import gtm_gym  # noqa: F401  (registers the environments)
-from gtm_gym._atomic import temp_beside
+from gtm_gym import write_atomic
 from gtm_gym.envs.core import G
 
 EXIT_BAD_MODEL = 2
@@ -41,22 +41,16 @@ class PolicyLoadError(RuntimeError):
 
 # --------------------------------------------------------------------------- file helpers
 def atomic_write(path: str | os.PathLike, write: Callable[[Any], None], mode: str = "w") -> None:
-    """Write ``path`` through ``write(fileobj)`` into a temp file, then ``os.replace`` it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = temp_beside(path)
-    try:
-        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as f:
-            write(f)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write ``path`` through ``write(fileobj)`` (text unless ``"b"`` in ``mode``), atomically.
+
+    The old name of :func:`gtm_gym.write_atomic` for these tools (synced to disk).
+    """
+    write_atomic(path, write, text="b" not in mode)
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    atomic_write(path, lambda f: f.write(text), "w")
+    """:func:`gtm_gym.write_atomic` of a text (UTF-8, synced to disk)."""
+    write_atomic(path, text)
 
 
 def variant_of(env_id: str) -> str:

@@ -7,9 +7,11 @@ works without the import.
 
 from gymnasium.envs.registration import register, registry
 
+from gtm_gym._atomic import write_atomic
 from gtm_gym._numba_cache import invalidate_stale_caches
 
 __version__ = "0.1.0"
+__all__ = ["__version__", "write_atomic"]
 
 invalidate_stale_caches()
 

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gtm_gym._atomic import temp_beside
+from gtm_gym._atomic import write_atomic
 
 FULL_VARIABLES = ("alpha", "beta", "xi", "eta", "zeta", "phat", "qhat", "rhat")
 FULL_OUTPUTS = ("X", "Y", "Z", "l", "m", "n")
@@ -166,21 +166,11 @@ class CoefficientTable:
 
 
 def write_text_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` so that readers never see a partial file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = temp_beside(path)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    """Write ``text`` to ``path`` so that readers never see a partial file (synced to disk).
+
+    Kept for callers of the old name: :func:`gtm_gym.write_atomic` does the work.
+    """
+    write_atomic(path, text, fsync=True)
 
 
 def read_csv(

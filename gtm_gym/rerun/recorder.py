@@ -42,7 +42,7 @@ import gymnasium as gym
 import numpy as np
 import rerun as rr
 
-from gtm_gym._atomic import temp_beside
+from gtm_gym._atomic import write_atomic
 from gtm_gym.envs.core import G_NAMES, TERM_NAMES, G
 from gtm_gym.rerun.scene import (
     APPLICATION_ID,
@@ -318,18 +318,6 @@ def _jsonable(x):
     return x
 
 
-def _write_atomic(target: Path, data: bytes) -> None:
-    fd, tmp = temp_beside(target)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 class _Writer:
     """Encodes and writes episodes, on the caller's thread or on one worker thread."""
 
@@ -358,20 +346,18 @@ class _Writer:
 
     def _write(self, ep: _Episode, target: Path, reason: str, metrics) -> None:
         data = _encode(ep, self.variant, reason, metrics, self.strict, self.embed_blueprint)
-        _write_atomic(target, data)
+        # not synced to disk: a recording is cheap to make again, and a sync per episode
+        # would cost more than encoding it
+        write_atomic(target, data, fsync=False)
         self.written.append(target)
 
     def write_blueprint(self, target: Path) -> None:
         """The default layout as a ``.rbl`` file (``rerun *.rrd target.rbl`` applies it)."""
-        fd, tmp = temp_beside(target)
-        os.close(fd)
-        try:
+        with tempfile.TemporaryDirectory(prefix="gtm_gym_rerun_") as d:
+            tmp = os.path.join(d, target.name)  # rerun writes by path: stage it, then copy
             blueprint(self.variant).save(APPLICATION_ID, tmp)
-            os.replace(tmp, target)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+            data = Path(tmp).read_bytes()
+        write_atomic(target, data, fsync=False)
 
     def wait(self) -> None:
         pending, self._pending = self._pending, []
