@@ -1,11 +1,6 @@
 """Record episodes of the GTM environments to rerun ``.rrd`` files.
 
-Coordinates. The model flies in north-east-down (NED) earth axes with altitude up. The
-recording uses rerun's ``RIGHT_HAND_Z_UP`` view coordinates on ``/world`` with
-``x = north``, ``y = -east`` (west) and ``z = altitude`` (m). The aircraft mesh is logged in
-body axes (x forward, y right wing, z down), and its pose quaternion (x, y, z, w) is the body
--> world rotation ``q_x(180 deg) * q_nb(phi, theta, psi)``: the usual body -> NED Euler
-(z-y-x) quaternion followed by the NED -> view flip (a half turn about north).
+Coordinates, airframe, poses and the default layout: :mod:`gtm_gym.rerun.scene`.
 
 Entities written per episode (``sim_time`` duration timeline, seconds):
 
@@ -46,109 +41,22 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 
-from gtm_gym._atomic import temp_beside
-from gtm_gym.dynamics import quaternion_from_euler
-from gtm_gym.envs.core import EP, TERM_NAMES, G
-from gtm_gym.envs.gtm_env import G_NAMES
+from gtm_gym._atomic import write_atomic
+from gtm_gym.envs.core import G_NAMES, TERM_NAMES, G
+from gtm_gym.rerun.scene import (
+    APPLICATION_ID,
+    FLIGHT_SERIES,
+    SURFACES,
+    TIMELINE,
+    aircraft_geometry,
+    blueprint,
+    pose_from_g,
+    velocity_from_g,
+)
 
-APPLICATION_ID = "gtm_gym"
-TIMELINE = "sim_time"
 VELOCITY_ARROW_S = 0.1
 BLUEPRINT_MODES = ("embed", "directory", None)
-
-#: (entity, series names, G slots, scale) of the per-row flight series.
-FLIGHT_SERIES = (
-    ("/plots/airspeed", ("V (m/s)",), (G.V,), 1.0),
-    (
-        "/plots/angles",
-        ("alpha", "beta", "gamma", "bank", "pitch", "heading"),
-        (G.ALPHA, G.BETA, G.GAMMA, G.PHI, G.THETA, G.PSI),
-        math.degrees(1.0),
-    ),
-    ("/plots/rates", ("p", "q", "r"), (G.P, G.Q, G.R), math.degrees(1.0)),
-    ("/plots/altitude", ("altitude (m)",), (G.ALT,), 1.0),
-    ("/plots/load_factor", ("nz (g)",), (G.NZ,), 1.0),
-)
-_SURFACES = {
-    "full": (("aileron", G.XI), ("elevator", G.ETA), ("rudder", G.ZETA)),
-    "longitudinal": (("elevator", G.ETA),),
-}
-
-
-# --------------------------------------------------------------------- geometry
-def pose_from_g(g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(positions (N, 3), quaternions (N, 4) xyzw) in view coordinates from rows of ``G``."""
-    pos = np.column_stack([g[:, G.NORTH], -g[:, G.EAST], g[:, G.ALT]])
-    w, x, y, z = np.moveaxis(quaternion_from_euler(g[:, G.PHI], g[:, G.THETA], g[:, G.PSI]), -1, 0)
-    # q_x(pi) * q with q_x(pi) = (w 0, x 1, y 0, z 0): (w, x, y, z) -> (-x, w, -z, y).
-    return pos, np.column_stack([w, -z, y, -x])
-
-
-def velocity_from_g(g: np.ndarray) -> np.ndarray:
-    """Velocity vectors (N, 3) in view coordinates (m/s) from rows of ``G``."""
-    v, a, b = g[:, G.V], g[:, G.ALPHA], g[:, G.BETA]
-    vb = np.column_stack([v * np.cos(a) * np.cos(b), v * np.sin(b), v * np.sin(a) * np.cos(b)])
-    f, t, p = g[:, G.PHI], g[:, G.THETA], g[:, G.PSI]
-    cf, sf, ct, st, cp, sp = np.cos(f), np.sin(f), np.cos(t), np.sin(t), np.cos(p), np.sin(p)
-    r = np.empty((len(g), 3, 3))  # body -> NED
-    r[:, 0] = np.column_stack([ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp])
-    r[:, 1] = np.column_stack([ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp])
-    r[:, 2] = np.column_stack([-st, sf * ct, cf * ct])
-    ned = np.einsum("nij,nj->ni", r, vb)
-    return ned * np.array([1.0, -1.0, -1.0])
-
-
-def aircraft_geometry() -> rr.Boxes3D:
-    """The GTM T2 airframe at true scale as boxes in body axes (x fwd, y right, z down), m."""
-    # centre (x, y, z), half size, colour: fuselage, wing, horizontal tail, fin, two engines.
-    parts = [
-        ((-0.10, 0.0, 0.0), (0.975, 0.10, 0.11), (200, 200, 210)),
-        ((0.0, 0.0, 0.06), (0.14, 1.044, 0.015), (60, 90, 200)),
-        ((-0.92, 0.0, -0.02), (0.09, 0.37, 0.01), (60, 90, 200)),
-        ((-0.93, 0.0, -0.27), (0.11, 0.01, 0.17), (200, 50, 50)),
-        ((0.12, 0.33, 0.12), (0.12, 0.04, 0.04), (80, 80, 80)),
-        ((0.12, -0.33, 0.12), (0.12, 0.04, 0.04), (80, 80, 80)),
-    ]
-    return rr.Boxes3D(
-        centers=[p[0] for p in parts],
-        half_sizes=[p[1] for p in parts],
-        colors=[p[2] for p in parts],
-        fill_mode="solid",
-    )
-
-
-def blueprint(variant: str = "full") -> rrb.Blueprint:
-    """The default layout: 3D view on the left, time series on the right."""
-
-    def ts(origin: str, name: str) -> rrb.TimeSeriesView:
-        return rrb.TimeSeriesView(origin=origin, name=name)
-
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Vertical(
-                rrb.Spatial3DView(origin="/world", name="Aircraft"),
-                rrb.TextDocumentView(origin="/episode", name="Episode"),
-                row_shares=[4, 1],
-            ),
-            rrb.Vertical(
-                ts("/plots/angles", "Angles (deg)"),
-                rrb.Horizontal(
-                    ts("/plots/airspeed", "Airspeed"), ts("/plots/altitude", "Altitude")
-                ),
-                rrb.Tabs(
-                    ts("/plots/rates", "Rates (deg/s)"),
-                    ts("/plots/surfaces", "Surfaces (deg)"),
-                    ts("/plots/thrust", "Thrust (N)"),
-                    ts("/plots/load_factor", "Load factor"),
-                ),
-                rrb.Tabs(ts("/plots/reward", "Reward"), ts("/plots/reward_terms", "Reward terms")),
-            ),
-            column_shares=[3, 2],
-        ),
-        collapse_panels=False,
-    )
 
 
 # ------------------------------------------------------------ cached rerun data
@@ -156,7 +64,7 @@ def _series_names(variant: str) -> dict[str, tuple[str, ...]]:
     """The series names of every ``/plots`` entity (logged once as static SeriesLines)."""
     names = {path: tuple(n) for path, n, _, _ in FLIGHT_SERIES}
     surf = []
-    for name, _ in _SURFACES[variant]:
+    for name, _ in SURFACES[variant]:
         surf += [f"{name} commanded", f"{name} actual"]
     names["/plots/surfaces"] = tuple(surf)
     names["/plots/thrust"] = ("commanded", "actual")
@@ -351,7 +259,7 @@ def _log_episode(rec: rr.RecordingStream, ep: _Episode, variant: str, reason, me
         gs = g[1:]
         cmd = ep.cmd[:n]
         sv = []
-        for k, (_, slot) in enumerate(_SURFACES[variant]):
+        for k, (_, slot) in enumerate(SURFACES[variant]):
             sv += [np.degrees(cmd[:, k]), np.degrees(gs[:, slot])]
         cols("/plots/surfaces", arrow_time_s, np.column_stack(sv))
         cols("/plots/thrust", arrow_time_s, np.column_stack([cmd[:, -1], gs[:, G.THRUST]]))
@@ -381,6 +289,13 @@ def _log_episode(rec: rr.RecordingStream, ep: _Episode, variant: str, reason, me
 
 
 # --------------------------------------------------------------------- writing
+def _check_views(uw, who: str, what: str) -> None:
+    """The env must offer the read-only views of :mod:`gtm_gym.envs.views`."""
+    for attr in ("flight", "commands", "reward_terms", "episode", "command_names"):
+        if not hasattr(uw, attr):
+            raise TypeError(f"{who} needs a GTMStallRecovery {what}, got {type(uw)!r}")
+
+
 def _check_writable(directory: Path, who: str) -> None:
     try:
         directory.mkdir(parents=True, exist_ok=True)
@@ -401,18 +316,6 @@ def _jsonable(x):
     if isinstance(x, (np.floating, np.integer, np.bool_)):
         return x.item()
     return x
-
-
-def _write_atomic(target: Path, data: bytes) -> None:
-    fd, tmp = temp_beside(target)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 class _Writer:
@@ -443,20 +346,18 @@ class _Writer:
 
     def _write(self, ep: _Episode, target: Path, reason: str, metrics) -> None:
         data = _encode(ep, self.variant, reason, metrics, self.strict, self.embed_blueprint)
-        _write_atomic(target, data)
+        # not synced to disk: a recording is cheap to make again, and a sync per episode
+        # would cost more than encoding it
+        write_atomic(target, data, fsync=False)
         self.written.append(target)
 
     def write_blueprint(self, target: Path) -> None:
         """The default layout as a ``.rbl`` file (``rerun *.rrd target.rbl`` applies it)."""
-        fd, tmp = temp_beside(target)
-        os.close(fd)
-        try:
+        with tempfile.TemporaryDirectory(prefix="gtm_gym_rerun_") as d:
+            tmp = os.path.join(d, target.name)  # rerun writes by path: stage it, then copy
             blueprint(self.variant).save(APPLICATION_ID, tmp)
-            os.replace(tmp, target)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+            data = Path(tmp).read_bytes()
+        write_atomic(target, data, fsync=False)
 
     def wait(self) -> None:
         pending, self._pending = self._pending, []
@@ -536,11 +437,12 @@ class RerunRecorder(gym.Wrapper):
         self.background = self._writer.background
         self._episode = -1
         self._buf: _Episode | None = None
-        # Rows of the env's state arrays (updated in place by every step): the same numbers
-        # as info["flight"] / info["reward_terms"], read without building the dicts; _U holds
-        # the commands after the action map.
+        # The env's read-only live views (updated in place by every step): the same numbers
+        # as info["flight"] / info["reward_terms"], read without building the dicts, and the
+        # commands after the action map.
+        _check_views(uw, "RerunRecorder", "env")
         self._uw = uw
-        self._rows = (uw._G[0], uw._U[0], uw._TERMS[0])
+        self._rows = (uw.flight, uw.commands, uw.reward_terms)
 
     @property
     def written(self) -> list[Path]:
@@ -558,11 +460,10 @@ class RerunRecorder(gym.Wrapper):
         self._episode += 1
         if self._episodes is None or self._episode in self._episodes:
             uw = self._uw
-            self._rows = (uw._G[0], uw._U[0], uw._TERMS[0])
-            setup = getattr(uw, "_setup", None)
+            self._rows = (uw.flight, uw.commands, uw.reward_terms)
             self._buf = _Episode(
-                getattr(setup, "max_steps", 64),
-                uw._U.shape[1],
+                uw.max_steps,
+                len(uw.command_names),
                 info["time_s"],
                 list(info["flight"].values()),
                 info.get("scenario", ""),
@@ -646,11 +547,7 @@ class VectorRerunRecorder(gym.vector.VectorWrapper):
     ) -> None:
         super().__init__(env)
         uw = env.unwrapped
-        for attr in ("_G", "_U", "_TERMS", "_EP", "_ics"):
-            if not hasattr(uw, attr):
-                raise TypeError(
-                    f"VectorRerunRecorder needs a GTMStallRecovery vector env, got {type(uw)!r}"
-                )
+        _check_views(uw, "VectorRerunRecorder", "vector env")
         _check_full_info(uw, "VectorRerunRecorder")
         n = env.num_envs
         self.indices = tuple(range(n)) if indices is None else tuple(int(i) for i in indices)
@@ -689,12 +586,13 @@ class VectorRerunRecorder(gym.vector.VectorWrapper):
             self._bufs[i] = None
             return
         uw = self.env.unwrapped
-        ic = uw._ics[i]
+        episode = uw.episode
+        ic = episode.initial_condition[i]
         self._bufs[i] = _Episode(
-            uw._setup.max_steps,
-            uw._U.shape[1],
-            float(uw._EP[i, EP.T]),
-            uw._G[i],
+            episode.max_steps,
+            len(uw.command_names),
+            float(episode.time_s[i]),
+            uw.flight[i],
             ic.scenario if ic is not None else "",
             ic.as_dict() if ic is not None else {},
             seed,
@@ -725,9 +623,9 @@ class VectorRerunRecorder(gym.vector.VectorWrapper):
     def step(self, actions):
         uw = self.env.unwrapped
         same_step = uw.autoreset_mode == gym.vector.AutoresetMode.SAME_STEP
-        restarted = set() if same_step else set(np.flatnonzero(uw._ended).tolist())
+        restarted = set() if same_step else set(np.flatnonzero(uw.ended).tolist())
         obs, rew, terminated, truncated, infos = self.env.step(actions)
-        G_, U_, T_, EP_ = uw._G, uw._U, uw._TERMS, uw._EP
+        G_, U_, T_, time_s = uw.flight, uw.commands, uw.reward_terms, uw.episode.time_s
         final = infos.get("final_info") if same_step else infos
         for i in self.indices:
             if i in restarted:  # NEXT_STEP: this step started env i's next episode
@@ -737,7 +635,7 @@ class VectorRerunRecorder(gym.vector.VectorWrapper):
             b = self._bufs[i]
             if not done:
                 if b is not None:
-                    b.append(EP_[i, EP.T], G_[i], U_[i], T_[i], rew[i])
+                    b.append(time_s[i], G_[i], U_[i], T_[i], rew[i])
                 continue
             if b is not None:
                 m = {k: v[i] for k, v in final["episode_metrics"].items()}
