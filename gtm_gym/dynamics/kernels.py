@@ -311,11 +311,15 @@ def _inv3(a, out):
     out[8] = (a[0] * a[4] - a[1] * a[3]) * inv
 
 
-# Integration stops (the rest of the step is skipped) once a body rate exceeds this or the
-# airspeed leaves (0, V_BAIL): far outside the data envelope (|p_hat| <= 0.107 is ~8 rad/s
-# at 75 m/s), where the seed fit's cubic rate terms diverge within microseconds.
+# A step whose result has a body rate beyond this, or an airspeed outside (0, V_BAIL), ran
+# away: far outside the data envelope (|p_hat| <= 0.107 is ~8 rad/s at 75 m/s), where the
+# seed fit's cubic rate terms diverge within microseconds. Such a step is rejected and redone
+# as REFINE steps; if one of those runs away too, integration stops at the last state before
+# it (the step functions return STOPPED) so that no runaway state leaves the integrator.
 RATE_BAIL_RAD_S = 50.0
 V_BAIL_MPS = 1000.0
+REFINE = 8
+STOPPED = 1
 
 
 @njit(cache=True, nogil=True)
@@ -327,6 +331,14 @@ def _sane_full(x):
         and abs(x[FS.R]) < RATE_BAIL_RAD_S
         and 0.0 < w2 < V_BAIL_MPS * V_BAIL_MPS
     )  # False for NaN too
+
+
+@njit(cache=True, nogil=True)
+def _all_finite(a):
+    for i in range(a.shape[0]):
+        if not math.isfinite(a[i]):
+            return False
+    return True
 
 
 @njit(cache=True, nogil=True)
@@ -361,6 +373,9 @@ def full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_i
 
     ``st`` is scratch of at least ``STEP_SCRATCH`` floats.
     Ideal actuators hold the clipped command in the actuator slots.
+    Returns 0, or ``STOPPED`` when a runaway stopped the integration early: ``x`` is then
+    the last state before it (see ``RATE_BAIL_RAD_S``), or the non-finite result of a
+    non-finite state or command.
     """
     n = FS.N
     k1 = st[0:n]
@@ -379,16 +394,22 @@ def full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_i
     if eng_ideal:
         x[FS.ENG1] = _clip(u[FC.THRUST], par[P.T_IDLE], par[P.T_MAX]) / par[P.ENG_A0]
         x[FS.ENG2] = 0.0
-    gh = _GAMMA_ROS2 * dt
-    for _ in range(n_sub):
+    x0 = st[5 * n : 6 * n]  # the state before the current (sub)step, to reject it
+    h = dt
+    done = 0  # substeps of dt completed
+    left = 0  # refined steps of h = dt / REFINE left in the current substep (0: not refining)
+    while done < n_sub:
+        for i in range(n):
+            x0[i] = x[i]
+        gh = _GAMMA_ROS2 * h
         if method == RK4:
             # stages in a loop: one call site, so the inlined rhs is compiled once for RK4
             for stage in range(4):
-                _rk4_stage_input(x, st, stage, n, dt, y)
+                _rk4_stage_input(x, st, stage, n, h, y)
                 full_rhs(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal,
                          st[stage * n : (stage + 1) * n], wk)  # fmt: skip
             for i in range(n):
-                x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         else:
             # ROS2 with W = I - gamma dt J, J nonzero only in the body-rate columns
             full_rhs(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, k1, wk)
@@ -401,16 +422,33 @@ def full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_i
             _inv3(jac, wmat)
             _solve_w(x, wmat, jv, gh, k1)
             for i in range(n):
-                y[i] = x[i] + dt * k1[i]
+                y[i] = x[i] + h * k1[i]
             full_rhs(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, k2, wk)
             for i in range(n):
                 k2[i] -= 2.0 * k1[i]
             _solve_w(x, wmat, jv, gh, k2)
             for i in range(n):
-                x[i] += dt * (1.5 * k1[i] + 0.5 * k2[i])
+                x[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
         _normalise_quaternion(x)
-        if not _sane_full(x):
-            break  # diverging far outside the data's envelope: stop; the caller sees the state
+        if _sane_full(x):
+            if left:
+                left -= 1
+                if left:
+                    continue
+                h = dt
+            done += 1
+            continue
+        # a runaway (see RATE_BAIL_RAD_S): reject the step; retry it in REFINE steps, and
+        # stop at the last sane state if one of those runs away too
+        if not (_all_finite(x0) and _all_finite(u)):
+            return STOPPED  # non-finite input: the non-finite result is kept, never hidden
+        for i in range(n):
+            x[i] = x0[i]
+        if left:
+            return STOPPED
+        h = dt / REFINE
+        left = REFINE
+    return 0
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -627,30 +665,51 @@ def long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ide
     if eng_ideal:
         x[LS.ENG1] = _clip(u[LC.THRUST], par[P.T_IDLE], par[P.T_MAX]) / par[P.ENG_A0]
         x[LS.ENG2] = 0.0
-    gh = _GAMMA_ROS2 * dt
-    for _ in range(n_sub):
+    x0 = st[5 * n : 6 * n]
+    h = dt
+    done = 0
+    left = 0
+    while done < n_sub:  # runaway steps rejected and refined as in full_step
+        for i in range(n):
+            x0[i] = x[i]
+        gh = _GAMMA_ROS2 * h
         if method == RK4:
             for stage in range(4):  # one call site (see full_step)
-                _rk4_stage_input(x, st, stage, n, dt, y)
+                _rk4_stage_input(x, st, stage, n, h, y)
                 long_rhs(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
                          st[stage * n : (stage + 1) * n], wk)  # fmt: skip
             for i in range(n):
-                x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         else:
             long_rhs(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, k1, wk)
             long_pitch_jacobian(x, par, dints, dvals, alpha0, bw, six_dof, jq, wk)
             w = 1.0 / (1.0 - gh * jq[2])
             _solve_w_long(jq, w, gh, k1)
             for i in range(n):
-                y[i] = x[i] + dt * k1[i]
+                y[i] = x[i] + h * k1[i]
             long_rhs(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, k2, wk)
             for i in range(n):
                 k2[i] -= 2.0 * k1[i]
             _solve_w_long(jq, w, gh, k2)
             for i in range(n):
-                x[i] += dt * (1.5 * k1[i] + 0.5 * k2[i])
-        if not _sane_long(x):
-            break  # see RATE_BAIL_RAD_S
+                x[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
+        if _sane_long(x):
+            if left:
+                left -= 1
+                if left:
+                    continue
+                h = dt
+            done += 1
+            continue
+        if not (_all_finite(x0) and _all_finite(u)):
+            return STOPPED
+        for i in range(n):
+            x[i] = x0[i]
+        if left:
+            return STOPPED
+        h = dt / REFINE
+        left = REFINE
+    return 0
 
 
 @njit(cache=True, nogil=True)

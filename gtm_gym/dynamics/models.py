@@ -157,8 +157,9 @@ class _Model:
         """A new state after ``n_sub`` integrator steps of ``dt`` with controls held.
 
         With ``check=True`` a non-finite result raises :class:`NonFiniteStateError`.
-        Integration stops early for a state that runs away (see
-        ``kernels.RATE_BAIL_RAD_S``); such a state is far outside the data envelope.
+        A physics step that runs away (see ``kernels.RATE_BAIL_RAD_S``) is redone in smaller
+        steps, and integration stops at the last state before the runaway; such a state is
+        far outside the data envelope.
         """
         dt = self.dt if dt is None else float(dt)
         _check_step(dt, n_sub)

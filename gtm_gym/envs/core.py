@@ -360,11 +360,11 @@ def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, b
     x = X[i]
     u = U[i]
     if kind == FULL:
-        full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
-                  dt_phys, n_sub, method, st)  # fmt: skip
+        stopped = full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal,
+                            eng_ideal, dt_phys, n_sub, method, st)  # fmt: skip
     else:
-        long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
-                  eng_ideal, dt_phys, n_sub, method, st)  # fmt: skip
+        stopped = long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
+                            surf_ideal, eng_ideal, dt_phys, n_sub, method, st)  # fmt: skip
     g = GQ[i]
     flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
                       g, out, wk)  # fmt: skip
@@ -372,6 +372,10 @@ def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, b
     ep[EP.T] += dt
     ep[EP.STEPS] += 1.0
     code = _outcome(g, x, cfg)
+    if stopped and code == END.RUNNING:
+        # the integrator stopped before a runaway at a state inside every limit: it cannot go
+        # on, and there is no limit to name (rare: benchmarks/fuzz.py counts it)
+        code = END.NON_FINITE
     # accumulators
     # a state outside the data's envelope (or diverged) is extrapolation: keep it out of the
     # episode's peaks and altitude loss (a runaway step can show thousands of g)
