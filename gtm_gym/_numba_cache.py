@@ -15,6 +15,7 @@ from pathlib import Path
 _KERNEL_MODULES = (
     "aero/kernel.py",
     "dynamics/kernels.py",
+    "dynamics/atmosphere.py",
     "envs/core.py",
     "dynamics/parameters.py",
 )

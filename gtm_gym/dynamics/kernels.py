@@ -194,6 +194,13 @@ def full_rhs(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, xdot, wk)
     FX, FY, FZ, L, M, N, T, V, alpha, beta, xi, eta, zeta = full_forces(
         x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, wk
     )
+    full_motion(x, u, par, surf_ideal, eng_ideal, FX, FY, FZ, L, M, N, T, xdot)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def full_motion(x, u, par, surf_ideal, eng_ideal, FX, FY, FZ, L, M, N, T, xdot):
+    """Rigid body and actuators of :func:`full_rhs` for given forces and moments (body axes,
+    about the CG): the kinematics use the state's (inertial) velocity and rates."""
     m = par[P.M]
     g = par[P.G]
     uu, vv, ww = x[FS.U], x[FS.V], x[FS.W]

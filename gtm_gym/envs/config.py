@@ -72,6 +72,12 @@ DEFAULTS: dict[str, Any] = {
     # "full": termination_reason, time_s, flight, reward_terms every step; "minimal": nothing
     # but episode_metrics at an episode's end (faster under Gymnasium's Sync/AsyncVectorEnv)
     "info": "full",
+    # robustness (gtm_gym.envs.perturbation; None / 0: still air, exact sensors, nominal)
+    "wind": None,
+    "turbulence": None,
+    "sensor_noise": None,
+    "observation_delay_steps": 0,
+    "randomize": None,
 }
 
 # Physics rate per built-in model when ``physics_hz`` is not given. The corrected 2019 fit is far
@@ -176,6 +182,12 @@ def resolve(config: str | os.PathLike | Mapping | None, kwargs: Mapping[str, Any
     if merged["physics_hz"] is None and isinstance(merged["aero"], str):
         name = {"seed": "cunis2018"}.get(merged["aero"], merged["aero"])
         merged["physics_hz"] = PHYSICS_HZ_BY_MODEL.get(name, DEFAULT_PHYSICS_HZ)
+    elif merged["physics_hz"] is None and isinstance(merged["aero"], (list, tuple)):
+        # a list of models shares one physics rate: the finest any of them needs
+        merged["physics_hz"] = max(
+            (PHYSICS_HZ_BY_MODEL.get({"seed": "cunis2018"}.get(n, n), DEFAULT_PHYSICS_HZ)
+             for n in merged["aero"] if isinstance(n, str)), default=DEFAULT_PHYSICS_HZ,
+        )  # fmt: skip
     validate(merged)
     return merged
 
@@ -192,7 +204,10 @@ def validate(cfg: dict) -> None:
     for key in _BOOLS:
         if not isinstance(cfg[key], bool):
             raise ConfigError(f"{key} must be true or false, got {cfg[key]!r}")
-    for key in ("aero", "scenario"):
+    from gtm_gym.envs import perturbation  # (it imports ConfigError from here)
+
+    perturbation.validate(cfg)  # aero (a name or a list), wind, turbulence, noise, randomize
+    for key in ("scenario",):
         if not isinstance(cfg[key], str) or not cfg[key]:
             raise ConfigError(f"{key} must be a non-empty string, got {cfg[key]!r}")
     reward = cfg["reward"]

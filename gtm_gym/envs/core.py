@@ -22,6 +22,8 @@ from enum import IntEnum
 import numpy as np
 from numba import njit, prange
 
+from gtm_gym.dynamics import atmosphere as atm
+from gtm_gym.dynamics.atmosphere import WC, T
 from gtm_gym.dynamics.kernels import (
     FC,
     FO,
@@ -47,7 +49,10 @@ class G(IntEnum):
     V, ALPHA, BETA, GAMMA, PHI, THETA, P, Q, R = 0, 1, 2, 3, 4, 5, 6, 7, 8
     PHAT, QHAT, RHAT, ALT, NZ, VS, XI, ETA, ZETA, THRUST = 9, 10, 11, 12, 13, 14, 15, 16, 17, 18
     PSI, NORTH, EAST = 19, 20, 21
-    N = 22
+    # the wind (steady + gusts + turbulence, body axes, m/s) and the inertial speed;
+    # V, alpha, beta and the hatted rates are relative to the air, gamma and VS inertial
+    WIND_U, WIND_V, WIND_W, GROUNDSPEED = 22, 23, 24, 25
+    N = 26
 
 
 class EP(IntEnum):
@@ -159,13 +164,15 @@ def _throttle_to_thrust(a, par):
 
 
 @njit(cache=True, nogil=True)
-def apply_actions(kind, A, U, par, cfg):
-    """Map actions (n, n_act) in [-1, 1] to commands ``U`` (absolute or delta)."""
+def apply_actions(kind, A, U, PAR, cfg):
+    """Map actions (n, n_act) in [-1, 1] to commands ``U`` (absolute or delta); ``PAR``
+    holds each aircraft's parameters."""
     delta = cfg[CF.ACTION_MODE] == ACTION_DELTA
     dt = cfg[CF.DT_AGENT]
     rs = cfg[CF.DELTA_SURFACE_RATE] * dt
-    rt = cfg[CF.DELTA_THROTTLE_RATE] * dt * (par[P.T_MAX] - par[P.T_IDLE])
     for i in range(A.shape[0]):
+        par = PAR[i]
+        rt = cfg[CF.DELTA_THROTTLE_RATE] * dt * (par[P.T_MAX] - par[P.T_IDLE])
         if kind == FULL:
             if delta:
                 U[i, FC.XI] = _clip(U[i, FC.XI] + A[i, 0] * rs, par[P.XI_MIN], par[P.XI_MAX])
@@ -218,6 +225,7 @@ def flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ide
         g[G.ETA] = out[FO.ETA]
         g[G.ZETA] = out[FO.ZETA]
         g[G.THRUST] = out[FO.THRUST]
+        g[G.GROUNDSPEED] = out[FO.V]
     else:
         long_outputs(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, out, wk)
         g[G.V] = out[LO.V]
@@ -242,6 +250,45 @@ def flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ide
         g[G.ETA] = out[LO.ETA]
         g[G.ZETA] = 0.0
         g[G.THRUST] = out[LO.THRUST]
+        g[G.GROUNDSPEED] = x[LS.V]
+    g[G.WIND_U] = 0.0
+    g[G.WIND_V] = 0.0
+    g[G.WIND_W] = 0.0
+
+
+@njit(cache=True, nogil=True)
+def flight_quantities_air(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
+                          eng_ideal, wc, t, g, out, wk, xa):  # fmt: skip
+    """:func:`flight_quantities` in moving air (gust at the end of the step, G1): the aero
+    quantities of the air-relative state, the rates, gamma and vertical speed inertial."""
+    if kind == FULL:
+        wu, wv, ww = atm.full_air_state(x, wc, t, 1.0, xa)
+        flight_quantities(kind, xa, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
+                          eng_ideal, g, out, wk)  # fmt: skip
+        g[G.P] = x[FS.P]
+        g[G.Q] = x[FS.Q]
+        g[G.R] = x[FS.R]
+        uu, vv, ww_ = x[FS.U], x[FS.V], x[FS.W]
+        q0, q1, q2, q3 = x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3]
+        # down component of the inertial velocity (third row of the body -> NED matrix)
+        vd = (2.0 * (q1 * q3 - q0 * q2) * uu + 2.0 * (q2 * q3 + q0 * q1) * vv
+              + (1.0 - 2.0 * (q1 * q1 + q2 * q2)) * ww_)  # fmt: skip
+        gs = math.sqrt(uu * uu + vv * vv + ww_ * ww_)
+        g[G.GAMMA] = -math.asin(_clip(vd / gs, -1.0, 1.0)) if gs > 0.0 else 0.0
+        g[G.VS] = -vd
+        g[G.GROUNDSPEED] = gs
+    else:
+        wu, ww = atm.long_air_state(x, wc, t, 1.0, xa)
+        wv = 0.0
+        flight_quantities(kind, xa, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
+                          eng_ideal, g, out, wk)  # fmt: skip
+        g[G.Q] = x[LS.Q]
+        g[G.GAMMA] = x[LS.GAMMA]
+        g[G.VS] = x[LS.V] * math.sin(x[LS.GAMMA])
+        g[G.GROUNDSPEED] = x[LS.V]
+    g[G.WIND_U] = wu
+    g[G.WIND_V] = wv
+    g[G.WIND_W] = ww
 
 
 @njit(cache=True, nogil=True)
@@ -321,7 +368,7 @@ def _outcome(g, x, cfg):
 
 
 @njit(cache=True, nogil=True)
-def recovered_now(g, cfg):
+def recovered_now(g, cfg, speed_min):
     """The success conditions (without the hold time)."""
     rate = max(abs(g[G.P]), abs(g[G.Q]), abs(g[G.R]))
     return (
@@ -330,7 +377,7 @@ def recovered_now(g, cfg):
         and abs(g[G.PHI]) < cfg[CF.S_BANK]
         and g[G.GAMMA] > cfg[CF.S_GAMMA]
         and rate < cfg[CF.S_RATE]
-        and g[G.V] >= cfg[CF.S_SPEED]
+        and g[G.V] >= speed_min
     )
 
 
@@ -349,26 +396,100 @@ def start_episode(g, ep):
     ep[EP.ACTIVITY] = 0.0
 
 
+class PT(IntEnum):
+    """Per-aircraft perturbation slots: the atmosphere state (:class:`~gtm_gym.dynamics.
+    atmosphere.T`, generator included) first, then the env's own."""
+
+    SPEED_MIN = T.N  # success speed (stall speed x factor of this aircraft)
+    MODEL = T.N + 1  # index of this episode's aero table
+    HIST_K = T.N + 2  # observation ring counter (delay)
+    BIAS = T.N + 3  # 12 sensor biases, channels NOISE_CHANNELS
+    N = T.N + 15
+
+
+# sensor channels (names of info["flight"], physical units) and their flight-quantity slots
+NOISE_CHANNELS = (
+    "airspeed_mps", "alpha_rad", "beta_rad", "gamma_rad", "phi_rad", "theta_rad", "p_rad_s",
+    "q_rad_s", "r_rad_s", "altitude_m", "vertical_speed_mps", "nz_g",
+)  # fmt: skip
+_NOISE_G = (
+    int(G.V), int(G.ALPHA), int(G.BETA), int(G.GAMMA), int(G.PHI), int(G.THETA), int(G.P),
+    int(G.Q), int(G.R), int(G.ALT), int(G.VS), int(G.NZ),
+)  # fmt: skip
+N_NOISE = len(_NOISE_G)
+_N_T, _N_PT = int(T.N), int(PT.N)
+
+
+@njit(cache=True, nogil=True)
+def _emit_observation(kind, g, ep, par, cfg, obs, pt, hist, noise, delay, noise_sd, gn, start):
+    """The observation through the sensors: noise and bias on a copy of the flight
+    quantities (``g`` stays true), then ``delay`` agent steps of a ring of observations
+    (filled with the first one at an episode start)."""
+    src = g
+    if noise:
+        for k in range(g.shape[0]):
+            gn[k] = g[k]
+        for c in range(0, N_NOISE, 2):
+            n1, n2 = atm.normal_pair(pt, T.KEY, T.CTR)
+            gn[_NOISE_G[c]] += pt[PT.BIAS + c] + noise_sd[c] * n1
+            gn[_NOISE_G[c + 1]] += pt[PT.BIAS + c + 1] + noise_sd[c + 1] * n2
+        src = gn
+    write_observation(kind, src, ep, par, cfg, obs)
+    if delay > 0:
+        m = obs.shape[0]
+        d1 = delay + 1
+        if start:
+            for j in range(d1):
+                for k in range(m):
+                    hist[j * m + k] = obs[k]
+            pt[PT.HIST_K] = 0.0
+        else:
+            kk = int(pt[PT.HIST_K]) + 1
+            o = (kk % d1) * m
+            for k in range(m):
+                hist[o + k] = obs[k]
+            o = ((kk + 1) % d1) * m
+            for k in range(m):
+                obs[k] = hist[o + k]
+            pt[PT.HIST_K] = float(kk)
+
+
 @njit(cache=True, nogil=True)
 def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
               surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
-              CODE, st, out, wk):  # fmt: skip
-    """Aircraft ``i`` of :func:`env_step` (commands already set from the actions)."""
+              CODE, st, out, wk, gn, xa, pt, hist, fl, wc, noise_sd):  # fmt: skip
+    """Aircraft ``i`` of :func:`env_step` (commands already set from the actions); ``par``,
+    the tables and ``pt`` are this aircraft's, ``fl`` the perturbation flags."""
+    wind, turb, noise, delay = fl
     n_act = A.shape[1]
     dt = cfg[CF.DT_AGENT]
     w = cfg[CF.W0 : CF.W0 + TERM.N]
     x = X[i]
     u = U[i]
-    if kind == FULL:
-        full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
-                  dt_phys, n_sub, method, st)  # fmt: skip
-    else:
-        long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
-                  eng_ideal, dt_phys, n_sub, method, st)  # fmt: skip
-    g = GQ[i]
-    flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
-                      g, out, wk)  # fmt: skip
     ep = EPS[i]
+    g = GQ[i]
+    t = pt[:_N_T]
+    if wind:
+        # the gust knots of this step: the field moves past at the last airspeed
+        atm.gusts_advance(t, wc, g[G.V] * dt, ep[EP.T] + dt, turb, par[P.B])
+        if kind == FULL:
+            atm.full_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal,
+                              eng_ideal, dt_phys, n_sub, method, st, wc, t)  # fmt: skip
+        else:
+            atm.long_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
+                              surf_ideal, eng_ideal, dt_phys, n_sub, method, st, wc,
+                              t)  # fmt: skip
+        flight_quantities_air(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
+                              eng_ideal, wc, t, g, out, wk, xa)  # fmt: skip
+    else:
+        if kind == FULL:
+            full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
+                      dt_phys, n_sub, method, st)  # fmt: skip
+        else:
+            long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
+                      eng_ideal, dt_phys, n_sub, method, st)  # fmt: skip
+        flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
+                          eng_ideal, g, out, wk)  # fmt: skip
     ep[EP.T] += dt
     ep[EP.STEPS] += 1.0
     code = _outcome(g, x, cfg)
@@ -398,7 +519,7 @@ def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, b
     effort /= n_act
     rate /= n_act
     if code == END.RUNNING:
-        if recovered_now(g, cfg):
+        if recovered_now(g, cfg, pt[PT.SPEED_MIN]):
             ep[EP.HOLD] += dt
             if ep[EP.HOLD] >= cfg[CF.S_HOLD] - 1e-9:
                 code = END.SUCCESS
@@ -438,20 +559,28 @@ def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, b
     if code == END.NON_FINITE:
         for k in range(OBS.shape[1]):
             OBS[i, k] = 0.0  # the observation stays finite; the episode ends here
+    elif noise or delay > 0:
+        _emit_observation(kind, g, ep, par, cfg, OBS[i], pt, hist, noise, delay, noise_sd, gn,
+                          False)  # fmt: skip
     else:
         write_observation(kind, g, ep, par, cfg, OBS[i])
 
 
-SCRATCH_SIZE = STEP_SCRATCH + OUT_SIZE + WORK_SIZE
+_N_G_SCR, _N_XA_SCR = int(G.N), int(FS.N)
+SCRATCH_SIZE = STEP_SCRATCH + OUT_SIZE + WORK_SIZE + _N_G_SCR + _N_XA_SCR
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _scratch(row):
-    """(integrator scratch, model outputs, aero work) views of one scratch row."""
+    """(integrator scratch, model outputs, aero work, noisy flight quantities, air-relative
+    state) views of one scratch row."""
+    o = STEP_SCRATCH + OUT_SIZE
     return (
         row[:STEP_SCRATCH],
-        row[STEP_SCRATCH : STEP_SCRATCH + OUT_SIZE],
-        row[STEP_SCRATCH + OUT_SIZE :],
+        row[STEP_SCRATCH:o],
+        row[o : o + WORK_SIZE],
+        row[o + WORK_SIZE : o + WORK_SIZE + _N_G_SCR],
+        row[o + WORK_SIZE + _N_G_SCR : o + WORK_SIZE + _N_G_SCR + _N_XA_SCR],
     )
 
 
@@ -473,36 +602,82 @@ def _check_actions(A):
 # every per-aircraft float64 array in contiguous blocks (layout :func:`state_layout`); the
 # observations (float32) and outcome codes (int64). The kernels unpack views, free.
 
+MAX_MODELS = 4
+
 
 class SI(IntEnum):
-    """Header of the packed integer constants ``si`` (then ints, dints)."""
+    """Header of the packed integer constants ``si`` (then ints, dints, other models')."""
 
     KIND, N_PAR, N_VALS, N_DVALS, N_INTS, N_DINTS, SIX_DOF, SURF_IDEAL, ENG_IDEAL = range(9)
     N_SUB, METHOD = 9, 10
-    N = 11
+    # perturbations: moving air (wind, gusts or turbulence), turbulence, sensor noise,
+    # observation delay (steps); per-aircraft aero tables (block TAB: each row the vals then,
+    # from TAB_VMAX, the dvals of the aircraft's model, scaled); the observation ring length
+    WIND, TURB, NOISE, DELAY, PER_TABLE, TAB_LEN, TAB_VMAX, HIST_LEN, N_MODELS = range(11, 20)
+    DIR = 20  # MAX_MODELS x (ints offset, ints length, dints offset, dints length, n vals,
+    # n dvals), offsets into si
+    N = 20 + 6 * MAX_MODELS
 
 
 class SF(IntEnum):
     """Head of the packed float constants ``sf`` (then par, vals, dvals, cfg)."""
 
     ALPHA0, BLEND, DT_PHYS = 0, 1, 2
-    N = 3
+    WC0 = 3  # wind constants (:class:`~gtm_gym.dynamics.atmosphere.WC`)
+    NOISE0 = 3 + WC.N  # sensor noise standard deviations, NOISE_CHANNELS
+    ALPHA0_M = 3 + WC.N + N_NOISE  # MAX_MODELS alpha0 of the per-aircraft models
+    N = 3 + WC.N + N_NOISE + MAX_MODELS
 
 
 def pack_constants(kind: int, par: np.ndarray, ints: np.ndarray, vals: np.ndarray,
                    dints: np.ndarray, dvals: np.ndarray, alpha0: float, blend_width: float,
                    six_dof: bool, surf_ideal: bool, eng_ideal: bool, dt_phys: float,
-                   n_sub: int, method: int,
-                   cfg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """(si, sf) for the packed kernels: everything of a step that is fixed per env."""
+                   n_sub: int, method: int, cfg: np.ndarray, *, wind: np.ndarray | None = None,
+                   turbulent: bool = False, noise_sd: np.ndarray | None = None,
+                   delay: int = 0, n_obs: int = 0,
+                   models: tuple = ()) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """(si, sf) for the packed kernels: everything of a step that is fixed per env.
+
+    ``wind``: :class:`WC` constants (moving air when given, or when ``turbulent``);
+    ``noise_sd``: per-channel sensor noise (NOISE_CHANNELS); ``delay``: observation delay in
+    agent steps (``n_obs`` observations each); ``models``: (ints, vals, dints, dvals, alpha0)
+    per aero model for per-aircraft tables (empty: every aircraft flies ``ints, vals``).
+    """
+    if len(models) > MAX_MODELS:
+        raise ValueError(f"at most {MAX_MODELS} aero models per env, got {len(models)}")
     head = np.zeros(SI.N, dtype=np.int64)
     head[SI.KIND] = kind
     head[SI.N_PAR], head[SI.N_VALS], head[SI.N_DVALS] = len(par), len(vals), len(dvals)
     head[SI.N_INTS], head[SI.N_DINTS] = len(ints), len(dints)
     head[SI.SIX_DOF], head[SI.SURF_IDEAL], head[SI.ENG_IDEAL] = six_dof, surf_ideal, eng_ideal
     head[SI.N_SUB], head[SI.METHOD] = n_sub, method
-    si = np.concatenate([head, np.asarray(ints, np.int64), np.asarray(dints, np.int64)])
-    sf = np.concatenate([[alpha0, blend_width, dt_phys], par, vals, dvals, cfg]).astype(np.float64)
+    head[SI.WIND] = wind is not None or turbulent
+    head[SI.TURB] = turbulent
+    head[SI.NOISE] = noise_sd is not None
+    head[SI.DELAY] = delay
+    head[SI.HIST_LEN] = (delay + 1) * n_obs if delay > 0 else 0
+    parts = [head, np.asarray(ints, np.int64), np.asarray(dints, np.int64)]
+    o = SI.N + len(ints) + len(dints)
+    head[SI.PER_TABLE] = len(models) > 0
+    head[SI.N_MODELS] = len(models)
+    alpha0_m = np.zeros(MAX_MODELS)
+    if models:
+        vmax = max(len(m[1]) for m in models)
+        head[SI.TAB_VMAX] = vmax
+        head[SI.TAB_LEN] = vmax + max(len(m[3]) for m in models)
+        for k, (mi, mv, mdi, mdv, ma0) in enumerate(models):
+            d = SI.DIR + 6 * k
+            head[d], head[d + 1] = o, len(mi)
+            head[d + 2], head[d + 3] = o + len(mi), len(mdi)
+            head[d + 4], head[d + 5] = len(mv), len(mdv)
+            parts += [np.asarray(mi, np.int64), np.asarray(mdi, np.int64)]
+            o += len(mi) + len(mdi)
+            alpha0_m[k] = ma0
+    si = np.concatenate(parts)
+    wc = np.zeros(WC.N) if wind is None else np.asarray(wind, np.float64)
+    sd = np.zeros(N_NOISE) if noise_sd is None else np.asarray(noise_sd, np.float64)
+    sf = np.concatenate([[alpha0, blend_width, dt_phys], wc, sd, alpha0_m, par, vals, dvals,
+                         cfg]).astype(np.float64)  # fmt: skip
     return si, sf
 
 
@@ -528,17 +703,45 @@ def _constants(si, sf):
     )  # fmt: skip
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _perturbation(si, sf):
+    """(flags (wind, turbulence, noise, delay), per-aircraft tables, wind constants, noise)."""
+    fl = (si[SI.WIND] != 0, si[SI.TURB] != 0, si[SI.NOISE] != 0, si[SI.DELAY])
+    return (
+        fl, si[SI.PER_TABLE] != 0, sf[SF.WC0 : SF.WC0 + WC.N],
+        sf[SF.NOISE0 : SF.NOISE0 + N_NOISE],
+    )  # fmt: skip
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _tables(i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals, alpha0):
+    """Aero tables of aircraft ``i``: its own (model index, scaled copy) or the env's."""
+    if per_table:
+        m = int(PTB[i, PT.MODEL])
+        d = SI.DIR + 6 * m
+        vmax = si[SI.TAB_VMAX]
+        return (
+            si[si[d] : si[d] + si[d + 1]], TAB[i, : si[d + 4]],
+            si[si[d + 2] : si[d + 2] + si[d + 3]], TAB[i, vmax : vmax + si[d + 5]],
+            sf[SF.ALPHA0_M + m],
+        )  # fmt: skip
+    return ints, vals, dints, dvals, alpha0
+
+
 # plain ints (IntEnum members of different classes do not unify in compiled code)
 _N_FS, _N_LS, _N_FC, _N_LC = int(FS.N), int(LS.N), int(FC.N), int(LC.N)
-_N_EP, _N_G, _N_TERM = int(EP.N), int(G.N), int(TERM.N)
+_N_EP, _N_G, _N_TERM, _N_P = int(EP.N), int(G.N), int(TERM.N), int(P.N)
+N_BLOCKS = 13
 
 
 @njit(cache=True, nogil=True)
-def state_layout(kind, n):
+def state_layout(si, n):
     """Block offsets in ``buf`` for ``n`` aircraft: X, U, A, A_prev, EP, G, REW, TERMS,
-    scratch (one row per aircraft), then the total length. A tuple: every step unpacks it,
-    and an array would be an allocation per call."""
-    full = kind == FULL
+    scratch (one row per aircraft), PT (perturbation state), PAR (parameters), TAB (aero
+    tables, empty unless per aircraft), HIST (observation ring, empty without delay), then
+    the total length. A tuple: every step unpacks it, and an array would be an allocation
+    per call."""
+    full = si[SI.KIND] == FULL
     n_state = _N_FS if full else _N_LS
     n_ctrl = _N_FC if full else _N_LC
     n_act = 4 if full else 2
@@ -550,7 +753,11 @@ def state_layout(kind, n):
     o6 = o5 + n * _N_G
     o7 = o6 + n
     o8 = o7 + n * _N_TERM
-    return (0, o1, o2, o3, o4, o5, o6, o7, o8, o8 + n * SCRATCH_SIZE)
+    o9 = o8 + n * SCRATCH_SIZE
+    o10 = o9 + n * _N_PT
+    o11 = o10 + n * _N_P
+    o12 = o11 + n * si[SI.TAB_LEN]
+    return (0, o1, o2, o3, o4, o5, o6, o7, o8, o9, o10, o11, o12, o12 + n * si[SI.HIST_LEN])
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -559,13 +766,14 @@ def _block(buf, offsets, k, n):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _state(kind, buf, n):
-    """(X, U, A, A_prev, EP, G, REW, TERMS, SCR) views of ``buf`` (REW flat)."""
-    o = state_layout(kind, n)
+def _state(si, buf, n):
+    """(X, U, A, A_prev, EP, G, REW, TERMS, SCR, PT, PAR, TAB, HIST) views of ``buf``."""
+    o = state_layout(si, n)
     return (
         _block(buf, o, 0, n), _block(buf, o, 1, n), _block(buf, o, 2, n), _block(buf, o, 3, n),
         _block(buf, o, 4, n), _block(buf, o, 5, n), buf[o[6] : o[7]], _block(buf, o, 7, n),
-        _block(buf, o, 8, n),
+        _block(buf, o, 8, n), _block(buf, o, 9, n), _block(buf, o, 10, n),
+        _block(buf, o, 11, n), _block(buf, o, 12, n),
     )  # fmt: skip
 
 
@@ -577,22 +785,42 @@ def env_step(si, sf, buf, OBS, CODE):
     if any is non-finite nothing is stepped and -1 is returned (the caller
     raises). Written in place: A_prev (the actions), G flight quantities, REW
     rewards, TERMS reward terms, ``OBS`` observations, ``CODE`` outcomes
-    (:class:`END`; TIME_LIMIT means truncated). Only the first scratch row is
-    used; nothing is allocated.
+    (:class:`END`; TIME_LIMIT means truncated), the perturbation state. Only the
+    first scratch row is used; nothing is allocated.
     """
     (kind, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
      n_sub, method, cfg) = _constants(si, sf)  # fmt: skip
+    fl, per_table, wc, noise_sd = _perturbation(si, sf)
     n = CODE.shape[0]
-    X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR = _state(kind, buf, n)
+    X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR, PTB, PAR, TAB, HIST = _state(si, buf, n)
     if not _check_actions(A):
         return -1
-    apply_actions(kind, A, U, par, cfg)
-    st, out, wk = _scratch(SCR[0])
+    apply_actions(kind, A, U, PAR, cfg)
+    st, out, wk, gn, xa = _scratch(SCR[0])
     for i in range(n):
-        _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
+        ti, tv, tdi, tdv, ta0 = _tables(i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals,
+                                        alpha0)  # fmt: skip
+        _step_one(i, kind, X, U, A, A_prev, PAR[i], ti, tv, tdi, tdv, ta0, bw, six_dof,
                   surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
-                  CODE, st, out, wk)  # fmt: skip
+                  CODE, st, out, wk, gn, xa, PTB[i], HIST[i], fl, wc, noise_sd)  # fmt: skip
     return 0
+
+
+@njit(cache=True, nogil=True)
+def _step_row(i, si, sf, buf, OBS, CODE):
+    """Aircraft ``i`` of :func:`env_step_parallel` with its own scratch row (a call, not
+    inlined: numba's parallel analysis then never sees the nested tuples of views)."""
+    (kind, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
+     n_sub, method, cfg) = _constants(si, sf)  # fmt: skip
+    fl, per_table, wc, noise_sd = _perturbation(si, sf)
+    n = CODE.shape[0]
+    X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR, PTB, PAR, TAB, HIST = _state(si, buf, n)
+    st, out, wk, gn, xa = _scratch(SCR[i])  # threads never share scratch
+    ti, tv, tdi, tdv, ta0 = _tables(i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals,
+                                    alpha0)  # fmt: skip
+    _step_one(i, kind, X, U, A, A_prev, PAR[i], ti, tv, tdi, tdv, ta0, bw, six_dof,
+              surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
+              CODE, st, out, wk, gn, xa, PTB[i], HIST[i], fl, wc, noise_sd)  # fmt: skip
 
 
 @njit(cache=True, nogil=True, parallel=True)
@@ -602,15 +830,12 @@ def env_step_parallel(si, sf, buf, OBS, CODE):
     (kind, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
      n_sub, method, cfg) = _constants(si, sf)  # fmt: skip
     n = CODE.shape[0]
-    X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR = _state(kind, buf, n)
+    X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR, PTB, PAR, TAB, HIST = _state(si, buf, n)
     if not _check_actions(A):
         return -1
-    apply_actions(kind, A, U, par, cfg)
+    apply_actions(kind, A, U, PAR, cfg)
     for i in prange(n):
-        st, out, wk = _scratch(SCR[i])  # threads never share scratch
-        _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-                  surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
-                  CODE, st, out, wk)  # fmt: skip
+        _step_row(i, si, sf, buf, OBS, CODE)
     return 0
 
 
@@ -618,19 +843,44 @@ def env_step_parallel(si, sf, buf, OBS, CODE):
 def observe(si, sf, buf, OBS, rows, start, codes):
     """Flight quantities and observations of aircraft ``rows`` without stepping (resets).
 
-    With ``start`` true their episode accumulators are started from these states.
-    ``codes[k]`` gets the outcome code of row ``rows[k]`` (used to validate draws).
+    With ``start`` true their episode accumulators are started from these states (and,
+    in moving air, the turbulence drawn from its stationary distribution and the gusts
+    set). ``codes[k]`` gets the outcome code of row ``rows[k]`` (used to validate draws).
     """
     (kind, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
      n_sub, method, cfg) = _constants(si, sf)  # fmt: skip
-    X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR = _state(kind, buf, OBS.shape[0])
-    st, out, wk = _scratch(SCR[0])
+    fl, per_table, wc, noise_sd = _perturbation(si, sf)
+    wind, turb, noise, delay = fl
+    X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR, PTB, PAR, TAB, HIST = _state(si, buf, OBS.shape[0])
+    st, out, wk, gn, xa = _scratch(SCR[0])
     for k in range(rows.shape[0]):
         i = rows[k]
+        ti, tv, tdi, tdv, ta0 = _tables(i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals,
+                                        alpha0)  # fmt: skip
         g = GQ[i]
-        flight_quantities(kind, X[i], U[i], par, ints, vals, alpha0, bw, six_dof, surf_ideal,
-                          eng_ideal, g, out, wk)  # fmt: skip
+        p_i = PAR[i]
+        pt = PTB[i]
+        if wind:
+            t = pt[:_N_T]
+            if start:
+                if turb:
+                    atm.turbulence_start(t, p_i[P.B])
+                else:
+                    for j in range(6):
+                        t[T.G1 + j] = 0.0
+                atm.discrete_gusts(t, wc, 0.0)
+                for j in range(6):
+                    t[T.G0 + j] = t[T.G1 + j]
+            flight_quantities_air(kind, X[i], U[i], p_i, ti, tv, ta0, bw, six_dof, surf_ideal,
+                                  eng_ideal, wc, t, g, out, wk, xa)  # fmt: skip
+        else:
+            flight_quantities(kind, X[i], U[i], p_i, ti, tv, ta0, bw, six_dof, surf_ideal,
+                              eng_ideal, g, out, wk)  # fmt: skip
         if start:
             start_episode(g, EPS[i])
         codes[k] = _outcome(g, X[i], cfg)
-        write_observation(kind, g, EPS[i], par, cfg, OBS[i])
+        if noise or delay > 0:
+            _emit_observation(kind, g, EPS[i], p_i, cfg, OBS[i], pt, HIST[i], noise, delay,
+                              noise_sd, gn, start)  # fmt: skip
+        else:
+            write_observation(kind, g, EPS[i], p_i, cfg, OBS[i])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import functools
 import math
 import os
@@ -17,8 +18,10 @@ from gymnasium.vector.utils import batch_space
 from gtm_gym import aero as aero_pkg
 from gtm_gym.dynamics import FullModel, LongitudinalModel, Parameters, stall_speed
 from gtm_gym.dynamics.kernels import FC, FS, LC, LS
+from gtm_gym.dynamics.parameters import P
 from gtm_gym.envs import config as config_mod
 from gtm_gym.envs import core
+from gtm_gym.envs import perturbation as pert
 from gtm_gym.envs.core import CF, END, END_NAMES, EP, FULL, LONGITUDINAL, OBS_LAYOUT, TERM_NAMES, G
 from gtm_gym.envs.scenarios import InitialCondition, Sampler
 
@@ -26,6 +29,7 @@ G_NAMES = (
     "V_mps", "alpha_rad", "beta_rad", "gamma_rad", "phi_rad", "theta_rad", "p_rad_s",
     "q_rad_s", "r_rad_s", "phat", "qhat", "rhat", "altitude_m", "nz_g", "vertical_speed_mps",
     "xi_rad", "eta_rad", "zeta_rad", "thrust_n", "psi_rad", "north_m", "east_m",
+    "wind_u_mps", "wind_v_mps", "wind_w_mps", "groundspeed_mps",
 )  # fmt: skip
 STATE_KEYS = ("V", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "altitude", "xi",
               "eta", "zeta", "throttle")  # fmt: skip
@@ -91,26 +95,37 @@ class _Setup:
         self.variant = variant
         self.kind = FULL if variant == "full" else LONGITUDINAL
         self.cfg = cfg = config_mod.resolve(config, kwargs)
-        if variant == "full" and cfg["aero"] == REPORT_LONGITUDINAL:
+        self.aero_names = names = pert.aero_names(cfg["aero"])
+        if variant == "full" and REPORT_LONGITUDINAL in names:
             raise config_mod.ConfigError(
                 f"aero={REPORT_LONGITUDINAL!r} is only for the longitudinal environment"
             )
-        try:
-            aero = _aero(cfg["aero"], math.radians(cfg["blend_width_deg"]))
-        except ValueError as e:
-            raise config_mod.ConfigError(f"aero: {e}") from e
-        self.params_name = _params_name(cfg["aero"], cfg["params"])
+        if len(names) > 1 and REPORT_LONGITUDINAL in names:
+            raise config_mod.ConfigError(
+                f"aero: {REPORT_LONGITUDINAL!r} (another table layout) cannot be in a list"
+            )
+        # each model flies the parameter set it is meant for unless params= is given
+        self.params_names = [_params_name(n, cfg["params"]) for n in names]
+        self.params_name = self.params_names[0]
         params = _params(self.params_name)
         model_cls = FullModel if self.kind == FULL else LongitudinalModel
-        self.model = model_cls(
-            aero, params, surface_lag=cfg["surface_lag"], engine_lag=cfg["engine_lag"],
-            method=cfg["integrator"], dt=1.0 / cfg["physics_hz"],
-        )  # fmt: skip
+        self.models = []
+        for name, pname in zip(names, self.params_names, strict=True):
+            try:
+                aero = _aero(name, math.radians(cfg["blend_width_deg"]))
+            except ValueError as e:
+                raise config_mod.ConfigError(f"aero: {e}") from e
+            self.models.append(model_cls(
+                aero, _params(pname), surface_lag=cfg["surface_lag"],
+                engine_lag=cfg["engine_lag"], method=cfg["integrator"],
+                dt=1.0 / cfg["physics_hz"],
+            ))  # fmt: skip
+        self.model = self.models[0]
         self.params = params
         self.n_sub = int(round(cfg["physics_hz"] / cfg["agent_hz"]))
         self.dt_agent = 1.0 / cfg["agent_hz"]
         self.max_steps = int(round(cfg["max_episode_seconds"] * cfg["agent_hz"]))
-        self.stall_speed_mps = _stall_speed(cfg["aero"], self.params_name)
+        self.stall_speed_mps = _stall_speed(names[0], self.params_name)
         self.n_act = 4 if self.kind == FULL else 2
         obs_mode = core.OBS_FULL if cfg["observation"] == "full" else core.OBS_SENSOR
         self.obs_names = OBS_LAYOUT[(self.kind, obs_mode)]
@@ -123,12 +138,115 @@ class _Setup:
         )
         self.weights = config_mod.reward_weights(cfg)
         m = self.model
+        self._robustness(cfg, len(self.obs_names))
         # the step's constants, packed once (see core.pack_constants)
         self.si, self.sf = core.pack_constants(
             self.kind, m.par, m.aero.ints, m.aero.vals, m.dints, m.dvals, m.aero.alpha0,
             m.aero.blend_width_rad, getattr(m, "six_dof", True), not m.surface_lag,
             not m.engine_lag, m.dt, self.n_sub, m.method_id, self.cfg_array,
+            wind=self.wind, turbulent=self.turbulence is not None,
+            noise_sd=None if self.sensor is None else self.sensor[0],
+            delay=self.delay, n_obs=len(self.obs_names),
+            models=tuple((q.aero.ints, q.aero.vals, q.dints, q.dvals, q.aero.alpha0)
+                         for q in self.models) if self.per_table else (),
         )  # fmt: skip
+
+    def _robustness(self, cfg: dict, n_obs: int) -> None:
+        """The perturbation arguments (validated by config.resolve), see gtm_gym.envs.
+        perturbation."""
+        self.wind = pert.wind_constants(cfg["wind"])
+        self.turbulence = pert.turbulence_spec(cfg["turbulence"])
+        self.sensor = pert.sensor_spec(cfg["sensor_noise"])
+        self.delay = int(cfg["observation_delay_steps"])
+        self.ranges = pert.randomize_ranges(cfg["randomize"])
+        aero_random = bool(self.ranges) and any(k.startswith("aero_") for k in self.ranges)
+        self.per_table = len(self.models) > 1 or aero_random
+        self.perturbed = (
+            self.wind is not None or self.turbulence is not None or self.sensor is not None
+            or self.delay > 0 or bool(self.ranges) or len(self.models) > 1
+        )  # fmt: skip
+        self.stall_speeds = [
+            _stall_speed(n, q) for n, q in zip(self.aero_names, self.params_names, strict=True)
+        ]
+        self.classes = [
+            pert.monomial_classes(q.aero.ints, q.aero.table.variables) for q in self.models
+        ]
+
+    # ------------------------------------------------------------ perturbations
+    def draw(self, rng: np.random.Generator) -> dict:
+        """One episode's perturbation draws (in a fixed order from ``rng``)."""
+        params = pert.draw_parameters(self.ranges, rng)
+        model = int(rng.integers(len(self.models))) if len(self.models) > 1 else 0
+        key = int(rng.integers(0, 2**52)) if (self.turbulence or self.sensor is not None) else 0
+        bias = (
+            rng.standard_normal(core.N_NOISE) * self.sensor[1]
+            if self.sensor is not None
+            else np.zeros(core.N_NOISE)
+        )
+        q = self.models[model]
+        par = pert.apply_parameters(q.par, params)
+        tab = None
+        if self.per_table:
+            vals, dvals = pert.scaled_tables(q, params, self.classes[model],
+                                             q.aero.table.outputs)  # fmt: skip
+            tab = (vals, dvals)
+        return {"params": params, "model": model, "key": key, "bias": bias, "par": par,
+                "tab": tab}  # fmt: skip
+
+    def write_row(self, env, i: int, d: dict, ic: InitialCondition) -> dict:
+        """Write an episode's draws into row ``i`` of ``env``'s buffer; returns the
+        info["perturbation"] of the episode."""
+        env._PAR[i] = d["par"]
+        if d["tab"] is not None:
+            vals, dvals = d["tab"]
+            vmax = int(self.si[core.SI.TAB_VMAX])
+            env._TAB[i, : len(vals)] = vals
+            env._TAB[i, vmax : vmax + len(dvals)] = dvals
+        pt = env._PT[i]
+        pt[:] = 0.0
+        T = pert.atm.T
+        pt[T.KEY] = d["key"]
+        pt[T.H_REF] = ic.altitude
+        pt[T.GON : T.GON + pert.MAX_GUSTS] = -1.0
+        info: dict = {}
+        if d["params"]:
+            info["parameters"] = dict(d["params"])
+        if len(self.models) > 1:
+            info["aero"] = self.aero_names[d["model"]]
+        if self.turbulence is not None:
+            tv = pert.turbulence_values(self.turbulence, ic.altitude, float(d["par"][P.B]))
+            pt[T.SU], pt[T.SV], pt[T.SW] = tv["sigma_u_mps"], tv["sigma_v_mps"], tv["sigma_w_mps"]
+            pt[T.LU], pt[T.LV], pt[T.LW] = tv["length_u_m"], tv["length_v_m"], tv["length_w_m"]
+            pt[T.SP] = tv["sigma_p_rad_s"]
+            info["turbulence"] = tv
+        if self.sensor is not None:
+            pt[core.PT.BIAS : core.PT.BIAS + core.N_NOISE] = d["bias"]
+            info["sensor_bias"] = dict(zip(core.NOISE_CHANNELS, d["bias"].tolist(), strict=True))
+        pt[core.PT.MODEL] = d["model"]
+        pt[core.PT.SPEED_MIN] = (
+            self.cfg["success"]["speed_min_factor"] * self.stall_speeds[d["model"]]
+            * pert.stall_factor(d["params"])
+        )  # fmt: skip
+        return info
+
+    def add_wind(self, x: np.ndarray) -> None:
+        """Initial conditions are relative to the air: add the steady wind at the start."""
+        if self.wind is None:
+            return
+        wn, we, wd = (float(self.wind[k]) for k in range(3))
+        if self.kind == FULL:
+            q0, q1, q2, q3 = x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3]
+            R = np.array([
+                [1 - 2 * (q2 * q2 + q3 * q3), 2 * (q1 * q2 - q0 * q3), 2 * (q1 * q3 + q0 * q2)],
+                [2 * (q1 * q2 + q0 * q3), 1 - 2 * (q1 * q1 + q3 * q3), 2 * (q2 * q3 - q0 * q1)],
+                [2 * (q1 * q3 - q0 * q2), 2 * (q2 * q3 + q0 * q1), 1 - 2 * (q1 * q1 + q2 * q2)],
+            ])  # fmt: skip
+            x[FS.U : FS.W + 1] += R.T @ np.array([wn, we, wd])
+        else:
+            vx = x[LS.V] * math.cos(x[LS.GAMMA]) + wn
+            vz = x[LS.V] * math.sin(x[LS.GAMMA]) - wd
+            x[LS.V] = math.hypot(vx, vz)
+            x[LS.GAMMA] = math.atan2(vz, vx)
 
     def _cfg_array(self, obs_mode: int) -> np.ndarray:
         cfg = self.cfg
@@ -167,7 +285,7 @@ class _Setup:
         lo = math.floor(math.degrees(eta))
         rows = [
             _top_equilibrium(
-                self.cfg["aero"],
+                self.aero_names[0],
                 self.params_name,
                 self.model.aero.blend_width_rad,
                 float(d),
@@ -180,15 +298,23 @@ class _Setup:
         w = math.degrees(eta) - lo
         return tuple((1.0 - w) * a + w * b for a, b in zip(rows[0], rows[1], strict=True))
 
-    def build(self, ic: InitialCondition) -> tuple[np.ndarray, list, list]:
-        """(state, commands, unit actions of the held commands) for an initial condition.
+    def build(self, ic: InitialCondition, par: np.ndarray | None = None
+              ) -> tuple[np.ndarray, list, list]:  # fmt: skip
+        """(state, commands, unit actions of the held commands) for an initial condition;
+        ``par``: this episode's (randomised) parameter array, else the nominal ones.
 
         Plain Python on scalars: resets are frequent and numpy is slow on tiny arrays.
         """
         p = self.params
-        thrust = self.thrust(ic.throttle)
+        if par is None:
+            thrust = self.thrust(ic.throttle)
+            engine_a0 = p.engine_a0
+        else:
+            t_idle, t_max = float(par[P.T_IDLE]), float(par[P.T_MAX])
+            thrust = t_idle + ic.throttle * (t_max - t_idle)
+            engine_a0 = float(par[P.ENG_A0])
         if self.kind == FULL:
-            x = _full_state(ic, thrust, p.engine_a0)
+            x = _full_state(ic, thrust, engine_a0)
             u = [ic.xi, ic.eta, ic.zeta, thrust]
             a = [
                 _unit(ic.xi, p.xi_min_rad, p.xi_max_rad),
@@ -203,7 +329,7 @@ class _Setup:
             x[LS.THETA] = ic.theta
             x[LS.ALT] = ic.altitude
             x[LS.ETA] = ic.eta
-            x[LS.ENG1] = thrust / p.engine_a0
+            x[LS.ENG1] = thrust / engine_a0
             u = [ic.eta, thrust]
             a = [_unit(ic.eta, p.eta_min_rad, p.eta_max_rad)]
         a.append(min(1.0, max(-1.0, 2.0 * ic.throttle - 1.0)))
@@ -258,6 +384,22 @@ def _full_state(ic: InitialCondition, thrust: float, engine_a0: float) -> np.nda
     x[FS.XI], x[FS.ETA], x[FS.ZETA] = ic.xi, ic.eta, ic.zeta
     x[FS.ENG1] = thrust / engine_a0
     return x
+
+
+def _stack(infos: list[dict], rows, n: int) -> dict:
+    """Per-aircraft perturbation infos as the vector env's arrays (rows not listed: NaN /
+    empty)."""
+    rows = list(rows)
+    out: dict = {}
+    for i in rows:
+        for key, value in infos[i].items():
+            if isinstance(value, dict):
+                d = out.setdefault(key, {})
+                for k, v in value.items():
+                    d.setdefault(k, np.full(n, np.nan))[i] = v
+            else:
+                out.setdefault(key, np.full(n, "", dtype=object))[i] = value
+    return out
 
 
 def _metrics(ep: np.ndarray, g: np.ndarray, code: int, n_act: int) -> dict:
@@ -383,6 +525,15 @@ _DOC = """Stall and upset recovery of NASA's Generic Transport Model (GTM T2, 5.
     values raise ``gtm_gym.envs.config.ConfigError`` naming the key (unknown keys also
     ``TypeError``: :class:`~gtm_gym.envs.config.UnknownArgumentError`).
 
+    Robustness (``docs/robustness.md``; defaults give the nominal env bit for bit):
+    ``wind`` (steady wind, shear, 1-cosine gusts), ``turbulence`` ("light" | "moderate" |
+    "severe" | intensities and scales: Dryden), ``sensor_noise`` ("low" | "moderate" | "high"
+    | per-channel noise and bias), ``observation_delay_steps``, ``randomize`` ("mild" |
+    "strong" | parameter -> [low, high]) and ``aero`` as a list of models (one drawn per
+    episode). The reset's ``info["perturbation"]`` lists the episode's draws; in moving air
+    ``info["flight"]`` has ``V_mps``, alpha and beta relative to the air, gamma and
+    ``groundspeed_mps`` inertial and the wind in body axes (``wind_u_mps``, ...).
+
     ## Vectorized environment
     ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point",
     autoreset_mode=...)`` gives :class:`GTMStallRecoveryVectorEnv`: all aircraft in one
@@ -408,20 +559,26 @@ class _PackedState:
     Views do not survive pickling (numpy copies them), so they are rebuilt from the buffer.
     """
 
-    _VIEWS = ("_X", "_U", "_A", "_A_prev", "_EP", "_G", "_REW", "_TERMS")
+    # block index in core.state_layout of each view (8: scratch, not viewed)
+    _VIEWS = {"_X": 0, "_U": 1, "_A": 2, "_A_prev": 3, "_EP": 4, "_G": 5, "_REW": 6,
+              "_TERMS": 7, "_PT": 9, "_PAR": 10, "_TAB": 11, "_HIST": 12}  # fmt: skip
+    _STATE_KEYS = ("X", "U", "A_prev", "EP", "G", "OBS", "PT", "PAR", "TAB", "HIST")
 
     def _allocate(self, n: int) -> None:
         s = self._setup
         self._n_rows = n
-        self._buf = np.zeros(int(core.state_layout(s.kind, n)[-1]))
+        self._buf = np.zeros(int(core.state_layout(s.si, n)[-1]))
         self._OBS = np.zeros((n, len(s.obs_names)), dtype=np.float32)
         self._CODE = np.zeros(n, dtype=np.int64)
         self._bind()
+        # every aircraft flies the nominal parameters and success speed until drawn otherwise
+        self._PAR[:] = s.model.par
+        self._PT[:, core.PT.SPEED_MIN] = s.cfg_array[CF.S_SPEED]
 
     def _bind(self) -> None:
         s, n = self._setup, self._n_rows
-        o = core.state_layout(s.kind, n)
-        for k, name in enumerate(self._VIEWS):
+        o = core.state_layout(s.si, n)
+        for name, k in self._VIEWS.items():
             block = self._buf[o[k] : o[k + 1]]
             setattr(self, name, block if name == "_REW" else block.reshape(n, -1))
         self._step_args = (s.si, s.sf, self._buf, self._OBS, self._CODE)
@@ -467,6 +624,8 @@ class GTMStallRecoveryEnv(_PackedState, gym.Env):
         self._ic: InitialCondition | None = None
         self._renderer = None
         self._minimal = s.cfg["info"] == "minimal"
+        self._prng: np.random.Generator | None = None  # perturbation draws (if any)
+        self._perturbation: dict = {}
 
     def _bind(self) -> None:
         super()._bind()
@@ -489,9 +648,14 @@ class GTMStallRecoveryEnv(_PackedState, gym.Env):
             if not isinstance(c, (int, float)) or not 0.0 <= c <= 1.0:
                 raise ValueError(f"options['curriculum'] must be in [0, 1], got {c!r}")
             self._curriculum = float(c)
+        draw = None
+        if s.perturbed:
+            if seed is not None or self._prng is None:
+                self._prng = pert.generator(seed)
+            draw = s.draw(self._prng)
         if "state" in options:
             ic = s.initial_condition_from(options["state"])
-            code = self._start(ic)
+            code = self._start(ic, draw)
             if code != END.RUNNING:
                 raise ValueError(
                     "options['state'] starts outside the valid envelope or limits: "
@@ -500,7 +664,7 @@ class GTMStallRecoveryEnv(_PackedState, gym.Env):
         else:
             for _ in range(MAX_DRAWS):
                 ic = self._sampler.sample(self.np_random, self._curriculum)
-                if self._start(ic) == END.RUNNING:
+                if self._start(ic, draw) == END.RUNNING:
                     break
             else:
                 raise RuntimeError(
@@ -512,11 +676,18 @@ class GTMStallRecoveryEnv(_PackedState, gym.Env):
         info = self._info(END.RUNNING)
         info["scenario"] = ic.scenario
         info["initial_condition"] = ic.as_dict()
+        if s.perturbed:
+            info["perturbation"] = self._perturbation
         return self._OBS[0].copy(), info
 
-    def _start(self, ic: InitialCondition) -> int:
+    def _start(self, ic: InitialCondition, draw: dict | None = None) -> int:
         s = self._setup
-        x, u, a = s.build(ic)
+        if draw is None:
+            x, u, a = s.build(ic)
+        else:
+            x, u, a = s.build(ic, draw["par"])
+            s.add_wind(x)
+            self._perturbation = s.write_row(self, 0, draw, ic)
         self._X[0] = x
         self._U[0] = u
         self._A_prev[0] = a
@@ -557,17 +728,20 @@ class GTMStallRecoveryEnv(_PackedState, gym.Env):
 
     # -------------------------------------------------------------- state I/O
     def get_state(self) -> dict:
-        """Everything needed to continue this episode exactly (a deep copy)."""
-        return {
-            "X": self._X.copy(), "U": self._U.copy(), "A_prev": self._A_prev.copy(),
-            "EP": self._EP.copy(), "G": self._G.copy(), "OBS": self._OBS.copy(),
+        """Everything needed to continue this episode exactly (a deep copy): the aircraft,
+        the perturbation state (turbulence filters, noise generator, drawn parameters)."""
+        state = {key: getattr(self, f"_{key}").copy() for key in self._STATE_KEYS}
+        state.update({
             "rng": self.np_random.bit_generator.state, "needs_reset": self._needs_reset,
             "scenario": self._scenario_name, "curriculum": self._curriculum,
-        }  # fmt: skip
+            "prng": None if self._prng is None else self._prng.bit_generator.state,
+            "perturbation": copy.deepcopy(self._perturbation),
+        })  # fmt: skip
+        return state
 
     def set_state(self, state: dict) -> None:
         """Restore a state from :meth:`get_state`; the continuation is bit-identical."""
-        for key in ("X", "U", "A_prev", "EP", "G", "OBS"):
+        for key in self._STATE_KEYS:
             arr = getattr(self, f"_{key}")
             value = np.asarray(state[key], dtype=arr.dtype)
             if value.shape != arr.shape:
@@ -579,6 +753,12 @@ class GTMStallRecoveryEnv(_PackedState, gym.Env):
         self.np_random.bit_generator.state = state["rng"]
         self._needs_reset = bool(state["needs_reset"])
         self._curriculum = float(state["curriculum"])
+        if state["prng"] is None:
+            self._prng = None
+        else:
+            self._prng = np.random.default_rng()
+            self._prng.bit_generator.state = state["prng"]
+        self._perturbation = copy.deepcopy(state["perturbation"])
 
     # -------------------------------------------------------------- rendering
     def render(self):
@@ -658,6 +838,8 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
         self.render_mode = None
         self._allocate(n)  # with a scratch row per aircraft for the threads
         self._rngs = [seeding.np_random(None)[0] for _ in range(n)]
+        self._prngs = [pert.generator(None) for _ in range(n)] if s.perturbed else []
+        self._pinfo: list[dict] = [{} for _ in range(n)]
         self._ics: list[InitialCondition | None] = [None] * n  # current episodes' draws
         self._sampler = Sampler(s.cfg["scenario"], self.variant, s.equilibrium)
         self._curriculum = s.cfg["curriculum"]
@@ -678,11 +860,17 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
         valid, as the single env does) and observed in one compiled call per round."""
         s = self._setup
         pending = np.asarray(rows, dtype=np.int64)
+        draws = {i: s.draw(self._prngs[i]) for i in pending.tolist()} if s.perturbed else {}
         for _ in range(MAX_DRAWS):
             ics = []
             for i in pending.tolist():
                 ic = self._sampler.sample(self._rngs[i], self._curriculum)
-                x, u, a = s.build(ic)
+                if s.perturbed:
+                    x, u, a = s.build(ic, draws[i]["par"])
+                    s.add_wind(x)
+                    self._pinfo[i] = s.write_row(self, i, draws[i], ic)
+                else:
+                    x, u, a = s.build(ic)
                 self._X[i] = x
                 self._U[i] = u
                 self._A_prev[i] = a
@@ -736,13 +924,20 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
             for i in rows.tolist():
                 if seeds[i] is not None:
                     self._rngs[i] = seeding.np_random(int(seeds[i]))[0]
+                    if self._setup.perturbed:
+                        self._prngs[i] = pert.generator(int(seeds[i]))
         self._sampler, self._curriculum = sampler, curriculum
         self._TERMS[rows] = 0.0
         self._reset_rows(rows)
         self._ended[rows] = False
         self._any_ended = bool(self._ended.any())
         self._started = True
-        return self._OBS.copy(), {}
+        infos: dict = {}
+        if self._setup.perturbed:
+            infos["perturbation"] = _stack(self._pinfo, rows, self.num_envs)
+            infos["_perturbation"] = np.zeros(self.num_envs, dtype=bool)
+            infos["_perturbation"][rows] = True
+        return self._OBS.copy(), infos
 
     def step(self, actions):
         if not self._started:
@@ -765,13 +960,14 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
             # NEXT_STEP: the envs that ended last step start a new episode instead of stepping
             restart = np.flatnonzero(self._ended)
             self._reset_rows(restart)
-            kept = [a[restart] for a in (self._X, self._U, self._A_prev, self._EP, self._G,
-                                         self._OBS)]  # fmt: skip
+            # (with the perturbation state: turbulence, noise generator, observation ring)
+            held = (self._X, self._U, self._A_prev, self._EP, self._G, self._OBS, self._PT,
+                    self._HIST)  # fmt: skip
+            kept = [a[restart] for a in held]
         if self._step_fn(*self._step_args) < 0:
             raise ValueError("actions must be finite")
         if restart is not None:
-            for a, k in zip((self._X, self._U, self._A_prev, self._EP, self._G, self._OBS),
-                            kept, strict=True):  # fmt: skip
+            for a, k in zip(held, kept, strict=True):
                 a[restart] = k
             self._REW[restart] = 0.0
             self._TERMS[restart] = 0.0
@@ -790,6 +986,10 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
         )
         ended = terminated | truncated
         done = np.flatnonzero(ended)
+        if restart is not None and s.perturbed:  # the draws of the episodes started here
+            infos["perturbation"] = _stack(self._pinfo, restart, self.num_envs)
+            infos["_perturbation"] = np.zeros(self.num_envs, dtype=bool)
+            infos["_perturbation"][restart] = True
         if done.size:
             last = self._final_info(done, ended)
             if mode is AutoresetMode.SAME_STEP:
@@ -798,6 +998,9 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
                 infos["final_info"] = last
                 infos["_final_info"] = ended.copy()
                 self._reset_rows(done)
+                if s.perturbed:  # the new episodes' draws
+                    infos["perturbation"] = _stack(self._pinfo, done, self.num_envs)
+                    infos["_perturbation"] = ended.copy()
             else:
                 infos.update(last)
         if mode is not AutoresetMode.SAME_STEP:

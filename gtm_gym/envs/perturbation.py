@@ -1,0 +1,390 @@
+"""Robustness arguments of the environments: wind, turbulence, sensor noise and delay,
+per-episode parameter randomisation, several aero models.
+
+Everything per step runs in the compiled step (:mod:`gtm_gym.envs.core`,
+:mod:`gtm_gym.dynamics.atmosphere`); this module holds the presets, the validation
+(:class:`~gtm_gym.envs.config.ConfigError` naming the key and its allowed range) and the
+per-episode draws, made in Python at reset from the episode's own generator.
+
+Ranges and the reasons for them: ``docs/robustness.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from gtm_gym.dynamics import atmosphere as atm
+from gtm_gym.dynamics.atmosphere import MAX_GUSTS, WC
+from gtm_gym.dynamics.parameters import P
+from gtm_gym.envs.config import ConfigError
+
+_KT = 0.514444
+
+# MIL-F-8785C / MIL-HDBK-1797 low-altitude model: wind speed at 20 ft (15, 30, 45 knots)
+TURBULENCE_PRESETS: dict[str, float] = {"light": 15 * _KT, "moderate": 30 * _KT, "severe": 45 * _KT}
+TURBULENCE_KEYS = ("sigma_u_mps", "sigma_v_mps", "sigma_w_mps", "length_u_m", "length_v_m",
+                   "length_w_m")  # fmt: skip
+
+WIND_RANGES: dict[str, tuple[float, float]] = {
+    "speed_mps": (0.0, 30.0),
+    "direction_deg": (-360.0, 360.0),  # where the wind blows from, clockwise from north
+    "shear_mps_per_m": (-0.1, 0.1),  # change of the speed per metre of altitude
+    "vertical_mps": (-10.0, 10.0),  # updraft positive
+}
+GUST_RANGES: dict[str, tuple[float, float]] = {
+    "start_s": (0.0, 600.0),
+    "length_m": (5.0, 2000.0),
+    "u_mps": (-20.0, 20.0),
+    "v_mps": (-20.0, 20.0),
+    "w_mps": (-20.0, 20.0),
+}
+
+# per channel (noise std, bias std); units of the channel name. A bias is drawn once per
+# episode (normal, this std) and held; the noise is white, a new draw every agent step.
+_D = math.radians
+SENSOR_PRESETS: dict[str, dict[str, tuple[float, float]]] = {
+    "low": {
+        "airspeed_mps": (0.2, 0.2), "alpha_rad": (_D(0.1), _D(0.2)),
+        "beta_rad": (_D(0.1), _D(0.2)), "gamma_rad": (_D(0.1), _D(0.1)),
+        "phi_rad": (_D(0.1), _D(0.2)), "theta_rad": (_D(0.1), _D(0.2)),
+        "p_rad_s": (_D(0.2), _D(0.1)), "q_rad_s": (_D(0.2), _D(0.1)),
+        "r_rad_s": (_D(0.2), _D(0.1)), "altitude_m": (0.5, 1.0),
+        "vertical_speed_mps": (0.1, 0.1), "nz_g": (0.005, 0.005),
+    },
+    "moderate": {
+        "airspeed_mps": (0.5, 0.5), "alpha_rad": (_D(0.25), _D(0.5)),
+        "beta_rad": (_D(0.25), _D(0.5)), "gamma_rad": (_D(0.25), _D(0.25)),
+        "phi_rad": (_D(0.25), _D(0.5)), "theta_rad": (_D(0.25), _D(0.5)),
+        "p_rad_s": (_D(0.5), _D(0.3)), "q_rad_s": (_D(0.5), _D(0.3)),
+        "r_rad_s": (_D(0.5), _D(0.3)), "altitude_m": (1.0, 2.0),
+        "vertical_speed_mps": (0.25, 0.2), "nz_g": (0.01, 0.01),
+    },
+    "high": {
+        "airspeed_mps": (1.0, 1.0), "alpha_rad": (_D(0.5), _D(1.0)),
+        "beta_rad": (_D(0.5), _D(1.0)), "gamma_rad": (_D(0.5), _D(0.5)),
+        "phi_rad": (_D(0.5), _D(1.0)), "theta_rad": (_D(0.5), _D(1.0)),
+        "p_rad_s": (_D(1.0), _D(0.5)), "q_rad_s": (_D(1.0), _D(0.5)),
+        "r_rad_s": (_D(1.0), _D(0.5)), "altitude_m": (2.0, 5.0),
+        "vertical_speed_mps": (0.5, 0.5), "nz_g": (0.02, 0.02),
+    },
+}  # fmt: skip
+# upper bounds of explicit values (per channel, both noise and bias)
+SENSOR_MAX: dict[str, float] = {
+    "airspeed_mps": 10.0, "alpha_rad": 0.2, "beta_rad": 0.2, "gamma_rad": 0.2, "phi_rad": 0.2,
+    "theta_rad": 0.2, "p_rad_s": 0.5, "q_rad_s": 0.5, "r_rad_s": 0.5, "altitude_m": 50.0,
+    "vertical_speed_mps": 5.0, "nz_g": 0.5,
+}  # fmt: skip
+MAX_DELAY_STEPS = 20
+
+AERO_OUTPUTS = ("X", "Y", "Z", "l", "m", "n")
+AERO_CLASSES = ("static", "control", "damping")
+# parameter -> (kind, allowed bounds of any range). "factor" multiplies the nominal value,
+# "offset" adds to it (metres).
+RANDOMIZE_PARAMS: dict[str, tuple[str, tuple[float, float]]] = {
+    "mass": ("factor", (0.5, 1.5)),
+    "cg_x_m": ("offset", (-0.1, 0.1)),
+    "cg_z_m": ("offset", (-0.05, 0.05)),
+    "inertia_x": ("factor", (0.5, 1.5)),
+    "inertia_y": ("factor", (0.5, 1.5)),
+    "inertia_z": ("factor", (0.5, 1.5)),
+    "air_density": ("factor", (0.5, 1.5)),
+    "servo_bandwidth": ("factor", (0.2, 2.0)),
+    "servo_rate_limit": ("factor", (0.2, 2.0)),
+    "engine_lag": ("factor", (0.25, 4.0)),
+    "thrust_max": ("factor", (0.5, 1.5)),
+    **{f"aero_{c}_{o}": ("factor", (0.0, 3.0)) for c in AERO_CLASSES for o in AERO_OUTPUTS},
+}
+
+
+def _preset(mass, cg_x, cg_z, inertia, rho, static, control, damping, servo, lag, thrust):
+    d = {
+        "mass": mass, "cg_x_m": cg_x, "cg_z_m": cg_z, "inertia_x": inertia,
+        "inertia_y": inertia, "inertia_z": inertia, "air_density": rho, "servo_bandwidth": servo,
+        "servo_rate_limit": servo, "engine_lag": lag, "thrust_max": thrust,
+    }  # fmt: skip
+    for o in AERO_OUTPUTS:
+        d[f"aero_static_{o}"] = static
+        d[f"aero_control_{o}"] = control
+        d[f"aero_damping_{o}"] = damping
+    return d
+
+
+# the reasons for each size: docs/robustness.md
+RANDOMIZE_PRESETS: dict[str, dict[str, tuple[float, float]]] = {
+    "mild": _preset((0.95, 1.05), (-0.01, 0.01), (-0.005, 0.005), (0.9, 1.1), (0.95, 1.05),
+                    (0.95, 1.05), (0.9, 1.1), (0.8, 1.2), (0.9, 1.1), (0.8, 1.25),
+                    (0.95, 1.05)),
+    "strong": _preset((0.9, 1.1), (-0.02, 0.02), (-0.01, 0.01), (0.8, 1.2), (0.9, 1.1),
+                      (0.9, 1.1), (0.7, 1.3), (0.5, 1.5), (0.7, 1.3), (0.67, 1.5),
+                      (0.85, 1.1)),
+}  # fmt: skip
+_PKEY_TAG = 0x6774_6D31_3352  # separates the perturbation stream from the scenario stream
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _number(key: str, v: Any, lo: float, hi: float) -> float:
+    if not _is_number(v) or not lo <= v <= hi:
+        raise ConfigError(f"{key} must be a number in [{lo}, {hi}], got {v!r}")
+    return float(v)
+
+
+def _mapping(key: str, v: Any, allowed: Sequence[str]) -> Mapping:
+    if not isinstance(v, Mapping):
+        raise ConfigError(f"{key} must be a mapping with keys {tuple(allowed)}, got {v!r}")
+    unknown = set(v) - set(allowed)
+    if unknown:
+        raise ConfigError(f"{key}: unknown keys {sorted(map(str, unknown))}; allowed "
+                          f"{', '.join(allowed)}")  # fmt: skip
+    return v
+
+
+# ------------------------------------------------------------------ validation
+def aero_names(aero: Any) -> tuple[str, ...]:
+    """The aero model names of ``aero=`` (a name or a list of 1..4 names)."""
+    if isinstance(aero, str):
+        names: tuple = (aero,)
+    elif isinstance(aero, (list, tuple)):
+        names = tuple(aero)
+    else:
+        raise ConfigError(f"aero must be a model name or a list of names, got {aero!r}")
+    from gtm_gym.envs.core import MAX_MODELS
+
+    if not 1 <= len(names) <= MAX_MODELS:
+        raise ConfigError(f"aero: a list of 1 to {MAX_MODELS} model names, got {len(names)}")
+    for n in names:
+        if not isinstance(n, str) or not n:
+            raise ConfigError(f"aero: model names must be non-empty strings, got {n!r}")
+    if len(set(names)) != len(names):
+        raise ConfigError(f"aero: names must be distinct, got {list(names)}")
+    return names
+
+
+def validate(cfg: dict) -> None:
+    """Check the robustness arguments of a merged configuration (raises ConfigError)."""
+    aero_names(cfg["aero"])
+    wind_constants(cfg["wind"])
+    turbulence_spec(cfg["turbulence"])
+    sensor_spec(cfg["sensor_noise"])
+    d = cfg["observation_delay_steps"]
+    if not isinstance(d, int) or isinstance(d, bool) or not 0 <= d <= MAX_DELAY_STEPS:
+        raise ConfigError(
+            f"observation_delay_steps must be an integer in [0, {MAX_DELAY_STEPS}], got {d!r}"
+        )
+    randomize_ranges(cfg["randomize"])
+
+
+def wind_constants(wind: Any) -> np.ndarray | None:
+    """The :class:`~gtm_gym.dynamics.atmosphere.WC` array of ``wind=`` (None: still air)."""
+    if wind is None:
+        return None
+    allowed = (*WIND_RANGES, "gusts")
+    w = _mapping("wind", wind, allowed)
+    vals = {k: 0.0 for k in WIND_RANGES}
+    for k, (lo, hi) in WIND_RANGES.items():
+        if k in w:
+            vals[k] = _number(f"wind.{k}", w[k], lo, hi)
+    gusts = w.get("gusts", [])
+    if not isinstance(gusts, (list, tuple)) or len(gusts) > MAX_GUSTS:
+        raise ConfigError(f"wind.gusts must be a list of at most {MAX_GUSTS} gusts, got {gusts!r}")
+    a = np.zeros(WC.N)
+    # the air moves toward direction + 180 deg
+    d = math.radians(vals["direction_deg"])
+    a[WC.WN] = -vals["speed_mps"] * math.cos(d)
+    a[WC.WE] = -vals["speed_mps"] * math.sin(d)
+    a[WC.WD] = -vals["vertical_mps"]
+    a[WC.SHN] = -vals["shear_mps_per_m"] * math.cos(d)
+    a[WC.SHE] = -vals["shear_mps_per_m"] * math.sin(d)
+    a[WC.N_GUSTS] = len(gusts)
+    for k, g in enumerate(gusts):
+        g = _mapping(f"wind.gusts[{k}]", g, tuple(GUST_RANGES))
+        for key in ("start_s", "length_m"):
+            if key not in g:
+                raise ConfigError(f"wind.gusts[{k}] needs {key}")
+        for j, (key, (lo, hi)) in enumerate(GUST_RANGES.items()):
+            a[WC.GUST0 + 5 * k + j] = _number(f"wind.gusts[{k}].{key}", g.get(key, 0.0), lo, hi)
+    return a
+
+
+def turbulence_spec(turb: Any) -> tuple[str, Any] | None:
+    """("w20", wind speed at 20 ft) for presets and ``{"w20_mps": ...}``, ("explicit",
+    six values) for explicit intensities and scales, or None."""
+    if turb is None:
+        return None
+    if isinstance(turb, str):
+        if turb not in TURBULENCE_PRESETS:
+            raise ConfigError(
+                f"turbulence must be None, one of {tuple(TURBULENCE_PRESETS)} or a mapping, "
+                f"got {turb!r}"
+            )
+        return ("w20", TURBULENCE_PRESETS[turb])
+    t = _mapping("turbulence", turb, ("w20_mps", *TURBULENCE_KEYS))
+    if "w20_mps" in t:
+        if len(t) != 1:
+            raise ConfigError("turbulence: give either w20_mps or all of " + ", ".join(
+                TURBULENCE_KEYS))  # fmt: skip
+        return ("w20", _number("turbulence.w20_mps", t["w20_mps"], 0.0, 50.0))
+    missing = [k for k in TURBULENCE_KEYS if k not in t]
+    if missing:
+        raise ConfigError(f"turbulence: missing {missing} (or give w20_mps alone)")
+    vals = [_number(f"turbulence.{k}", t[k], 0.0, 20.0) for k in TURBULENCE_KEYS[:3]]
+    vals += [_number(f"turbulence.{k}", t[k], 1.0, 5000.0) for k in TURBULENCE_KEYS[3:]]
+    return ("explicit", tuple(vals))
+
+
+def turbulence_values(spec: tuple[str, Any], altitude_m: float, span_m: float) -> dict:
+    """Intensities and scales at an altitude (the episode's start), and sigma_p."""
+    kind, v = spec
+    vals = atm.dryden_scales(altitude_m, v) if kind == "w20" else v
+    out = dict(zip(TURBULENCE_KEYS, (float(x) for x in vals), strict=True))
+    out["sigma_p_rad_s"] = atm.sigma_p(out["sigma_w_mps"], out["length_w_m"], span_m)
+    return out
+
+
+def sensor_spec(sn: Any) -> np.ndarray | None:
+    """(2, 12) array: noise std and bias std per channel (core.NOISE_CHANNELS), or None."""
+    if sn is None:
+        return None
+    from gtm_gym.envs.core import NOISE_CHANNELS
+
+    if isinstance(sn, str):
+        if sn not in SENSOR_PRESETS:
+            raise ConfigError(
+                f"sensor_noise must be None, one of {tuple(SENSOR_PRESETS)} or a mapping, "
+                f"got {sn!r}"
+            )
+        spec = SENSOR_PRESETS[sn]
+    else:
+        m = _mapping("sensor_noise", sn, NOISE_CHANNELS)
+        spec = {}
+        for ch, v in m.items():
+            v = _mapping(f"sensor_noise.{ch}", v, ("noise", "bias"))
+            hi = SENSOR_MAX[ch]
+            spec[ch] = (
+                _number(f"sensor_noise.{ch}.noise", v.get("noise", 0.0), 0.0, hi),
+                _number(f"sensor_noise.{ch}.bias", v.get("bias", 0.0), 0.0, hi),
+            )
+    a = np.zeros((2, len(NOISE_CHANNELS)))
+    for k, ch in enumerate(NOISE_CHANNELS):
+        a[:, k] = spec.get(ch, (0.0, 0.0))
+    return a
+
+
+def randomize_ranges(r: Any) -> dict[str, tuple[float, float]] | None:
+    """parameter -> (lo, hi) of ``randomize=`` (None: nominal)."""
+    if r is None:
+        return None
+    if isinstance(r, str):
+        if r not in RANDOMIZE_PRESETS:
+            raise ConfigError(
+                f"randomize must be None, one of {tuple(RANDOMIZE_PRESETS)} or a mapping of "
+                f"parameter -> [low, high], got {r!r}"
+            )
+        return dict(RANDOMIZE_PRESETS[r])
+    m = _mapping("randomize", r, tuple(RANDOMIZE_PARAMS))
+    out = {}
+    for k, v in m.items():
+        lo_b, hi_b = RANDOMIZE_PARAMS[k][1]
+        if not isinstance(v, (list, tuple)) or len(v) != 2:
+            raise ConfigError(f"randomize.{k} must be [low, high] within [{lo_b}, {hi_b}]")
+        lo = _number(f"randomize.{k}[0]", v[0], lo_b, hi_b)
+        hi = _number(f"randomize.{k}[1]", v[1], lo_b, hi_b)
+        if lo > hi:
+            raise ConfigError(f"randomize.{k}: low ({lo}) must be <= high ({hi})")
+        out[k] = (lo, hi)
+    return out
+
+
+# ------------------------------------------------------------------ draws
+def generator(seed: int | None) -> np.random.Generator:
+    """The perturbation generator of an episode stream: separate from the scenario's, so the
+    initial conditions of a seed do not depend on the perturbations."""
+    if seed is None:
+        return np.random.default_rng()
+    return np.random.default_rng([int(seed), _PKEY_TAG])
+
+
+def draw_parameters(ranges: dict[str, tuple[float, float]] | None,
+                    rng: np.random.Generator) -> dict[str, float]:  # fmt: skip
+    """One value per parameter, uniform in its range, in the order of RANDOMIZE_PARAMS."""
+    if not ranges:
+        return {}
+    return {k: float(rng.uniform(*ranges[k])) for k in RANDOMIZE_PARAMS if k in ranges}
+
+
+def apply_parameters(par: np.ndarray, d: dict[str, float]) -> np.ndarray:
+    """A copy of the parameter array (:class:`P`) with the drawn values applied."""
+    p = par.copy()
+    if not d:
+        return p
+    p[P.M] *= d.get("mass", 1.0)
+    p[P.RHO] *= d.get("air_density", 1.0)
+    p[P.DCG] += d.get("cg_x_m", 0.0)
+    p[P.DCG + 2] += d.get("cg_z_m", 0.0)
+    k = np.sqrt([d.get("inertia_x", 1.0), d.get("inertia_y", 1.0), d.get("inertia_z", 1.0)])
+    J = par[P.J : P.J + 9].reshape(3, 3) * np.outer(k, k)  # D J D: stays positive definite
+    p[P.J : P.J + 9] = J.ravel()
+    p[P.JINV : P.JINV + 9] = np.linalg.inv(J).ravel()
+    p[P.SERVO_W] *= d.get("servo_bandwidth", 1.0)
+    p[P.SERVO_RATE] *= d.get("servo_rate_limit", 1.0)
+    lag = d.get("engine_lag", 1.0)  # time scale: G(s) -> G(lag s), unit DC gain kept
+    p[P.ENG_A1] /= lag
+    p[P.ENG_B1] /= lag
+    p[P.ENG_A0] /= lag * lag
+    p[P.ENG_B0] /= lag * lag
+    p[P.T_MAX] *= d.get("thrust_max", 1.0)
+    return p
+
+
+def monomial_classes(ints: np.ndarray, variables: Sequence[str]) -> np.ndarray:
+    """Class (0 static, 1 control, 2 damping) of each monomial of a packed table: damping if
+    it holds a rate (p/q/r hat), else control if it holds a surface, else static."""
+    stride = int(ints[1])
+    n_mono = int(ints[6])
+    f = ints[7 : 7 + 3 * n_mono].reshape(n_mono, 3)
+    var = f // stride
+    used = (f % stride) > 0
+    rate = np.isin(np.array(variables)[var], ("phat", "qhat", "rhat")) & used
+    ctrl = np.isin(np.array(variables)[var], ("xi", "eta", "zeta")) & used
+    return np.where(rate.any(1), 2, np.where(ctrl.any(1), 1, 0))
+
+
+def scaled_tables(model, d: dict[str, float], classes: np.ndarray,
+                  outputs: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """(vals, dvals) of a model with the aero scale factors of ``d`` applied per output and
+    monomial class; the rate-derivative table takes the damping factors."""
+    from gtm_gym.aero.model import RATE_JACOBIAN_LAYOUT
+
+    names = [_canonical(o) for o in outputs]
+    n_cols = int(model.aero.ints[3])
+    s = np.ones((3, n_cols))
+    for c, cls in enumerate(AERO_CLASSES):
+        for j, o in enumerate(names):
+            s[c, j] = d.get(f"aero_{cls}_{o}", 1.0)
+    vals = (model.aero.vals.reshape(-1, n_cols) * s[classes]).ravel()
+    dn = int(model.dints[3])
+    ds = np.ones(dn)
+    for j, (_, o) in enumerate(RATE_JACOBIAN_LAYOUT):
+        ds[j] = d.get(f"aero_damping_{o}", 1.0)
+    dvals = (model.dvals.reshape(-1, dn) * ds).ravel()
+    return vals, dvals
+
+
+def _canonical(output: str) -> str:
+    """The 6-DoF output a coefficient is scaled as (the Section III fit: lift as Z, drag as
+    X, pitch moment as m)."""
+    return {"CL": "Z", "CD": "X", "Cm": "m"}.get(output, output)
+
+
+def stall_factor(d: dict[str, float]) -> float:
+    """Change of the 1-g stall speed with mass, density and the static Z scale."""
+    if not d:
+        return 1.0
+    return math.sqrt(d.get("mass", 1.0) / (d.get("air_density", 1.0) * d.get("aero_static_Z",
+                                                                               1.0)))  # fmt: skip
