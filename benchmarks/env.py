@@ -2,8 +2,10 @@
 
 Run: ``.venv/bin/python benchmarks/env.py [--seconds 5] [--repeats 3] [--num-envs 1024]``.
 Prints a Markdown table: the registered single envs (with Gymnasium's default wrappers), the
-unwrapped env, the native vector env (env-steps per second) and ``Pendulum-v1`` as a reference
-measured in the same run. Each figure is the best of ``--repeats`` runs of ``--seconds``.
+unwrapped env, the native vector env (env-steps per second) nominal and with the robustness
+arguments on (turbulence, randomisation, sensor noise, all of them: the ratios to the nominal
+vector env are printed below the table) and ``Pendulum-v1`` as a reference measured in the
+same run. Each figure is the best of ``--repeats`` runs of ``--seconds``.
 """
 
 from __future__ import annotations
@@ -16,6 +18,12 @@ import gymnasium as gym
 import numpy as np
 
 import gtm_gym  # noqa: F401  (registers the ids)
+
+# every robustness argument on (docs/robustness.md)
+ALL_ON = {
+    "turbulence": "moderate", "randomize": "strong", "sensor_noise": "moderate",
+    "observation_delay_steps": 1, "wind": {"speed_mps": 5.0, "direction_deg": 30.0},
+}  # fmt: skip
 
 
 def _single_rate(env, seconds: float, seed: int) -> tuple[float, float]:
@@ -74,6 +82,15 @@ def main() -> None:
             env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw
         )
 
+    full = "GTMStallRecovery-v0"
+    robust = [
+        ("turbulence moderate", {"turbulence": "moderate"}),
+        ("randomize strong", {"randomize": "strong"}),
+        ("sensor noise moderate + 1-step delay",
+         {"sensor_noise": "moderate", "observation_delay_steps": 1}),
+        ("all on", ALL_ON),
+    ]  # fmt: skip
+
     rows = [
         ("`gym.make('GTMStallRecovery-v0')`", "steps/s",
          best(_single_rate, lambda: gym.make("GTMStallRecovery-v0"), s, r)),
@@ -90,6 +107,10 @@ def main() -> None:
         (f"`GTMStallRecoveryLongitudinal-v0` vector env, {n} aircraft, aero=cunis2019",
          "env-steps/s",
          best(_vector_rate, vec("GTMStallRecoveryLongitudinal-v0", aero="cunis2019"), s, r)),
+        *[(f"`GTMStallRecovery-v0` vector env, {n} aircraft, {name}", "env-steps/s",
+           best(_vector_rate, vec(full, **kw), s, r)) for name, kw in robust],
+        ("`gym.make('GTMStallRecovery-v0')`, all on", "steps/s",
+         best(_single_rate, lambda: gym.make(full, **ALL_ON), s, r)),
         ("`gym.make('Pendulum-v1')` (reference)", "steps/s",
          best(_single_rate, lambda: gym.make("Pendulum-v1"), s, r)),
     ]  # fmt: skip
@@ -100,6 +121,14 @@ def main() -> None:
     print("|---|---|---:|---:|")
     for name, unit, (wall, cpu) in rows:
         print(f"| {name} | {unit} | {wall:,.0f} | {cpu:,.0f} |")
+    nominal = rows[3][2][1]
+    for name, _, (_, cpu) in rows:
+        if not name.startswith("`GTMStallRecovery-v0` vector env") or not any(
+            name.endswith(r) for r, _ in robust
+        ):
+            continue
+        print(f"\n{name.split(', ')[-1]}: {cpu / nominal:.1%} of the nominal vector env "
+              "(per CPU second, same run)")  # fmt: skip
 
 
 if __name__ == "__main__":
