@@ -24,7 +24,7 @@ def _runaway_start():
     env._A0[:] = RUNAWAY_ACTION  # noqa: SLF001 (commands of this action, as the step sets them)
     from gtm_gym.envs import core
 
-    core.apply_actions(core.FULL, env._A, env._U, env._setup.model.par, env._setup.cfg_array)  # noqa: SLF001
+    core.apply_actions(core.FULL, env._A, env._U, env._PAR, env._setup.cfg_array)  # noqa: SLF001
     return env, env._X[0].copy(), env._U[0].copy()  # noqa: SLF001
 
 
