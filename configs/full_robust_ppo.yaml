@@ -1,6 +1,6 @@
 # Robust PPO on the 6-DoF environment: strong parameter randomisation, moderate Dryden
-# turbulence and both aero fits drawn per episode (docs/robustness.md). Not trained yet:
-# the target is agents/pretrained/full_robust (>= 90 % on mixed of each robust suite).
+# turbulence, moderate sensor noise and both aero fits drawn per episode
+# (docs/robustness.md). Trained agents/pretrained/full_robust (NUMBA_NUM_THREADS=1).
 env_id: GTMStallRecovery-v0
 env_kwargs:
   scenario: mixed
@@ -8,6 +8,7 @@ env_kwargs:
   reward_weights: {failure: 20.0}
   randomize: strong
   turbulence: moderate
+  sensor_noise: moderate
   aero: [cunis2018, cunis2019]
 algo: ppo
 n_envs: 64

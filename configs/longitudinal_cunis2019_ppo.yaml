@@ -1,5 +1,7 @@
 # PPO on the longitudinal environment flying the corrected 2019 fit (aero: cunis2019, with its
-# NASA design parameters and 100 Hz physics), otherwise the recipe of longitudinal_ppo.yaml.
+# NASA design parameters and 100 Hz physics): the recipe of longitudinal_ppo.yaml with the
+# altitude-loss term weighted 3x (with weight 1 the policy recovered but lost about twice the
+# baseline's altitude in a stall; 10 and 30 traded nose_low recoveries for altitude).
 # Trained agents/pretrained/longitudinal_cunis2019 (NUMBA_NUM_THREADS=1).
 env_id: GTMStallRecoveryLongitudinal-v0
 env_kwargs:
@@ -8,7 +10,7 @@ env_kwargs:
   # the default dense reward with heavier success/failure events (default 10 each); with
   # gamma 0.998 (a 25 s horizon at 20 Hz) the success bonus after the 3 s hold reaches the
   # start of the recovery (gamma 0.99: loops over the top, overspeed)
-  reward_weights: {failure: 20.0, success: 20.0}
+  reward_weights: {failure: 20.0, success: 20.0, altitude_loss: 3.0}
 algo: ppo
 n_envs: 64
 n_timesteps: !!float 3e6
