@@ -37,6 +37,20 @@ VARIANTS = {
         },
     ),
 }
+# Robustness (issue 13): the mixed scenario of the nominal and the perturbed 6-DoF suites of each
+# fit, flown by the nominal-trained policies, the robust one and the baseline.
+ROBUST_SUITES = {
+    ("nominal", "cunis2018"): "full",
+    ("nominal", "cunis2019"): "full_cunis2019",
+    ("perturbed", "cunis2018"): "full_robust",
+    ("perturbed", "cunis2019"): "full_robust_cunis2019",
+}
+ROBUST_POLICIES = {
+    "policy 2018": "agents/pretrained/full",
+    "policy 2019": "agents/pretrained/full_cunis2019",
+    "robust policy": "agents/pretrained/full_robust",
+    "baseline": "baseline",
+}
 README_BEGIN = "<!-- results:begin (python -m agents.make_results) -->"
 README_END = "<!-- results:end -->"
 
@@ -125,6 +139,45 @@ def summary_tables(reports: dict) -> list[str]:
     return lines
 
 
+def robust_table(out: Path, reports: dict) -> tuple[list[str], list[str]]:
+    """Mixed-scenario success / altitude loss, nominal and perturbed, per fit and policy."""
+    cells, sections = {}, []
+    for (cond, fit), suite_name in ROBUST_SUITES.items():
+        suite_path = f"configs/benchmarks/{suite_name}.yaml"
+        for label, policy in ROBUST_POLICIES.items():
+            key = ("6-DoF", fit, label)
+            if cond == "nominal" and key in reports:
+                cells[(cond, fit, label)] = reports[key]["summary"]["mixed"]
+                continue
+            suite = load_suite(ROOT / suite_path)
+            suite["scenarios"] = {"mixed": suite["scenarios"]["mixed"]}
+            run_dir = out / f"{suite_name}-mixed-{Path(policy).name}"
+            print(f"== {policy} on {suite_path} (mixed)")
+            rep = run_suite(policy, suite, run_dir, plots=False, n_rerun=0)
+            cells[(cond, fit, label)] = rep["summary"]["mixed"]
+            sections += [
+                "",
+                f"## robustness, {cond} {fit}: {label} (`{policy}`)",
+                "",
+                f"`gtm-eval --policy {policy} --suite {suite_path} --out {run_dir}` (mixed only)",
+                "",
+                (run_dir / "results.md").read_text().strip().replace("# Eval", "### Eval"),
+            ]
+    lines = [
+        "Robustness: the 6-DoF `mixed` scenario (50 upsets), nominal and perturbed (moderate "
+        "Dryden turbulence, strong parameter randomisation, moderate sensor noise: "
+        "`configs/benchmarks/full_robust*.yaml`); success / mean altitude loss (m).",
+        "",
+        "| fit | condition | " + " | ".join(ROBUST_POLICIES) + " |",
+        "|---|---|" + "---:|" * len(ROBUST_POLICIES),
+    ]
+    for fit in FITS:
+        for cond in ("nominal", "perturbed"):
+            row = [_cell(cells[(cond, fit, label)]) for label in ROBUST_POLICIES]
+            lines.append(f"| {fit} | {cond} | " + " | ".join(row) + " |")
+    return lines, sections
+
+
 def update_readme(table: list[str]) -> None:
     path = ROOT / "README.md"
     text = path.read_text(encoding="utf-8")
@@ -143,6 +196,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="runs/results")
     ap.add_argument("--no-readme", action="store_true", help="leave README.md as it is")
+    ap.add_argument("--no-plots", action="store_true", help="skip trajectory plots and maps")
     args = ap.parse_args(argv)
     out = Path(args.out)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
@@ -155,7 +209,9 @@ def main(argv: list[str] | None = None) -> int:
                 run_dir = out / f"{suites[fit]}-{Path(policy).name}"
                 print(f"== {policy} on {suite_path}")
                 suite = load_suite(ROOT / suite_path)
-                reports[(variant, fit, label)] = run_suite(policy, suite, run_dir, n_rerun=1)
+                reports[(variant, fit, label)] = run_suite(
+                    policy, suite, run_dir, plots=not args.no_plots, n_rerun=1
+                )
                 sections += [
                     "",
                     f"## {variant} on {fit}: {label} (`{policy}`)",
@@ -166,6 +222,7 @@ def main(argv: list[str] | None = None) -> int:
                 ]
     table = summary_tables(reports)
     goals = goal_table(reports)
+    robust, robust_sections = robust_table(out, reports)
     parts = [
         "# Pretrained policies: benchmark results on both fits",
         "",
@@ -179,12 +236,15 @@ def main(argv: list[str] | None = None) -> int:
         *table,
         "",
         *goals,
+        "",
+        *robust,
         *sections,
+        *robust_sections,
     ]
     atomic_write_text(ROOT / "agents" / "pretrained" / "RESULTS.md", "\n".join(parts) + "\n")
     print("wrote agents/pretrained/RESULTS.md")
     if not args.no_readme:
-        update_readme(table)
+        update_readme([*table, "", *robust])
     print("\n".join(table))
     return 0
 
