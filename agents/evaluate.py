@@ -17,9 +17,7 @@ import collections
 import json
 import math
 import os
-import pickle
 import sys
-import zipfile
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -32,13 +30,17 @@ import gtm_gym  # noqa: F401  (registers the environments)
 from agents.stats import bootstrap_ci, wilson_interval
 from gtm_gym import write_atomic
 from gtm_gym.envs.core import G
+from gtm_gym.policies import (  # noqa: F401  (public here too, for the tools and users)
+    ALGOS,
+    ObsNormalizer,
+    PolicyLoadError,
+    load_model,
+    load_policy,
+    load_vecnormalize,
+)
 
 EXIT_BAD_MODEL = 2
 BOOTSTRAP_SEED = 0  # the altitude-loss interval's resampling: same results, same interval
-
-
-class PolicyLoadError(RuntimeError):
-    """A model or normalisation file that is missing or cannot be read."""
 
 
 # --------------------------------------------------------------------------- file helpers
@@ -60,103 +62,24 @@ def variant_of(env_id: str) -> str:
 
 
 # --------------------------------------------------------------------------- policies
-class ObsNormalizer:
-    """A snapshot of a ``VecNormalize``'s observation statistics, applied without updating
-    them (what ``VecNormalize.normalize_obs`` does with ``training=False``)."""
-
-    def __init__(self, vecnormalize) -> None:
-        rms = vecnormalize.obs_rms
-        self.mean = np.array(rms.mean, dtype=np.float64)
-        self.std = np.sqrt(np.array(rms.var, dtype=np.float64) + vecnormalize.epsilon)
-        self.clip = float(vecnormalize.clip_obs)
-        self.enabled = bool(vecnormalize.norm_obs)
-
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        if not self.enabled:
-            return obs
-        return np.clip((obs - self.mean) / self.std, -self.clip, self.clip).astype(np.float32)
-
-
-def load_vecnormalize(path: str | os.PathLike):
-    path = Path(path)
-    try:
-        with open(path, "rb") as f:
-            vn = pickle.load(f)
-    except OSError as e:
-        raise PolicyLoadError(f"cannot read normalisation file {path}: {e}") from e
-    except Exception as e:  # unpickling errors come in many types
-        raise PolicyLoadError(f"normalisation file {path} is corrupt: {e}") from e
-    if not hasattr(vn, "normalize_obs"):
-        raise PolicyLoadError(f"normalisation file {path} does not hold a VecNormalize")
-    vn.training = False
-    return vn
-
-
-ALGOS = ("ppo", "sac", "td3")
-
-
-def _algo_class(name: str):
-    import stable_baselines3 as sb3
-
-    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[name]
-
-
-def load_model(path: str | os.PathLike, algo: str | None = None):
-    """An SB3 model from a zip (the algorithm from the run's config.yaml or tried in turn)."""
-    path = Path(path)
-    if not path.is_file():
-        raise PolicyLoadError(f"model file not found: {path}")
-    if not zipfile.is_zipfile(path):
-        raise PolicyLoadError(f"model file {path} is corrupt (not a zip archive)")
-    if algo is None:
-        cfg = path.parent / "config.yaml"
-        if cfg.is_file():
-            algo = (yaml.safe_load(cfg.read_text()) or {}).get("algo")
-    names = [algo] if algo else list(ALGOS)
-    errors = []
-    for name in names:
-        try:
-            return _algo_class(name).load(str(path), device="cpu")
-        except Exception as e:  # noqa: BLE001
-            errors.append(f"{name}: {e}")
-    raise PolicyLoadError(f"cannot load model file {path}: {'; '.join(errors)}")
-
-
 def resolve_policy(policy, env_id: str, env_kwargs: dict | None = None):
     """``(predict, normalizer, description)`` for a run dir, a model.zip, "baseline" or a model.
 
-    ``predict(obs_batch) -> actions`` is deterministic.
+    ``predict(obs_batch) -> actions`` is deterministic; trained models are loaded by
+    :func:`gtm_gym.policies.load_policy` (with the normalisation saved beside them).
     """
     if isinstance(policy, str) and policy == "baseline":
-        from agents.baseline import BaselinePolicy
+        from .baseline import BaselinePolicy
 
         env = gym.make(env_id, **(env_kwargs or {}))
-        names = env.unwrapped.observation_names
+        names, variant = env.unwrapped.observation_names, env.unwrapped.variant
         env.close()
-        bp = BaselinePolicy(names, variant_of(env_id))
+        bp = BaselinePolicy(names, variant)
         return (lambda o: bp.predict(o, deterministic=True)[0]), None, "baseline"
     if hasattr(policy, "predict"):
         return (lambda o: policy.predict(o, deterministic=True)[0]), None, type(policy).__name__
-    path = Path(policy)
-    if path.is_dir():
-        # a training run (best_model.zip + best_vecnormalize.pkl) or a shipped policy
-        # directory such as agents/pretrained/longitudinal (model.zip + vecnormalize.pkl)
-        best = path / "best_model.zip"
-        path = best if best.is_file() else path / "model.zip"
-        if not path.is_file():
-            raise PolicyLoadError(f"no best_model.zip or model.zip in {path.parent}")
-    model = load_model(path)
-    norm = None
-    candidates = (
-        [path.parent / "best_vecnormalize.pkl", path.parent / "vecnormalize.pkl"]
-        if path.name == "best_model.zip"
-        else [path.parent / "vecnormalize.pkl"]
-    )
-    for vn_path in candidates:
-        if vn_path.is_file():
-            norm = ObsNormalizer(load_vecnormalize(vn_path))
-            break
-    return (lambda o: model.predict(o, deterministic=True)[0]), norm, str(path)
+    loaded = load_policy(policy)
+    return loaded.predict, loaded.normalizer, loaded.description
 
 
 # --------------------------------------------------------------------------- rollouts

@@ -14,7 +14,7 @@ import argparse
 import subprocess
 from pathlib import Path
 
-from agents.evaluate import atomic_write_text, load_suite, run_suite
+from .evaluate import atomic_write_text, load_suite, run_suite
 
 ROOT = Path(__file__).resolve().parents[1]
 FITS = ("cunis2018", "cunis2019")

@@ -13,8 +13,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from agents.evaluate import atomic_write
-from agents.train import read_metrics
+from .evaluate import atomic_write
+from .train import read_metrics
 
 
 def plot_metrics(csv_path: str | Path, png_path: str | Path, title: str | None = None) -> None:

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.evaluate import (
+from .evaluate import (
     ObsNormalizer,
     atomic_write,
     atomic_write_text,
@@ -298,7 +298,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from agents.evaluate import ALGOS
+    from .evaluate import ALGOS
 
     torch.set_num_threads(1)  # small MLPs: one thread is fastest, and leaves a core for physics
 

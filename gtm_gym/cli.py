@@ -94,8 +94,8 @@ def _add_replay(sub: argparse._SubParsersAction) -> None:
             "without one it prints how to view the file and exits 0). "
             "gtm-gym replay --policy POLICY -o OUT.rrd runs one episode and records it with "
             "gtm_gym.rerun.RerunRecorder; POLICY is 'idle' (zero actions), 'baseline', a run "
-            "directory or a model.zip (the last three need the agents package of the "
-            "repository, loaded through agents.evaluate.resolve_policy)."
+            "directory or a model.zip (trained models need the train extra and are loaded "
+            "through gtm_gym.policies.load_policy)."
         ),
     )
     p.add_argument("file", nargs="?", metavar="FILE.rrd", help="recording to open")
@@ -131,29 +131,51 @@ def _view(path: str) -> int:
     return 0
 
 
-def _policy_fn(policy: str, env_id: str, n_act: int):
+#: Where the training/evaluation tools (the repository's ``agents/`` folder) are found: the
+#: installed package first, then ``agents`` when the repository root is on ``sys.path``.
+TOOLS_PACKAGES = ("gtm_gym_agents", "agents")
+
+
+def _tools_module(name: str):
+    import importlib
+
+    for pkg in TOOLS_PACKAGES:
+        try:
+            return importlib.import_module(f"{pkg}.{name}")
+        except ModuleNotFoundError as e:
+            if e.name not in (pkg, f"{pkg}.{name}"):
+                raise
+    raise CLIError(
+        f"the {name} module of the training tools is not installed (package gtm_gym_agents, "
+        "shipped with gtm-gym; or run from the repository root)"
+    )
+
+
+def _policy_fn(policy: str, env):
+    """``act(obs) -> action`` of one env for ``--policy``: idle, baseline or a trained model."""
     import numpy as np
 
+    n_act = env.action_space.shape[0]
     if policy == "idle":
         return lambda obs: np.zeros(n_act)
-    import os
+    if policy == "baseline":
+        bp = _tools_module("baseline").BaselinePolicy(
+            env.unwrapped.observation_names, env.unwrapped.variant
+        )
 
-    try:
-        if os.getcwd() not in sys.path:  # the agents package lives at the repository root
-            sys.path.append(os.getcwd())
-        from agents.evaluate import resolve_policy
-    except ImportError as e:
-        raise CLIError(
-            f"--policy {policy!r} needs the repository's agents package ({e}); "
-            "run from the repository root, or use --policy idle"
-        ) from e
-    predict, normalizer, _ = resolve_policy(policy, env_id)
+        def predict(o):
+            return bp.predict(o, deterministic=True)[0]
+
+    else:
+        from gtm_gym.policies import PolicyLoadError, load_policy
+
+        try:
+            predict = load_policy(policy)  # normalises the observations itself
+        except (PolicyLoadError, ImportError) as e:
+            raise CLIError(str(e)) from e
 
     def act(obs):
-        o = obs[None, :]
-        if normalizer is not None:
-            o = normalizer(o)
-        return np.asarray(predict(o), dtype=np.float64).reshape(-1, n_act)[0]
+        return np.asarray(predict(obs[None, :]), dtype=np.float64).reshape(-1, n_act)[0]
 
     return act
 
@@ -178,7 +200,7 @@ def _replay(args: argparse.Namespace) -> int:
     except gym.error.Error as e:
         raise CLIError(str(e)) from e
     env = RerunRecorder(base, out)
-    act = _policy_fn(args.policy, args.env, env.action_space.shape[0])
+    act = _policy_fn(args.policy, env)
     options = {"scenario": args.scenario} if args.scenario else None
     obs, info = env.reset(seed=args.seed, options=options)
     steps = 0

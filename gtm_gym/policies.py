@@ -1,0 +1,151 @@
+"""Load a trained policy: a Stable-Baselines3 model and the observation normalisation saved
+beside it (``VecNormalize``), applied with ``training=False``.
+
+Needs the ``train`` extra (``pip install 'gtm-gym[train]'``: stable-baselines3, torch);
+nothing here imports them until a file is loaded, and a missing extra raises an
+``ImportError`` that names it. Used by ``gtm-eval`` (:mod:`agents.evaluate`) and
+``gtm-gym replay --policy``.
+
+Accepted locations (:func:`load_policy`): a training run directory (``best_model.zip`` and
+``best_vecnormalize.pkl``, else ``model.zip`` and ``vecnormalize.pkl``), a shipped policy
+directory such as ``agents/pretrained/longitudinal`` (``model.zip`` + ``vecnormalize.pkl``),
+or a ``model.zip`` path (its ``vecnormalize.pkl`` neighbour is used if present).
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import zipfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+ALGOS = ("ppo", "sac", "td3")
+TRAIN_EXTRA_HINT = "pip install 'gtm-gym[train]'"
+
+
+class PolicyLoadError(RuntimeError):
+    """A model or normalisation file that is missing or cannot be read."""
+
+
+def _missing_extra(e: ImportError) -> ImportError:
+    return ImportError(
+        f"loading a trained policy needs stable-baselines3 and torch ({e}): {TRAIN_EXTRA_HINT}"
+    )
+
+
+def _algo_class(name: str) -> Any:
+    try:
+        import stable_baselines3 as sb3
+    except ImportError as e:
+        raise _missing_extra(e) from e
+    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[name]
+
+
+class ObsNormalizer:
+    """A snapshot of a ``VecNormalize``'s observation statistics, applied without updating
+    them (what ``VecNormalize.normalize_obs`` does with ``training=False``)."""
+
+    def __init__(self, vecnormalize: Any) -> None:
+        rms = vecnormalize.obs_rms
+        self.mean = np.array(rms.mean, dtype=np.float64)
+        self.std = np.sqrt(np.array(rms.var, dtype=np.float64) + vecnormalize.epsilon)
+        self.clip = float(vecnormalize.clip_obs)
+        self.enabled = bool(vecnormalize.norm_obs)
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        if not self.enabled:
+            return obs
+        return np.clip((obs - self.mean) / self.std, -self.clip, self.clip).astype(np.float32)
+
+
+def load_vecnormalize(path: str | os.PathLike) -> Any:
+    """A ``VecNormalize`` from its pickle, set to ``training=False``."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            vn = pickle.load(f)
+    except OSError as e:
+        raise PolicyLoadError(f"cannot read normalisation file {path}: {e}") from e
+    except ModuleNotFoundError as e:
+        if (e.name or "").split(".")[0] in ("stable_baselines3", "torch"):
+            raise _missing_extra(e) from e
+        raise PolicyLoadError(f"normalisation file {path} is corrupt: {e}") from e
+    except Exception as e:  # unpickling errors come in many types
+        raise PolicyLoadError(f"normalisation file {path} is corrupt: {e}") from e
+    if not hasattr(vn, "normalize_obs"):
+        raise PolicyLoadError(f"normalisation file {path} does not hold a VecNormalize")
+    vn.training = False
+    return vn
+
+
+def load_model(path: str | os.PathLike, algo: str | None = None) -> Any:
+    """An SB3 model from a zip (the algorithm from the run's config.yaml or tried in turn)."""
+    path = Path(path)
+    if not path.is_file():
+        raise PolicyLoadError(f"model file not found: {path}")
+    if not zipfile.is_zipfile(path):
+        raise PolicyLoadError(f"model file {path} is corrupt (not a zip archive)")
+    if algo is None:
+        cfg = path.parent / "config.yaml"
+        if cfg.is_file():
+            algo = (yaml.safe_load(cfg.read_text()) or {}).get("algo")
+    names = [algo] if algo else list(ALGOS)
+    errors = []
+    for name in names:
+        cls = _algo_class(name)  # ImportError (the extra) is not a load error: let it out
+        try:
+            return cls.load(str(path), device="cpu")
+        except Exception as e:  # noqa: BLE001
+            errors.append(f"{name}: {e}")
+    raise PolicyLoadError(f"cannot load model file {path}: {'; '.join(errors)}")
+
+
+@dataclass(frozen=True)
+class LoadedPolicy:
+    """A loaded model and its normaliser. ``policy(obs_batch)`` -> deterministic actions
+    (the raw env observations, normalised here); ``description``: the model file."""
+
+    model: Any
+    normalizer: ObsNormalizer | None
+    description: str
+
+    def predict(self, obs: np.ndarray) -> np.ndarray:
+        """Deterministic actions for already normalised observations (a batch)."""
+        return self.model.predict(obs, deterministic=True)[0]
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        x = obs if self.normalizer is None else self.normalizer(obs)
+        return self.predict(x)
+
+
+def model_path(policy: str | os.PathLike) -> Path:
+    """The model file a run directory, policy directory or model path stands for."""
+    path = Path(policy)
+    if path.is_dir():
+        best = path / "best_model.zip"
+        path = best if best.is_file() else path / "model.zip"
+        if not path.is_file():
+            raise PolicyLoadError(f"no best_model.zip or model.zip in {path.parent}")
+    return path
+
+
+def load_policy(policy: str | os.PathLike) -> LoadedPolicy:
+    """The model and normalisation of a run directory, a policy directory or a model.zip."""
+    path = model_path(policy)
+    model = load_model(path)
+    candidates = (
+        [path.parent / "best_vecnormalize.pkl", path.parent / "vecnormalize.pkl"]
+        if path.name == "best_model.zip"
+        else [path.parent / "vecnormalize.pkl"]
+    )
+    norm = next((ObsNormalizer(load_vecnormalize(p)) for p in candidates if p.is_file()), None)
+    return LoadedPolicy(model, norm, str(path))
+
+
+PredictFn = Callable[[np.ndarray], np.ndarray]
