@@ -282,8 +282,11 @@ def test_pretrained_policies_load(variant):
     env_id = LONG if variant == "longitudinal" else "GTMStallRecovery-v0"
     predict, norm, _ = ev.resolve_policy(str(pol), env_id)
     assert norm is not None
-    (m,) = ev.evaluate(str(pol), env_id, "deep_stall", [0])
-    assert "recovered" in m
+    # an easy start (the stall scenario at its mildest) that the shipped policy recovers: a
+    # policy that failed to load its weights or its normalisation would not
+    res = ev.evaluate(str(pol), env_id, "stall", [0, 1, 2], env_kwargs={"curriculum": 0.0})
+    assert [m["recovered"] for m in res] == [True] * 3, [m["termination_reason"] for m in res]
+    assert all(m["altitude_loss_m"] < 150.0 for m in res)
 
 
 def test_stop_request_defers_only_the_first_signal_while_learning():

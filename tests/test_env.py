@@ -573,8 +573,32 @@ def test_diverging_step_ends_non_finite_with_finite_obs():
     env.reset(seed=0, options={"state": state})
     obs, r, te, tr, info = env.step(np.array([-0.31048033, 0.64582151, 0.48216369, -0.67975139]))
     assert np.isfinite(obs).all() and np.isfinite(r)
-    if te:  # until the aero model is fixed this step diverges
-        assert info["termination_reason"] in set(END_NAMES) - {"running", "time_limit"}
+    # the runaway leaves the data's envelope within the step (or overflows): it must end here,
+    # as a failure of that kind, with the failure penalty
+    runaway = {"non_finite", "envelope_alpha", "envelope_beta", "envelope_phat",
+               "envelope_qhat", "envelope_rhat"}  # fmt: skip
+    assert te and not tr and info["termination_reason"] in runaway
+    assert info["reward_terms"]["failure"] == -10.0
+
+
+def test_non_finite_state_ends_with_zero_observation_and_only_the_failure_term():
+    """A state that is not finite (restored with set_state) ends the episode at once as
+    "non_finite": the observation is zero (finite), the shaping terms are zero and the
+    reward is the failure penalty alone; the episode's peaks keep the last valid values."""
+    from gtm_gym.dynamics import FS
+
+    env = gym.make(FULL_ID).unwrapped
+    env.reset(seed=0)
+    state = env.get_state()
+    state["X"][0, FS.P] = np.nan
+    env.set_state(state)
+    obs, r, te, tr, info = env.step(np.zeros(4))
+    assert te and not tr and info["termination_reason"] == "non_finite"
+    assert not obs.any() and np.isfinite(obs).all()
+    terms = info["reward_terms"]
+    assert terms.pop("failure") == -10.0 and not any(terms.values()) and r == -10.0
+    m = info["episode_metrics"]
+    assert np.isfinite([m["altitude_loss_m"], m["peak_alpha_deg"], m["nz_min"], m["nz_max"]]).all()
 
 
 def test_outcome_flags_diverged_quantities():

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -50,7 +52,11 @@ def test_human_mode_without_display_warns_once(monkeypatch):
     r = Renderer("human")
     with pytest.warns(UserWarning, match="RerunRecorder"):
         assert r.render(np.zeros(G.N), np.zeros(EP.N)) is None
-    r.render(np.zeros(G.N), np.zeros(EP.N))
+    with warnings.catch_warnings(record=True) as later:
+        warnings.simplefilter("always")  # a repeated warning would be recorded, not filtered
+        assert r.render(np.zeros(G.N), np.zeros(EP.N)) is None
+        assert r.render(np.zeros(G.N), np.zeros(EP.N)) is None
+    assert later == []
     r.close()
 
 
