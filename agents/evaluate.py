@@ -120,7 +120,7 @@ class ElevatorActivity:
         }
 
 
-def run_episodes(
+def run_episodes(  # noqa: C901 (one lockstep loop over the episodes, its options inline)
     predict: Callable[[np.ndarray], np.ndarray],
     env_id: str,
     scenario: str | None,

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-import gtm_gym  # noqa: F401  (registers the ids)
+import gtm_gym
 from gtm_gym.envs import GTMStallRecoveryEnv, GTMStallRecoveryLongitudinalEnv
 from gtm_gym.envs.gtm_env import MAX_DRAWS
 from gtm_gym.envs.scenarios import available, load

@@ -10,7 +10,7 @@ from gymnasium.envs.registration import register, registry
 from gtm_gym._atomic import write_atomic
 from gtm_gym._numba_cache import invalidate_stale_caches
 
-__version__ = "0.1.0"
+__version__ = "0.1.0"  # the one version source (pyproject.toml reads it)
 __all__ = ["__version__", "write_atomic"]
 
 invalidate_stale_caches()

@@ -101,7 +101,7 @@ def load_model(path: str | os.PathLike, algo: str | None = None) -> Any:
         cls = _algo_class(name)  # ImportError (the extra) is not a load error: let it out
         try:
             return cls.load(str(path), device="cpu")
-        except Exception as e:  # noqa: BLE001
+        except Exception as e:  # whatever this algorithm fails on, try the next one
             errors.append(f"{name}: {e}")
     raise PolicyLoadError(f"cannot load model file {path}: {'; '.join(errors)}")
 

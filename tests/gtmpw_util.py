@@ -107,8 +107,8 @@ def read_oracle(folder: Path):
             key = (letter, block, int(k))
             assert key not in polys
             polys[key] = dict(
-                f=eval(f"lambda {args}: {py}", env),  # noqa: S307 - test oracle only
-                scale=eval(f"lambda {args}: {py.replace('- ', '+ ')}", env),  # noqa: S307
+                f=eval(f"lambda {args}: {py}", env),
+                scale=eval(f"lambda {args}: {py.replace('- ', '+ ')}", env),
                 terms=_split_terms(expr),
                 line=f"{file}:{lineno}",
             )

@@ -356,7 +356,7 @@ POST = dict(
 )
 
 
-def _printed_6dof(eq, P):
+def _printed_6dof(eq, P):  # noqa: C901 (the report's printed table, case by case)
     a, b, x, e, z = P["alpha"], P["beta"], P["xi"], P["eta"], P["zeta"]
     p, q, r = P["phat"], P["qhat"], P["rhat"]
     if eq == 7:  # eq. 7: 0.119 - 1.465a + 8.130a^2 - 31.986a^3

@@ -12,14 +12,14 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-import gymnasium as gym  # noqa: E402
-from stable_baselines3.common.vec_env import VecMonitor  # noqa: E402
+import gymnasium as gym
+from stable_baselines3.common.vec_env import VecMonitor
 
-import gtm_gym  # noqa: E402, F401
-from agents import evaluate as ev  # noqa: E402
-from agents import train  # noqa: E402
-from agents.baseline import BaselinePolicy  # noqa: E402
-from gtm_gym.envs.sb3 import SB3VecEnv, make_sb3_vec_env  # noqa: E402
+import gtm_gym  # noqa: F401
+from agents import evaluate as ev
+from agents import train
+from agents.baseline import BaselinePolicy
+from gtm_gym.envs.sb3 import SB3VecEnv, make_sb3_vec_env
 
 ROOT = Path(__file__).resolve().parents[1]
 LONG = "GTMStallRecoveryLongitudinal-v0"
@@ -99,7 +99,7 @@ def test_sb3_vec_env_seed_then_reset_reproduces():
     venv = make_sb3_vec_env(LONG, num_envs=2)
     venv.seed(7)
     a = venv.reset()
-    assert all(s is None for s in venv._seeds)  # noqa: SLF001 (cleared by reset)
+    assert all(s is None for s in venv._seeds)
     venv.seed(7)
     np.testing.assert_array_equal(a, venv.reset())
     single = gym.make(LONG).unwrapped

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import gtm_gym  # noqa: F401  (registers the ids)
+import gtm_gym
 from gtm_gym.dynamics import FullModel, Parameters
 from gtm_gym.dynamics.trim import trim_level
 from gtm_gym.envs import ConfigError

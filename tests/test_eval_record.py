@@ -10,7 +10,7 @@ import yaml
 pytest.importorskip("rerun", reason="rerun-sdk not installed (pip install 'gtm-gym[rerun]')")
 pytest.importorskip("stable_baselines3", reason="training extra not installed")
 
-from agents import evaluate as ev  # noqa: E402
+from agents import evaluate as ev
 
 
 def test_gtm_eval_writes_one_recording_per_scenario(tmp_path):

@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import gtm_gym  # noqa: F401
+import gtm_gym
 from gtm_gym import policies
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -135,3 +135,14 @@ def test_wheel_layout_has_no_top_level_agents():
     } | {"gtm_gym"}
     assert set(packages) == on_disk | {"gtm_gym_agents"}
     assert not any(p == "agents" or p.startswith("agents.") for p in packages)
+
+
+def test_one_version_source():
+    """pyproject.toml takes the version from gtm_gym.__version__ (no second copy)."""
+    tomllib = pytest.importorskip("tomllib")
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    assert "version" not in project["project"] and "version" in project["project"]["dynamic"]
+    attr = project["tool"]["setuptools"]["dynamic"]["version"]["attr"]
+    module, name = attr.rsplit(".", 1)
+    assert getattr(importlib.import_module(module), name) == gtm_gym.__version__
+    assert gtm_gym.__version__.count(".") == 2

@@ -91,7 +91,7 @@ class _Token:
         return f"{self.text!r}"
 
 
-def _tokenize(text: str, where: str) -> list[_Token]:
+def _tokenize(text: str, where: str) -> list[_Token]:  # noqa: C901 (a branch per token kind)
     """Split MATLAB source into tokens; raises on any character outside the format."""
     tokens: list[_Token] = []
     i, n = 0, len(text)

@@ -173,7 +173,7 @@ def write_text_atomic(path: Path, text: str) -> None:
     write_atomic(path, text, fsync=True)
 
 
-def read_csv(
+def read_csv(  # noqa: C901 (one check per format error, each naming its line)
     path: str | os.PathLike, variables: tuple[str, ...], outputs: tuple[str, ...]
 ) -> CoefficientTable:
     """Read a table in the CSV format above; errors name the file and line."""

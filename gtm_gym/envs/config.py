@@ -180,7 +180,7 @@ def resolve(config: str | os.PathLike | Mapping | None, kwargs: Mapping[str, Any
     return merged
 
 
-def validate(cfg: dict) -> None:
+def validate(cfg: dict) -> None:  # noqa: C901 (one check per configuration key)
     for key, (lo, hi) in _NUMBER_RANGES.items():
         head, _, sub = key.partition(".")
         v = cfg[head][sub] if sub else cfg[head]

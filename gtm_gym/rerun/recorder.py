@@ -111,7 +111,8 @@ def _send_default_blueprint(rec: rr.RecordingStream, chunks) -> None:
     """
     from rerun import bindings
 
-    bp_stream = rr.RecordingStream._from_native(
+    # rerun-sdk 0.41 has no public constructor for a blueprint stream (pinned in the extra)
+    bp_stream = rr.RecordingStream._from_native(  # noqa: SLF001
         bindings.new_blueprint(
             application_id=APPLICATION_ID,
             make_default=False,
