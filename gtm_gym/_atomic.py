@@ -62,10 +62,16 @@ def write_atomic(
     file is removed.
     """
     path = Path(path)
-    if isinstance(data_or_writer, str):
-        is_text, write = True, None
-    elif isinstance(data_or_writer, (bytes, bytearray, memoryview)):
-        is_text, write = False, None
+    write: Callable[[IO[Any]], object]
+    if isinstance(data_or_writer, (str, bytes, bytearray, memoryview)):
+        is_text = isinstance(data_or_writer, str)
+        if text is not None and bool(text) != is_text:
+            raise TypeError(f"write_atomic: text={text} does not match {type(data_or_writer)}")
+        payload = data_or_writer
+
+        def write(f: IO[Any]) -> object:
+            return f.write(payload)
+
     elif callable(data_or_writer):
         is_text, write = bool(text), data_or_writer
     else:
@@ -73,18 +79,12 @@ def write_atomic(
             "write_atomic: data_or_writer must be str, bytes or a function of the file, "
             f"got {type(data_or_writer).__name__}"
         )
-    if text is not None and write is None and bool(text) != is_text:
-        raise TypeError(f"write_atomic: text={text} does not match {type(data_or_writer)}")
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = temp_beside(path)
     try:
-        with os.fdopen(
-            fd, "w" if is_text else "wb", **({"encoding": "utf-8"} if is_text else {})
-        ) as f:
-            if write is None:
-                f.write(data_or_writer)
-            else:
-                write(f)
+        f: IO[Any]
+        with os.fdopen(fd, "w", encoding="utf-8") if is_text else os.fdopen(fd, "wb") as f:
+            write(f)
             if fsync:
                 f.flush()
                 os.fsync(f.fileno())

@@ -291,7 +291,7 @@ def canonical_name(name: str) -> str:
 def builtin_path(name: str) -> Path:
     """Path of a built-in table's data file (inside the installed package)."""
     file, _ = BUILTIN[canonical_name(name)]
-    return Path(str(resources.files("gtm_gym.aero").joinpath("data", file)))
+    return Path(str(resources.files("gtm_gym.aero").joinpath("data").joinpath(file)))
 
 
 def default_params_name(name: str) -> str:
@@ -337,7 +337,7 @@ def load(name: str = DEFAULT_MODEL, blend_width_rad: float = 0.0) -> AeroModel:
 def load_longitudinal(name: str = "seed", blend_width_rad: float = 0.0) -> LongitudinalAeroModel:
     """The Section III longitudinal model ('seed', or a CSV path in the longitudinal format)."""
     if name == "seed":
-        ref = resources.files("gtm_gym.aero").joinpath("data", "seed_longitudinal.csv")
+        ref = resources.files("gtm_gym.aero").joinpath("data").joinpath("seed_longitudinal.csv")
         with resources.as_file(ref) as path:
             table = read_csv(path, LONGITUDINAL_VARIABLES, LONGITUDINAL_OUTPUTS)
     elif str(name).endswith(".csv"):

@@ -111,6 +111,8 @@ class _Model:
     # only one model's kernels take (the longitudinal model's six_dof flag).
     n_out: int
     out_names: tuple[str, ...]
+    dints: np.ndarray
+    dvals: np.ndarray
     _extra: tuple = ()
 
     def _bind_kernels(self, rhs_batch, outputs_batch, step_batch, step_one) -> None:
@@ -152,8 +154,8 @@ class _Model:
         U = _controls(controls, lead, self.n_controls)
         OUT = np.empty((X.shape[0], self.n_out))
         self._outputs_batch(X, U, *self._aero_args, *self._extra, *self._flags, OUT)
-        OUT = OUT.reshape(lead + (self.n_out,))
-        return {name: OUT[..., i] for i, name in enumerate(self.out_names)}
+        out = OUT.reshape(lead + (self.n_out,))
+        return {name: out[..., i] for i, name in enumerate(self.out_names)}
 
     def step(self, state: np.ndarray, controls: np.ndarray, dt: float | None = None,
              n_sub: int = 1, check: bool = False) -> np.ndarray:  # fmt: skip

@@ -509,6 +509,8 @@ def _jacobians(fun, x, u, eps):
 
 def _reduced_slots(model: Model) -> list[int]:
     """Actuator state slots that are dynamic (lags on)."""
+    surf: list[int]
+    eng: list[int]
     if isinstance(model, FullModel):
         surf, eng = [FS.XI, FS.ETA, FS.ZETA], [FS.ENG1, FS.ENG2]
     else:
@@ -541,7 +543,7 @@ def _reduced_rhs(model: Model, state: np.ndarray):
     body = [FS.U, FS.V, FS.W, FS.P, FS.Q, FS.R]
     z0 = np.concatenate([state[body], [phi, theta], state[act]])
 
-    def fun(Z, U):
+    def fun_6dof(Z, U):
         X = np.broadcast_to(state, Z.shape[:-1] + state.shape).copy()
         X[..., body] = Z[..., :6]
         X[..., FS.Q0 : FS.Q3 + 1] = quaternion_from_euler(Z[..., 6], Z[..., 7], psi)
@@ -555,7 +557,7 @@ def _reduced_rhs(model: Model, state: np.ndarray):
             [Xd[..., body], phid[..., None], thd[..., None], Xd[..., act]], axis=-1
         )
 
-    return z0, fun
+    return z0, fun_6dof
 
 
 def eigenvalues(

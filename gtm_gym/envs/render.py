@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import os
+from typing import Any
 
 import numpy as np
 
@@ -230,7 +231,7 @@ class Renderer:
             raise ValueError(f"render_mode must be 'rgb_array' or 'human', got {render_mode!r}")
         self.render_mode = render_mode
         self.variant = variant
-        self._rec = None
+        self._rec: Any = None  # the rerun LiveStream of human mode, made on first use
         self._warned = False
 
     def render(self, g: np.ndarray, ep: np.ndarray):
