@@ -27,7 +27,6 @@ import numpy as np
 import yaml
 
 import gtm_gym  # noqa: F401  (registers the environments)
-from agents.stats import bootstrap_ci, wilson_interval
 from gtm_gym import write_atomic
 from gtm_gym.envs.core import G
 from gtm_gym.policies import (  # noqa: F401  (public here too, for the tools and users)
@@ -38,6 +37,8 @@ from gtm_gym.policies import (  # noqa: F401  (public here too, for the tools an
     load_policy,
     load_vecnormalize,
 )
+
+from .stats import bootstrap_ci, wilson_interval
 
 EXIT_BAD_MODEL = 2
 BOOTSTRAP_SEED = 0  # the altitude-loss interval's resampling: same results, same interval

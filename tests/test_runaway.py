@@ -21,11 +21,11 @@ RUNAWAY_ACTION = np.array([-0.31048033, 0.64582151, 0.48216369, -0.67975139])
 def _runaway_start():
     env = gym.make(FULL_ID).unwrapped
     env.reset(seed=0, options={"state": RUNAWAY_STATE})
-    env._A0[:] = RUNAWAY_ACTION  # noqa: SLF001 (commands of this action, as the step sets them)
+    env._A0[:] = RUNAWAY_ACTION
     from gtm_gym.envs import core
 
-    core.apply_actions(core.FULL, env._A, env._U, env._setup.model.par, env._setup.cfg_array)  # noqa: SLF001
-    return env, env._X[0].copy(), env._U[0].copy()  # noqa: SLF001
+    core.apply_actions(core.FULL, env._A, env._U, env._setup.model.par, env._setup.cfg_array)
+    return env, env._X[0].copy(), env._U[0].copy()
 
 
 def test_integrator_rejects_a_runaway_step_and_stops_before_it():
@@ -34,7 +34,7 @@ def test_integrator_rejects_a_runaway_step_and_stops_before_it():
     state that stays within the bail limits: finite, |rates| < RATE_BAIL_RAD_S, V < V_BAIL."""
     env, x, u = _runaway_start()
     st = np.empty(K.STEP_SCRATCH)
-    m = env._setup.model  # noqa: SLF001
+    m = env._setup.model
     a = m.aero
     flag = K.full_step(x, u, m.par, a.ints, a.vals, m.dints, m.dvals, a.alpha0,
                        a.blend_width_rad, False, False, m.dt, 10, m.method_id, st)  # fmt: skip
@@ -49,8 +49,8 @@ def test_integrator_unchanged_when_nothing_runs_away():
     reports no stop."""
     env = gym.make(FULL_ID).unwrapped
     env.reset(seed=1, options={"state": {"V": 35.0, "alpha": 0.08}})
-    m, a = env._setup.model, env._setup.model.aero  # noqa: SLF001
-    x1, u = env._X[0].copy(), env._U[0].copy()  # noqa: SLF001
+    m, a = env._setup.model, env._setup.model.aero
+    x1, u = env._X[0].copy(), env._U[0].copy()
     x2 = x1.copy()
     st = np.empty(K.STEP_SCRATCH)
     args = (m.par, a.ints, a.vals, m.dints, m.dvals, a.alpha0, a.blend_width_rad, False, False,
