@@ -16,6 +16,9 @@ from typing import Any
 
 import yaml
 
+from gtm_gym.envs import perturbation
+from gtm_gym.envs.errors import ConfigError, UnknownArgumentError
+
 REWARD_TERMS = (
     "alpha_excess", "flight_path", "attitude", "altitude_loss", "load_factor",
     "control_effort", "control_rate", "success", "failure",
@@ -118,16 +121,6 @@ _CHOICES: dict[str, tuple] = {
 _BOOLS = ("surface_lag", "engine_lag")
 
 
-class ConfigError(ValueError):
-    """An environment argument that is unknown, of the wrong type or out of range."""
-
-
-class UnknownArgumentError(ConfigError, TypeError):
-    """An unknown environment argument: a :class:`ConfigError` and also a ``TypeError``, as
-    Python raises for an unexpected keyword, so wrappers that probe arguments (TorchRL's
-    ``GymEnv`` passes ``frameskip`` and falls back on ``TypeError``) work."""
-
-
 def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
@@ -192,7 +185,7 @@ def resolve(config: str | os.PathLike | Mapping | None, kwargs: Mapping[str, Any
     return merged
 
 
-def validate(cfg: dict) -> None:
+def validate(cfg: dict) -> None:  # noqa: C901 (one check per configuration key)
     for key, (lo, hi) in _NUMBER_RANGES.items():
         head, _, sub = key.partition(".")
         v = cfg[head][sub] if sub else cfg[head]
@@ -204,7 +197,6 @@ def validate(cfg: dict) -> None:
     for key in _BOOLS:
         if not isinstance(cfg[key], bool):
             raise ConfigError(f"{key} must be true or false, got {cfg[key]!r}")
-    from gtm_gym.envs import perturbation  # (it imports ConfigError from here)
 
     perturbation.validate(cfg)  # aero (a name or a list), wind, turbulence, noise, randomize
     for key in ("scenario",):

@@ -20,7 +20,7 @@ import numpy as np
 from gtm_gym.dynamics import atmosphere as atm
 from gtm_gym.dynamics.atmosphere import MAX_GUSTS, WC
 from gtm_gym.dynamics.parameters import P
-from gtm_gym.envs.config import ConfigError
+from gtm_gym.envs.errors import ConfigError
 
 _KT = 0.514444
 
@@ -202,13 +202,14 @@ def wind_constants(wind: Any) -> np.ndarray | None:
     a[WC.SHN] = -vals["shear_mps_per_m"] * math.cos(d)
     a[WC.SHE] = -vals["shear_mps_per_m"] * math.sin(d)
     a[WC.N_GUSTS] = len(gusts)
-    for k, g in enumerate(gusts):
-        g = _mapping(f"wind.gusts[{k}]", g, tuple(GUST_RANGES))
+    for gi, raw in enumerate(gusts):
+        gust = _mapping(f"wind.gusts[{gi}]", raw, tuple(GUST_RANGES))
         for key in ("start_s", "length_m"):
-            if key not in g:
-                raise ConfigError(f"wind.gusts[{k}] needs {key}")
+            if key not in gust:
+                raise ConfigError(f"wind.gusts[{gi}] needs {key}")
         for j, (key, (lo, hi)) in enumerate(GUST_RANGES.items()):
-            a[WC.GUST0 + 5 * k + j] = _number(f"wind.gusts[{k}].{key}", g.get(key, 0.0), lo, hi)
+            value = _number(f"wind.gusts[{gi}].{key}", gust.get(key, 0.0), lo, hi)
+            a[int(WC.GUST0) + 5 * gi + j] = value
     return a
 
 
