@@ -1,0 +1,892 @@
+"""A recovery oracle: the least-altitude-loss recovery from an upset, by trajectory optimisation.
+
+    gtm-oracle --suite configs/benchmarks/longitudinal.yaml --out benchmarks/results/oracle
+
+For one start (env id, scenario, seed: the start a benchmark suite uses), :func:`solve`
+finds the sequence of the env's own 20 Hz actions that reaches the env's success condition
+and holds it, and minimises the altitude lost, under the limits the env enforces. Method:
+multiple shooting with CasADi and IPOPT on the env's discrete step, written symbolically
+from the same coefficient tables (:mod:`gtm_gym.dynamics.symbolic`: ten 5 ms ROS2 steps
+per agent step, servos, engine lag). Decision variables: the commands of every agent step
+(surfaces in rad, throttle 0..1; converted to the env's action scale exactly) and the
+state at every agent step. Constraints at every agent step, as the env tests them:
+
+- failure limits (altitude floor, load factor, overspeed) and the data's envelope (alpha,
+  |beta|, |p_hat|, |q_hat|, |r_hat|), with a small margin so the env's strict tests pass;
+- the servo rate limit, as a constraint on the servo's demand at the start of each step
+  (where it is largest: a first-order servo closes on a held command), instead of the
+  simulator's clip; the engine output within idle..max after every 5 ms step, instead of
+  the clip (IPOPT stalls on the clip at idle);
+- the success condition (alpha, pitch, bank, flight path, rates, speed) on the last
+  ``hold_s / dt`` steps of the horizon, so the env declares success at the horizon's end
+  at the latest.
+
+The objective is the altitude lost (the start altitude minus the lowest altitude, as the
+env's ``altitude_loss_m``), plus a small penalty on command changes.
+
+The proof is the env: the solution's actions are replayed through ``gym.make`` with the
+same seed; a start counts as recovered (``outcome == "found"``) only if the env says so.
+When the optimiser finds nothing, probes try to certify that nothing exists: the least
+peak airspeed with every other limit kept (above the overspeed limit: "infeasible by
+probe"), and the least altitude loss with the altitude floor lifted (below the floor:
+"infeasible by probe"). IPOPT is a local method, so a probe's value is a locally optimal
+bound, not a proof; without a certificate the outcome is "none found" with IPOPT's status.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import csv
+import io
+import itertools
+import json
+import math
+import os
+import shlex
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import gtm_gym  # noqa: F401  (registers the environments)
+from gtm_gym.dynamics.kernels import FC, FS, LC, LS
+from gtm_gym.dynamics.parameters import P
+from gtm_gym.envs import core
+from gtm_gym.envs.core import CF, END
+
+FOUND, NONE_FOUND, INFEASIBLE = "found", "none_found", "infeasible_by_probe"
+OUTCOMES = (FOUND, NONE_FOUND, INFEASIBLE)
+CUSTOM = "custom"  # the scenario name of a start given as an exact state
+DEFAULT_HORIZONS_S = (8.0, 15.0)
+# margins that make the env's strict tests pass at the optimiser's tolerance
+MARGIN_RAD = 1e-4
+MARGIN_MPS = 1e-3
+MARGIN_G = 1e-4
+MARGIN_M = 1e-3
+MARGIN_QHAT = 1e-6
+# command-change penalty (per step, commands in action-scale units): small next to metres
+SMOOTHING = 1e-3
+
+
+def _require_casadi():
+    try:
+        import casadi as ca
+    except ImportError as e:
+        raise ImportError("the oracle needs casadi: pip install 'gtm-gym[oracle]'") from e
+    return ca
+
+
+@dataclass
+class OracleResult:
+    """One start's oracle result (data; ``actions`` one row per agent step, env scale)."""
+
+    env_id: str
+    scenario: str
+    seed: int
+    outcome: str
+    """"found" (the replay recovered), "none_found" or "infeasible_by_probe"."""
+    found: bool
+    status: str
+    """IPOPT's return status of the last solve that decided the outcome."""
+    reason: str
+    actions: np.ndarray
+    altitude_loss_m: float
+    """The optimiser's figure (start altitude minus the lowest planned altitude)."""
+    replay_altitude_loss_m: float
+    time_to_recover_s: float
+    """From the replay (the env's ``time_to_recover_s``)."""
+    peak_nz: float
+    replay_nz_max: float
+    replay_termination_reason: str
+    horizon_s: float
+    iterations: int
+    wall_time_s: float
+    cpu_time_s: float
+    """This process's CPU time for the start (the wall time depends on the machine's load)."""
+    probe: dict = field(default_factory=dict)
+    env_kwargs: dict = field(default_factory=dict)
+    state: dict | None = None
+    trajectory: dict = field(default_factory=dict)
+    """The replay's flight quantities per step (t, altitude_m, alpha_deg, nz, eta_deg, ...)."""
+
+    def row(self) -> dict:
+        """The scalar fields (what the CSV holds)."""
+        d = asdict(self)
+        for k in ("actions", "trajectory", "env_kwargs", "probe", "state"):
+            d.pop(k)
+        d["probe"] = ";".join(f"{k}={v}" for k, v in self.probe.items())
+        d["n_actions"] = len(self.actions)
+        return d
+
+
+# --------------------------------------------------------------------------- the problem
+class _Setup:
+    """What the optimiser needs from one env: model, limits, start, action map."""
+
+    def __init__(self, env_id: str, scenario: str | None, seed: int, env_kwargs: dict | None,
+                 state: dict | None = None) -> None:  # fmt: skip
+        kw = dict(env_kwargs or {})
+        if scenario not in (None, CUSTOM):
+            kw["scenario"] = scenario
+        self.env_kwargs = kw
+        self.env_id = env_id
+        env = gym.make(env_id, **kw).unwrapped
+        s = env._setup  # noqa: SLF001 (the env's resolved configuration and model)
+        if s.cfg["action_mode"] != "absolute":
+            raise ValueError(
+                "oracle: action_mode must be 'absolute' (delta actions are not supported)"
+            )
+        self.env = env
+        self.seed = int(seed)
+        self.state = dict(state) if state else None
+        self.reset_options = {"state": self.state} if self.state else None
+        _, info = env.reset(seed=seed, options=self.reset_options)
+        self.info0 = info
+        self.full = s.kind == core.FULL
+        self.model = s.model
+        self.par = s.model.par
+        self.cfg = s.cfg_array.copy()  # thresholds exactly as the kernel tests them
+        self.dt = float(s.dt_agent)
+        self.n_sub = int(s.n_sub)
+        self.max_steps = int(s.max_steps)
+        self.x0 = env._X[0].copy()  # noqa: SLF001
+        self.u0 = env._U[0].copy()  # noqa: SLF001
+        self.n_state = FS.N if self.full else LS.N
+        self.n_ctrl = FC.N if self.full else LC.N
+        hold, n = 0.0, 0
+        while True:  # the env's hold counter, in its own float arithmetic
+            n += 1
+            hold += self.dt
+            if hold >= self.cfg[CF.S_HOLD] - 1e-9:
+                break
+        self.n_hold = n
+        p = self.par
+        if self.full:
+            self.surfaces = ((FS.XI, FC.XI, P.XI_MIN, P.XI_MAX), (FS.ETA, FC.ETA, P.ETA_MIN,
+                             P.ETA_MAX), (FS.ZETA, FC.ZETA, P.ZETA_MIN, P.ZETA_MAX))  # fmt: skip
+            self.eng = (FS.ENG1, FS.ENG2)
+            self.alt_i = FS.ALT
+            self.thr_i = FC.THRUST
+        else:
+            self.surfaces = ((LS.ETA, LC.ETA, P.ETA_MIN, P.ETA_MAX),)
+            self.eng = (LS.ENG1, LS.ENG2)
+            self.alt_i = LS.ALT
+            self.thr_i = LC.THRUST
+        self.t_idle, self.t_max = float(p[P.T_IDLE]), float(p[P.T_MAX])
+        self.surface_lag = s.model.surface_lag
+        self.engine_lag = s.model.engine_lag
+
+    # decision controls: surfaces in rad, throttle 0..1 -> commands (rad, N) -> actions
+    def commands(self, v: np.ndarray) -> np.ndarray:
+        u = np.array(v, dtype=float)
+        u[..., self.thr_i] = self.t_idle + u[..., self.thr_i] * (self.t_max - self.t_idle)
+        return u
+
+    def actions(self, u: np.ndarray) -> np.ndarray:
+        """Commands -> the env's actions (the exact inverse of core.apply_actions)."""
+        a = np.empty_like(u)
+        for _, ci, lo, hi in self.surfaces:
+            c = u[:, ci]
+            a[:, ci if self.full else 0] = np.where(c >= 0, c / self.par[hi], -c / self.par[lo])
+        a[:, -1] = 2.0 * (u[:, self.thr_i] - self.t_idle) / (self.t_max - self.t_idle) - 1.0
+        return np.clip(a, -1.0, 1.0)
+
+
+def _state_scale(setup: _Setup) -> tuple[np.ndarray, np.ndarray]:
+    """(offset, scale) of the state: X = offset + scale * Z keeps the NLP well scaled."""
+    off = np.zeros(setup.n_state)
+    if setup.full:
+        sc = np.ones(FS.N)
+        sc[[FS.NORTH, FS.EAST, FS.ALT]] = 100.0
+        sc[[FS.U, FS.V, FS.W]] = [20.0, 5.0, 10.0]
+        sc[[FS.XI, FS.ETA, FS.ZETA]] = 0.3
+        sc[[FS.ENG1, FS.ENG2]] = [100.0, 50.0]
+        off[[FS.NORTH, FS.EAST, FS.ALT]] = setup.x0[[FS.NORTH, FS.EAST, FS.ALT]]
+    else:
+        sc = np.array([10.0, 1.0, 1.0, 1.0, 100.0, 100.0, 0.3, 100.0, 50.0])
+        off[[LS.ALT, LS.X]] = setup.x0[[LS.ALT, LS.X]]
+    return off, sc
+
+
+OUT_LONG = ("V", "alpha", "gamma", "theta", "q", "qhat", "nz", "altitude")
+OUT_FULL = ("V", "alpha", "beta", "gamma", "theta", "phi", "p", "q", "r", "phat", "qhat",
+            "rhat", "nz", "altitude")  # fmt: skip
+
+
+class _Problem:
+    """The multiple-shooting NLP for one start and horizon (built once, solved by modes)."""
+
+    def __init__(self, setup: _Setup, n_steps: int) -> None:
+        ca = _require_casadi()
+        from gtm_gym.dynamics.symbolic import SymbolicModel
+
+        self.ca = ca
+        self.s = s = setup
+        self.N = N = int(n_steps)
+        sm = SymbolicModel(s.model, rate_limit=False, engine_clip=False)
+        nx, nu = s.n_state, s.n_ctrl
+        x = ca.SX.sym("x", nx)
+        v = ca.SX.sym("v", nu)  # decision controls (throttle 0..1)
+        u = [v[i] for i in range(nu)]
+        u[s.thr_i] = s.t_idle + v[s.thr_i] * (s.t_max - s.t_idle)
+        xs = [x[i] for i in range(nx)]
+        thrusts = []
+        for _ in range(s.n_sub):
+            xs = sm.step(xs, u, 1)
+            if s.engine_lag:
+                thrusts.append(sm.engine_output(xs[s.eng[0]], xs[s.eng[1]], clipped=False))
+        out = sm.outputs(xs, u)
+        self.out_names = OUT_FULL if s.full else OUT_LONG
+        F = ca.Function("interval", [x, v], [
+            ca.vertcat(*xs),
+            ca.vertcat(*(out[k] for k in self.out_names)),
+            ca.vertcat(*thrusts) if thrusts else ca.SX(0, 1),
+        ])  # fmt: skip
+        Fm = F.map(N)
+        off, sc = _state_scale(s)
+        self.off, self.sc = off, sc
+        Z = ca.MX.sym("Z", nx, N)
+        V = ca.MX.sym("V", nu, N)
+        e = ca.MX.sym("e", 1)  # the epigraph variable: lowest altitude or peak airspeed
+        X = ca.repmat(ca.DM(off), 1, N) + ca.repmat(ca.DM(sc), 1, N) * Z
+        Xprev = ca.horzcat(ca.DM(s.x0), X[:, : N - 1])
+        Xn, Out, Thr = Fm(Xprev, V)
+        self.w = ca.vertcat(ca.vec(Z), ca.vec(V), e)
+        self.nZ, self.nV = nx * N, nu * N
+        g_dyn = ca.vec((Xn - X) / ca.repmat(ca.DM(sc), 1, N))
+        oi = {k: i for i, k in enumerate(self.out_names)}
+        self.oi = oi
+        rows = [g_dyn]
+        # servo rate limit at the start of each step (the largest demand of the step)
+        if s.surface_lag:
+            w_s = float(s.par[P.SERVO_W])
+            for si, ci, _, _ in s.surfaces:
+                rows.append(ca.vec(w_s * (V[ci, :] - Xprev[si, :])).T)
+        self.g_core = ca.vertcat(*[ca.vec(r) for r in rows])
+        self.Out, self.Thr, self.X, self.V_ = Out, Thr, X, V
+        self.e = e
+        # smoothing: command changes in action-scale units
+        scale_u = np.ones(nu)
+        for _, ci, lo, hi in s.surfaces:
+            scale_u[ci] = 1.0 / max(abs(s.par[lo]), abs(s.par[hi]))
+        Vs = ca.repmat(ca.DM(scale_u), 1, N) * V
+        v0 = np.array(s.u0, dtype=float)
+        v0[s.thr_i] = (v0[s.thr_i] - s.t_idle) / (s.t_max - s.t_idle)
+        dV = Vs - ca.horzcat(ca.DM(scale_u * v0), Vs[:, : N - 1])
+        self.smooth = SMOOTHING * ca.sumsqr(dV)
+        self.alt = X[s.alt_i, :]
+        self.Vair = Out[oi["V"], :]
+
+    # ---------------------------------------------------------------- bounds
+    def _node_bounds(self, mode: str) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on Out (n_out x N): failure limits everywhere, success on the last steps."""
+        s, c, N, oi = self.s, self.s.cfg, self.N, self.oi
+        lo = np.full((len(self.out_names), N), -np.inf)
+        hi = np.full((len(self.out_names), N), np.inf)
+        lo[oi["alpha"]] = c[CF.E_ALPHA_MIN] + MARGIN_RAD
+        hi[oi["alpha"]] = c[CF.E_ALPHA_MAX] - MARGIN_RAD
+        lo[oi["qhat"]], hi[oi["qhat"]] = -c[CF.E_QHAT] + MARGIN_QHAT, c[CF.E_QHAT] - MARGIN_QHAT
+        if s.full:
+            lo[oi["beta"]], hi[oi["beta"]] = -c[CF.E_BETA] + MARGIN_RAD, c[CF.E_BETA] - MARGIN_RAD
+            for k, ck in (("phat", CF.E_PHAT), ("rhat", CF.E_RHAT)):
+                lo[oi[k]], hi[oi[k]] = -c[ck] + MARGIN_QHAT, c[ck] - MARGIN_QHAT
+        lo[oi["nz"]], hi[oi["nz"]] = c[CF.F_NZ_MIN] + MARGIN_G, c[CF.F_NZ_MAX] - MARGIN_G
+        if mode != "probe_speed":
+            hi[oi["V"]] = c[CF.F_OVERSPEED] - MARGIN_MPS
+        if mode != "probe_floor":
+            lo[oi["altitude"]] = c[CF.F_ALT_FLOOR] + MARGIN_M
+        # success, held over the last n_hold steps
+        w = slice(max(0, N - s.n_hold), N)
+        hi[oi["alpha"], w] = c[CF.S_ALPHA] - MARGIN_RAD
+        hi[oi["theta"], w] = c[CF.S_PITCH] - MARGIN_RAD
+        lo[oi["gamma"], w] = c[CF.S_GAMMA] + MARGIN_RAD
+        lo[oi["V"], w] = c[CF.S_SPEED] + MARGIN_MPS
+        rate = c[CF.S_RATE] - MARGIN_RAD
+        for k in ("p", "q", "r") if s.full else ("q",):
+            lo[oi[k], w], hi[oi[k], w] = -rate, rate
+        if s.full:
+            bank = c[CF.S_BANK] - MARGIN_RAD
+            lo[oi["phi"], w], hi[oi["phi"], w] = -bank, bank
+        return lo, hi
+
+    def build(self, mode: str):
+        """(solver, lbg, ubg, lbx, ubx) of a mode: "main", "probe_speed" or "probe_floor"."""
+        ca, s, N = self.ca, self.s, self.N
+        lo, hi = self._node_bounds(mode)
+        g = [self.g_core, ca.vec(self.Out)]
+        lbg = [np.zeros(self.nZ)]
+        ubg = [np.zeros(self.nZ)]
+        if s.surface_lag:
+            r = float(s.par[P.SERVO_RATE])
+            lbg.append(np.full(N * len(s.surfaces), -r))
+            ubg.append(np.full(N * len(s.surfaces), r))
+        lbg.append(lo.T.ravel())  # ca.vec is column-major: node by node
+        ubg.append(hi.T.ravel())
+        if s.engine_lag:
+            g.append(ca.vec(self.Thr))
+            lbg.append(np.full(N * s.n_sub, s.t_idle))
+            ubg.append(np.full(N * s.n_sub, s.t_max))
+        alt0 = float(s.x0[s.alt_i])
+        if mode == "probe_speed":
+            # e = peak airspeed: V_k <= e
+            g.append((self.Vair - self.e).T)
+            lbg.append(np.full(N, -np.inf))
+            ubg.append(np.zeros(N))
+            f = self.e / 10.0 + self.smooth
+        else:
+            # e = lowest altitude (m above the start): e <= alt_k - alt0, e <= 0
+            g.append(((self.e * 10.0) - (self.alt - alt0)).T / 10.0)
+            lbg.append(np.full(N, -np.inf))
+            ubg.append(np.zeros(N))
+            f = -self.e + self.smooth
+        G = ca.vertcat(*g)
+        nlp = {"x": self.w, "f": f, "g": G}
+        opts = {
+            "ipopt.print_level": 0,
+            "print_time": False,
+            "ipopt.max_iter": self.max_iter,
+            "ipopt.tol": 1e-7,
+            "ipopt.acceptable_tol": 1e-5,
+            "ipopt.constr_viol_tol": 1e-8,
+            "ipopt.max_wall_time": self.max_wall_s,
+            "ipopt.mu_strategy": "adaptive",
+            "ipopt.sb": "yes",
+        }
+        solver = ca.nlpsol(f"oracle_{mode}", "ipopt", nlp, opts)
+        nu = s.n_ctrl
+        lbv = np.zeros((nu, N))
+        ubv = np.ones((nu, N))
+        for _, ci, lo_i, hi_i in s.surfaces:
+            lbv[ci], ubv[ci] = s.par[lo_i], s.par[hi_i]
+        ebounds = (-np.inf, np.inf) if mode == "probe_speed" else (-np.inf, 0.0)
+        lbx = np.concatenate([np.full(self.nZ, -np.inf), lbv.T.ravel(), [ebounds[0]]])
+        ubx = np.concatenate([np.full(self.nZ, np.inf), ubv.T.ravel(), [ebounds[1]]])
+        return solver, np.concatenate(lbg), np.concatenate(ubg), lbx, ubx
+
+    max_iter = 600
+    max_wall_s = 3600.0
+
+    # ---------------------------------------------------------------- guesses / unpacking
+    def pack(self, X: np.ndarray, Vc: np.ndarray, mode: str) -> np.ndarray:
+        """Decision vector from states X (N, nx) and decision controls (N, nu)."""
+        Z = (X - self.off) / self.sc
+        alt = X[:, self.s.alt_i] - self.s.x0[self.s.alt_i]
+        if mode == "probe_speed":
+            e = float(np.max(self._speeds(X)))
+        else:
+            e = min(0.0, float(alt.min()) / 10.0)
+        return np.concatenate([Z.ravel(), Vc.ravel(), [e]])
+
+    def _speeds(self, X: np.ndarray) -> np.ndarray:
+        if self.s.full:
+            return np.linalg.norm(X[:, [FS.U, FS.V, FS.W]], axis=1)
+        return X[:, LS.V]
+
+    def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        w = np.asarray(w, dtype=float).ravel()
+        nx, nu, N = self.s.n_state, self.s.n_ctrl, self.N
+        Z = w[: self.nZ].reshape(N, nx)
+        Vc = w[self.nZ : self.nZ + self.nV].reshape(N, nu)
+        return self.off + self.sc * Z, Vc, float(w[-1])
+
+    def outputs(self, w: np.ndarray) -> np.ndarray:
+        """Planned node outputs (N, n_out)."""
+        f = self.ca.Function("o", [self.w], [self.Out])
+        return np.array(f(w)).T
+
+
+# --------------------------------------------------------------------------- guesses
+def _rollout(setup: _Setup, predict: Callable, normalizer, n_steps: int):
+    """States (N, nx) and commands (N, nu) of a policy in the env, continued past the
+    episode's end (the compiled step does not care), as a warm start."""
+    env = gym.make(setup.env_id, **setup.env_kwargs).unwrapped
+    obs, _ = env.reset(seed=setup.seed, options=setup.reset_options)
+    X, U = [], []
+    for _ in range(n_steps):
+        o = obs[None, :]
+        if normalizer is not None:
+            o = normalizer(o)
+        a = np.asarray(predict(o), dtype=np.float64).reshape(-1)
+        env._A0[:] = a  # noqa: SLF001 (the env's own step kernel, past termination)
+        core.env_step(*env._step_args)  # noqa: SLF001
+        obs = env._OBS[0].copy()  # noqa: SLF001
+        x = env._X[0].copy()  # noqa: SLF001
+        if not np.all(np.isfinite(x)) or (X and int(env._CODE[0]) == END.NON_FINITE):  # noqa: SLF001
+            x = X[-1].copy() if X else setup.x0.copy()
+        X.append(x)
+        U.append(env._U[0].copy())  # noqa: SLF001
+    env.close()
+    return np.array(X), np.array(U)
+
+
+def _baseline_guess(setup: _Setup, n_steps: int):
+    from agents.baseline import BaselinePolicy
+
+    names = setup.env.observation_names
+    if "alpha" not in names:
+        return None
+    bp = BaselinePolicy(names, "full" if setup.full else "longitudinal")
+    return _rollout(setup, lambda o: bp.predict(o, deterministic=True)[0], None, n_steps)
+
+
+def _decision_controls(setup: _Setup, U: np.ndarray) -> np.ndarray:
+    """Commands (rad, N) -> decision controls (rad, throttle 0..1), inside the limits."""
+    v = np.array(U, dtype=float)
+    v[:, setup.thr_i] = (v[:, setup.thr_i] - setup.t_idle) / (setup.t_max - setup.t_idle)
+    v[:, setup.thr_i] = np.clip(v[:, setup.thr_i], 0.0, 1.0)
+    for _, ci, lo, hi in setup.surfaces:
+        v[:, ci] = np.clip(v[:, ci], setup.par[lo], setup.par[hi])
+    return v
+
+
+# --------------------------------------------------------------------------- replay
+def replay(env_id: str, scenario: str | None, seed: int, actions: np.ndarray,
+           env_kwargs: dict | None = None, state: dict | None = None) -> dict:  # fmt: skip
+    """Step the actions through ``gym.make`` from the same seed (and ``state``, the reset
+    option); the env's metrics plus the trajectory. After the last action it holds it
+    until the episode ends."""
+    kw = dict(env_kwargs or {})
+    if scenario not in (None, CUSTOM):
+        kw["scenario"] = scenario
+    env = gym.make(env_id, **kw)
+    env.reset(seed=seed, options={"state": state} if state else None)
+    u = env.unwrapped
+    tr: dict[str, list] = {k: [] for k in ("t", "altitude_m", "alpha_deg", "nz", "eta_deg",
+                                            "thrust_n", "V_mps", "theta_deg", "q_dps")}  # fmt: skip
+
+    def rec(t, f):
+        tr["t"].append(t)
+        tr["altitude_m"].append(f["altitude_m"])
+        tr["alpha_deg"].append(math.degrees(f["alpha_rad"]))
+        tr["nz"].append(f["nz_g"])
+        tr["eta_deg"].append(math.degrees(f["eta_rad"]))
+        tr["thrust_n"].append(f["thrust_n"])
+        tr["V_mps"].append(f["V_mps"])
+        tr["theta_deg"].append(math.degrees(f["theta_rad"]))
+        tr["q_dps"].append(math.degrees(f["q_rad_s"]))
+
+    f0 = dict(zip(_g_names(), u._G[0].tolist(), strict=True))  # noqa: SLF001
+    rec(0.0, f0)
+    k = 0
+    metrics = None
+    used = []
+    while True:
+        a = actions[min(k, len(actions) - 1)] if len(actions) else np.zeros(u.action_space.shape)
+        used.append(np.asarray(a, dtype=np.float64))
+        _, _, term, trunc, info = env.step(np.asarray(a, dtype=np.float64))
+        k += 1
+        rec(info["time_s"], info["flight"])
+        if term or trunc:
+            metrics = info["episode_metrics"]
+            break
+    env.close()
+    return {"metrics": metrics, "trajectory": {k: np.array(v) for k, v in tr.items()},
+            "actions": np.array(used)}  # fmt: skip
+
+
+def _g_names():
+    from gtm_gym.envs.gtm_env import G_NAMES
+
+    return G_NAMES
+
+
+# --------------------------------------------------------------------------- solve
+def solve(env_id: str, scenario: str, seed: int, env_kwargs: dict | None = None,
+          time_limit_s: float | None = None, *, max_iter: int = 600,
+          max_wall_s: float = 3600.0, state: dict | None = None,
+          verbose: bool = False) -> OracleResult:  # fmt: skip
+    """The least-altitude-loss recovery of one start (see the module docstring).
+
+    ``state``: start from this exact state instead of the scenario's draw (the env's
+    ``reset(options={"state": ...})`` keys). ``time_limit_s``: the horizon (at most the
+    env's ``max_episode_seconds``); default: :data:`DEFAULT_HORIZONS_S` in turn (the longer
+    one only if the shorter finds nothing). ``max_iter`` / ``max_wall_s``: IPOPT's caps per
+    solve.
+    """
+    t_start = time.perf_counter()
+    cpu_start = time.process_time()
+    setup = _Setup(env_id, scenario, seed, env_kwargs, state)
+    limit = setup.max_steps * setup.dt
+    if time_limit_s is not None:
+        if not (isinstance(time_limit_s, (int, float)) and 0 < time_limit_s <= limit + 1e-9):
+            raise ValueError(f"time_limit_s must be in (0, {limit}] s (the env's limit), "
+                             f"got {time_limit_s!r}")  # fmt: skip
+        horizons = [float(time_limit_s)]
+    else:
+        horizons = sorted({min(h, limit) for h in DEFAULT_HORIZONS_S})
+    iters = 0
+    log = (lambda *a: print(*a, file=sys.stderr)) if verbose else (lambda *a: None)
+    last = None
+    for h in horizons:
+        N = int(round(h / setup.dt))
+        if N < setup.n_hold:
+            raise ValueError(f"time_limit_s {h} is shorter than the success hold time")
+        prob = _Problem(setup, N)
+        prob.max_iter, prob.max_wall_s = max_iter, max_wall_s
+        guess = _baseline_guess(setup, N)
+        if guess is None:
+            Xg = np.repeat(setup.x0[None], N, axis=0)
+            Vg = np.repeat(_decision_controls(setup, setup.u0[None]), N, axis=0)
+        else:
+            Xg, Vg = guess[0], _decision_controls(setup, guess[1])
+        # a warm start that breaks the altitude floor or the overspeed limit marks a start
+        # that may be beyond recovery: probe that limit first (IPOPT runs an infeasible
+        # problem to its cap, a probe settles it), then solve from the probe's answer
+        floor_hit = float(Xg[:, setup.alt_i].min()) < setup.cfg[CF.F_ALT_FLOOR]
+        speed_hit = float(prob._speeds(Xg).max()) > setup.cfg[CF.F_OVERSPEED]  # noqa: SLF001
+        modes = ["probe_floor", "probe_speed"] if floor_hit else ["probe_speed", "probe_floor"]
+        probe: dict = {}
+        res = None
+        if not (floor_hit or speed_hit):
+            res = _attempt(prob, "main", prob.pack(Xg, Vg, "main"), log)
+            iters += res["iter"]
+        if res is None or not res["ok"]:
+            for mode in modes:
+                pr = _attempt(prob, mode, prob.pack(Xg, Vg, mode), log)
+                iters += pr["iter"]
+                if not pr["ok"]:
+                    probe[mode] = f"not converged ({pr['status']})"
+                    continue
+                X, Vc, e = prob.unpack(pr["w"])
+                if mode == "probe_speed":
+                    peak = float(np.max(prob.outputs(pr["w"])[:, prob.oi["V"]]))
+                    probe["least_peak_airspeed_mps"] = round(peak, 3)
+                    lim = setup.cfg[CF.F_OVERSPEED]
+                    if peak > lim:
+                        res = dict(pr, certificate=f"least peak airspeed {peak:.1f} m/s > "
+                                   f"overspeed limit {lim:.1f} m/s")  # fmt: skip
+                        break
+                else:
+                    low = float(np.min(X[:, setup.alt_i]))
+                    probe["least_loss_lowest_altitude_m"] = round(low, 3)
+                    floor = setup.cfg[CF.F_ALT_FLOOR]
+                    if low < floor:
+                        res = dict(pr, certificate=f"least-loss recovery reaches {low:.1f} m, "
+                                   f"below the altitude floor {floor:.1f} m")  # fmt: skip
+                        break
+                # feasible for the real problem up to the probed limit: warm start from it
+                again = _attempt(prob, "main", prob.pack(X, Vc, "main"), log)
+                iters += again["iter"]
+                res = again
+                if again["ok"]:
+                    break
+            if res is None:  # probes first, none converged: the plain solve as a last try
+                res = _attempt(prob, "main", prob.pack(Xg, Vg, "main"), log)
+                iters += res["iter"]
+        last = (prob, res, probe, h)
+        if res["ok"] or "certificate" in res:
+            break
+    prob, res, probe, h = last
+    wall = (time.perf_counter() - t_start, time.process_time() - cpu_start)
+    return _result(setup, prob, res, probe, h, iters, wall, scenario, seed)
+
+
+def _attempt(prob: _Problem, mode: str, w0: np.ndarray, log) -> dict:
+    solver, lbg, ubg, lbx, ubx = prob.build(mode)
+    t0 = time.perf_counter()
+    sol = solver(x0=w0, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
+    st = solver.stats()
+    status = str(st.get("return_status", "?"))
+    ok = bool(st.get("success", False)) or status in ("Solve_Succeeded",
+                                                      "Solved_To_Acceptable_Level")  # fmt: skip
+    it = int(st.get("iter_count", 0))
+    log(f"  {mode}: {status} in {it} iterations, {time.perf_counter() - t0:.1f} s, "
+        f"f = {float(sol['f']):.4f}")  # fmt: skip
+    return {"ok": ok, "status": status, "iter": it, "w": np.array(sol["x"]).ravel(),
+            "mode": mode}  # fmt: skip
+
+
+def _result(setup, prob, res, probe, horizon, iters, wall, scenario, seed) -> OracleResult:
+    base = dict(env_id=setup.env_id, scenario=scenario, seed=int(seed), status=res["status"],
+                horizon_s=horizon, iterations=iters, wall_time_s=wall[0], cpu_time_s=wall[1],
+                probe=probe,
+                env_kwargs={k: v for k, v in setup.env_kwargs.items() if k != "scenario"},
+                state=setup.state)  # fmt: skip
+    nan = float("nan")
+    if "certificate" in res:
+        return OracleResult(outcome=INFEASIBLE, found=False, reason=res["certificate"],
+                            actions=np.zeros((0, setup.n_ctrl)), altitude_loss_m=nan,
+                            replay_altitude_loss_m=nan, time_to_recover_s=nan, peak_nz=nan,
+                            replay_nz_max=nan, replay_termination_reason="", **base)  # fmt: skip
+    if not res["ok"]:
+        return OracleResult(outcome=NONE_FOUND, found=False,
+                            reason=f"IPOPT: {res['status']}; probes: {probe or '-'}",
+                            actions=np.zeros((0, setup.n_ctrl)), altitude_loss_m=nan,
+                            replay_altitude_loss_m=nan, time_to_recover_s=nan, peak_nz=nan,
+                            replay_nz_max=nan, replay_termination_reason="", **base)  # fmt: skip
+    X, Vc, _ = prob.unpack(res["w"])
+    out = prob.outputs(res["w"])
+    actions = setup.actions(setup.commands(Vc))
+    alt0 = float(setup.x0[setup.alt_i])
+    loss = max(0.0, alt0 - float(X[:, setup.alt_i].min()))
+    rp = replay(setup.env_id, scenario, seed, actions, base["env_kwargs"], setup.state)
+    m = rp["metrics"]
+    ok = bool(m["recovered"])
+    n_used = len(rp["actions"])
+    reason = ("replayed through the env: recovered" if ok
+              else f"the replay did not recover: {m['termination_reason']}")  # fmt: skip
+    return OracleResult(
+        outcome=FOUND if ok else NONE_FOUND, found=ok, reason=reason,
+        actions=actions[:n_used], altitude_loss_m=loss,
+        replay_altitude_loss_m=float(m["altitude_loss_m"]),
+        time_to_recover_s=float(m["time_to_recover_s"]),
+        peak_nz=float(out[:, prob.oi["nz"]].max()), replay_nz_max=float(m["nz_max"]),
+        replay_termination_reason=m["termination_reason"], trajectory=rp["trajectory"], **base,
+    )  # fmt: skip
+
+
+# --------------------------------------------------------------------------- tables
+def compare(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict]]) -> dict:
+    """The three results-table columns per scenario, from oracle rows and policy episodes.
+
+    ``oracle_rows``: rows as :meth:`OracleResult.row` (or read back from ``oracle.csv``);
+    ``policy_results``: scenario -> episodes with ``seed``, ``recovered``,
+    ``altitude_loss_m`` (``gtm-eval``'s ``results.json`` ``episodes``). Only starts in
+    both count. Returns scenario -> ``oracle_success`` (fraction of the starts the oracle
+    ran that it recovered), ``policy_success_on_oracle_recovered``, ``loss_ratio_mean``
+    (mean over starts both recovered of policy / oracle altitude loss, the oracle's loss
+    floored at 1 m so that a near-zero optimum does not dominate), and the counts.
+    """
+    by_start = {}
+    for r in oracle_rows:
+        by_start[(str(r["scenario"]), int(r["seed"]))] = r
+    out = {}
+    for scenario, episodes in policy_results.items():
+        pol = {int(m["seed"]): m for m in episodes}
+        starts = sorted(seed for (sc, seed) in by_start if sc == scenario and seed in pol)
+        if not starts:
+            continue
+        rec = [s for s in starts if _truthy(by_start[(scenario, s)]["found"])]
+        pol_ok = [s for s in rec if bool(pol[s]["recovered"])]
+        ratios = [
+            float(pol[s]["altitude_loss_m"])
+            / max(1.0, float(by_start[(scenario, s)]["replay_altitude_loss_m"]))
+            for s in pol_ok
+        ]
+        out[scenario] = {
+            "starts": len(starts),
+            "oracle_recovered": len(rec),
+            "oracle_infeasible_by_probe": sum(
+                by_start[(scenario, s)]["outcome"] == INFEASIBLE for s in starts
+            ),
+            "oracle_success": len(rec) / len(starts),
+            "policy_success_on_oracle_recovered": (len(pol_ok) / len(rec)) if rec else None,
+            "loss_ratio_mean": float(np.mean(ratios)) if ratios else None,
+        }
+    return out
+
+
+def _truthy(v) -> bool:
+    return v is True or str(v).lower() in ("true", "1")
+
+
+def comparison_markdown(columns: dict) -> str:
+    """A Markdown table of :func:`compare`'s columns."""
+    lines = ["| scenario | starts | oracle success | policy success on oracle-recovered "
+             "| policy / oracle altitude loss (mean) |", "|---|---|---|---|---|"]  # fmt: skip
+    for sc, c in columns.items():
+        ps = c["policy_success_on_oracle_recovered"]
+        lr = c["loss_ratio_mean"]
+        lines.append(
+            f"| {sc} | {c['starts']} | {c['oracle_success']:.0%} ({c['oracle_recovered']}) "
+            f"| {'-' if ps is None else format(ps, '.0%')} "
+            f"| {'-' if lr is None else format(lr, '.2f')} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+# --------------------------------------------------------------------------- suites
+CSV_FIELDS = ("env_id", "scenario", "seed", "outcome", "found", "altitude_loss_m",
+              "replay_altitude_loss_m", "time_to_recover_s", "peak_nz", "replay_nz_max",
+              "replay_termination_reason", "status", "reason", "probe", "horizon_s",
+              "iterations", "wall_time_s", "cpu_time_s", "n_actions")  # fmt: skip
+
+
+def _solve_task(args: tuple) -> dict:
+    env_id, scenario, seed, env_kwargs, time_limit_s, max_iter, max_wall_s = args
+    try:
+        r = solve(env_id, scenario, seed, env_kwargs, time_limit_s, max_iter=max_iter,
+                  max_wall_s=max_wall_s)  # fmt: skip
+    except Exception as e:  # noqa: BLE001 (one start's failure must not stop a suite)
+        return {"row": {"env_id": env_id, "scenario": scenario, "seed": seed,
+                        "outcome": NONE_FOUND, "found": False, "status": "error",
+                        "reason": f"{type(e).__name__}: {e}"}, "actions": []}  # fmt: skip
+    return {"row": r.row(), "actions": r.actions.tolist()}
+
+
+def _write_results(out: Path, rows: list[dict], actions: dict, command: str) -> None:
+    from agents.evaluate import atomic_write_text
+
+    rows = sorted(rows, key=lambda r: (str(r["scenario"]), int(r["seed"])))
+    buf = io.StringIO()
+    buf.write(f"# regenerate: {command}\n")
+    w = csv.DictWriter(buf, fieldnames=CSV_FIELDS, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: _fmt_cell(r.get(k, "")) for k in CSV_FIELDS})
+    atomic_write_text(out / "oracle.csv", buf.getvalue())
+    data = {"command": command, "results": [
+        dict(r, actions=actions.get((str(r["scenario"]), int(r["seed"])), [])) for r in rows
+    ]}  # fmt: skip
+    atomic_write_text(out / "oracle.json", json.dumps(data, indent=None, default=float))
+
+
+def _fmt_cell(v):
+    if isinstance(v, float):
+        return "nan" if not math.isfinite(v) else repr(round(v, 6))
+    return v
+
+
+def read_results(path: str | os.PathLike) -> list[dict]:
+    """Rows of an ``oracle.csv`` (numbers parsed; the comment line skipped)."""
+    text = Path(path).read_text(encoding="utf-8")
+    lines = [ln for ln in text.splitlines() if not ln.startswith("#")]
+    rows = []
+    for r in csv.DictReader(lines):
+        for k in ("altitude_loss_m", "replay_altitude_loss_m", "time_to_recover_s", "peak_nz",
+                  "replay_nz_max", "horizon_s", "wall_time_s", "cpu_time_s"):  # fmt: skip
+            r[k] = float(r[k]) if r.get(k) not in (None, "") else float("nan")
+        for k in ("seed", "iterations", "n_actions"):
+            r[k] = int(r[k]) if r.get(k) not in (None, "") else 0
+        r["found"] = _truthy(r["found"])
+        rows.append(r)
+    return rows
+
+
+def _map_tasks(tasks: list[tuple], workers: int, done: Callable[[dict], None]) -> str:
+    """Run the tasks: on Ray if RAY_ADDRESS is set and ray imports, else local processes."""
+    if os.environ.get("RAY_ADDRESS"):
+        try:
+            import ray
+        except ImportError:
+            print("gtm-oracle: RAY_ADDRESS is set but ray is not installed; using local "
+                  "processes", file=sys.stderr)  # fmt: skip
+        else:
+            ray.init(address=os.environ["RAY_ADDRESS"])
+            remote = ray.remote(num_cpus=1)(_solve_task)
+            pending = [remote.remote(t) for t in tasks]
+            while pending:
+                ready, pending = ray.wait(pending, num_returns=1)
+                done(ray.get(ready[0]))
+            return "ray"
+    if workers <= 1:
+        for t in tasks:
+            done(_solve_task(t))
+        return "1 process"
+    with cf.ProcessPoolExecutor(max_workers=workers) as ex:
+        for fut in cf.as_completed([ex.submit(_solve_task, t) for t in tasks]):
+            done(fut.result())
+    return f"{workers} processes"
+
+
+def run_suite(suite: dict, out: Path, workers: int = 1, scenarios: Sequence[str] | None = None,
+              max_starts: int | None = None, time_limit_s: float | None = None,
+              max_iter: int = 600, max_wall_s: float = 3600.0, command: str = "",
+              resume: bool = True) -> list[dict]:  # fmt: skip
+    """Solve every start of a suite (or the first ``max_starts`` per scenario), writing
+    ``oracle.csv`` / ``oracle.json`` in ``out`` after each start (atomically)."""
+    env_id, env_kwargs = suite["env_id"], dict(suite.get("env_kwargs") or {})
+    rows: list[dict] = []
+    actions: dict = {}
+    if resume and (out / "oracle.json").is_file():
+        for r in json.loads((out / "oracle.json").read_text(encoding="utf-8"))["results"]:
+            actions[(str(r["scenario"]), int(r["seed"]))] = r.pop("actions")
+            rows.append(r)
+    have = {(str(r["scenario"]), int(r["seed"])) for r in rows}
+    per_scenario = []
+    for name in scenarios or list(suite["scenarios"]):  # in the order asked for
+        seeds = suite["scenarios"][name]
+        per_scenario.append([
+            (env_id, name, int(seed), env_kwargs, time_limit_s, max_iter, max_wall_s)
+            for seed in (seeds[:max_starts] if max_starts else seeds)
+            if (name, int(seed)) not in have
+        ])  # fmt: skip
+    # round robin over scenarios: a run stopped early still covers every scenario
+    tasks = [t for group in itertools.zip_longest(*per_scenario) for t in group if t]
+    out.mkdir(parents=True, exist_ok=True)
+
+    def done(res: dict) -> None:
+        r = res["row"]
+        rows.append(r)
+        actions[(str(r["scenario"]), int(r["seed"]))] = res["actions"]
+        _write_results(out, rows, actions, command)
+        print(f"{r['scenario']:>12} seed {r['seed']:>3}: {r['outcome']:<19} "
+              f"loss {_num(r.get('altitude_loss_m'))} m (replay "
+              f"{_num(r.get('replay_altitude_loss_m'))} m)  {r.get('status', '')}  "
+              f"{_num(r.get('wall_time_s'))} s", flush=True)  # fmt: skip
+
+    print(f"gtm-oracle: {len(tasks)} starts to solve ({len(have)} already in {out})",
+          flush=True)  # fmt: skip
+    _map_tasks(tasks, workers, done)
+    if tasks or not (out / "oracle.csv").is_file():
+        _write_results(out, rows, actions, command)
+    return rows
+
+
+def _num(v) -> str:
+    try:
+        return f"{float(v):.2f}"
+    except (TypeError, ValueError):
+        return "-"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="gtm-oracle", description=__doc__.splitlines()[0])
+    ap.add_argument("--suite", required=True, help="benchmark YAML (configs/benchmarks/*.yaml)")
+    ap.add_argument("--out", required=True, help="directory for oracle.csv and oracle.json")
+    ap.add_argument("--workers", type=int, default=1, help="local solver processes")
+    ap.add_argument("--scenarios", default=None, help="comma-separated subset of the suite's")
+    ap.add_argument("--max-starts", type=int, default=None,
+                    help="only the first N seeds of each scenario")  # fmt: skip
+    ap.add_argument("--time-limit", type=float, default=None,
+                    help="horizon in s (default: 8 s, then 15 s if nothing is found)")  # fmt: skip
+    ap.add_argument("--max-iter", type=int, default=600, help="IPOPT iterations per solve")
+    ap.add_argument("--max-wall", type=float, default=3600.0,
+                    help="IPOPT wall time per solve (s): a safety net; the iteration cap "
+                         "keeps results independent of the machine's load")  # fmt: skip
+    ap.add_argument("--no-resume", action="store_true",
+                    help="solve every start again (default: keep those in OUT)")  # fmt: skip
+    args = ap.parse_args(argv)
+    for name, v, lo in (("--workers", args.workers, 1), ("--max-iter", args.max_iter, 1)):
+        if v < lo:
+            print(f"gtm-oracle: error: {name} must be >= {lo}, got {v}", file=sys.stderr)
+            return 2
+    if args.max_starts is not None and args.max_starts < 1:
+        print(f"gtm-oracle: error: --max-starts must be >= 1, got {args.max_starts}",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    try:
+        _require_casadi()
+    except ImportError as e:
+        print(f"gtm-oracle: error: {e}", file=sys.stderr)
+        return 2
+    from agents.evaluate import load_suite
+
+    try:
+        suite = load_suite(args.suite)
+    except (OSError, ValueError) as e:
+        print(f"gtm-oracle: error: {e}", file=sys.stderr)
+        return 2
+    scen = args.scenarios.split(",") if args.scenarios else None
+    unknown = [s for s in scen or () if s not in suite["scenarios"]]
+    if unknown:
+        print(f"gtm-oracle: error: --scenarios {unknown} not in the suite "
+              f"({', '.join(suite['scenarios'])})", file=sys.stderr)  # fmt: skip
+        return 2
+    command = "gtm-oracle " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:]))
+    run_suite(suite, Path(args.out), args.workers, scen, args.max_starts, args.time_limit,
+              args.max_iter, args.max_wall, command, resume=not args.no_resume)  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+
+
+__all__ = ["FOUND", "INFEASIBLE", "NONE_FOUND", "OracleResult", "compare",
+           "comparison_markdown", "read_results", "replay", "run_suite", "solve"]  # fmt: skip
