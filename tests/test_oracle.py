@@ -55,6 +55,8 @@ CASES = [
     (LONG, {"integrator": "rk4", "surface_lag": False, "engine_lag": False}),
     (FULL, {}),
     (FULL, {"blend_width_deg": 4.0, "surface_lag": False}),
+    (LONG, {"aero": "cunis2019"}),  # the corrected fit, with its own parameters and step
+    (FULL, {"aero": "cunis2019"}),
 ]
 
 
@@ -73,14 +75,13 @@ def test_symbolic_derivatives_equal_the_model(env_id, kwargs):
 
 @pytest.mark.parametrize(("env_id", "kwargs"), CASES)
 def test_symbolic_interval_equals_the_model_step(env_id, kwargs):
-    """One 20 Hz interval (ten 5 ms steps, servo rate limits, clips and engine lag as the
-    kernels do them) equals ``model.step(x, u, n_sub=10)``. Tolerance per state entry,
+    """One 20 Hz interval (ten 5 ms steps on the 2018 fit; servo rate limits, clips and
+    engine lag as the kernels do them) equals ``model.step(x, u, n_sub)``. Tolerance per entry,
     relative to max(|x|, 1): 1e-12 longitudinal (measured 3e-17), 1e-10 6-DoF (measured
     3e-12: the stiff rate dynamics of the 2018 fit amplify rounding differences)."""
     model, X, U = _visited(env_id, 3, 30, seed=5, **kwargs)
     env = gym.make(env_id, **kwargs).unwrapped
-    n_sub = env._setup.n_sub  # noqa: SLF001
-    assert n_sub == 10 or kwargs.get("physics_hz")
+    n_sub = env._setup.n_sub  # noqa: SLF001 (10 for the 2018 fit's 5 ms step)
     f = symbolic.functions(model, n_sub)["step"]
     tol = 1e-10 if env_id == FULL else 1e-12
     for x, u in zip(X, U, strict=True):
