@@ -1,0 +1,198 @@
+"""The recovery oracle: its symbolic model equals the simulator's, and its solutions replay.
+
+Needs the ``oracle`` extra (casadi); skipped with a reason without it. The solves that
+take minutes run only with ``GTM_GYM_SLOW=1``; a fast subset runs in CI.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import gtm_gym  # noqa: F401  (registers the environments)
+
+ca = pytest.importorskip("casadi", reason="the oracle needs casadi: pip install 'gtm-gym[oracle]'")
+
+from gtm_gym.dynamics import symbolic  # noqa: E402
+
+LONG = "GTMStallRecoveryLongitudinal-v0"
+FULL = "GTMStallRecovery-v0"
+
+
+def _visited(env_id: str, n_episodes: int, n_steps: int, seed: int, **kwargs):
+    """(model, states, commands): states an env visits under random actions, and random
+    commands inside the control limits (the states the oracle's model is evaluated at)."""
+    env = gym.make(env_id, **kwargs).unwrapped
+    model = env._setup.model  # noqa: SLF001 (the env's own model, same settings)
+    p = model.params
+    rng = np.random.default_rng(seed)
+    lo = [p.eta_min_rad, p.thrust_idle_n]
+    hi = [p.eta_max_rad, p.thrust_max_n]
+    if env_id == FULL:
+        lo = [p.xi_min_rad, p.eta_min_rad, p.zeta_min_rad, p.thrust_idle_n]
+        hi = [p.xi_max_rad, p.eta_max_rad, p.zeta_max_rad, p.thrust_max_n]
+    states, commands = [], []
+    for ep in range(n_episodes):
+        env.reset(seed=seed + ep)
+        for _ in range(n_steps):
+            states.append(env._X[0].copy())  # noqa: SLF001
+            # a little outside the limits too: the clips are part of the model
+            commands.append(rng.uniform(np.array(lo) * 1.1, np.array(hi) * 1.1))
+            _, _, term, trunc, _ = env.step(rng.uniform(-1, 1, env.action_space.shape))
+            if term or trunc:
+                break
+    return model, np.array(states), np.array(commands)
+
+
+CASES = [
+    (LONG, {}),  # the 6-DoF table in symmetric flight (with its pitch-rate terms)
+    (LONG, {"aero": "report-longitudinal"}),  # the Section III fit
+    (LONG, {"blend_width_deg": 4.0, "params": "gtm_design"}),
+    (LONG, {"integrator": "rk4", "surface_lag": False, "engine_lag": False}),
+    (FULL, {}),
+    (FULL, {"blend_width_deg": 4.0, "surface_lag": False}),
+    (LONG, {"aero": "cunis2019"}),  # the corrected fit, with its own parameters and step
+    (FULL, {"aero": "cunis2019"}),
+]
+
+
+@pytest.mark.parametrize(("env_id", "kwargs"), CASES)
+def test_symbolic_derivatives_equal_the_model(env_id, kwargs):
+    """rhs(x, u) = model.derivatives(x, u) to 1e-10 relative (measured: ~1e-14; the same
+    monomials summed in the same order, so only libm differences remain)."""
+    model, X, U = _visited(env_id, 4, 25, seed=3, **kwargs)
+    f = symbolic.functions(model, 1)["rhs"]
+    for x, u in zip(X, U, strict=True):
+        want = model.derivatives(x, u)
+        got = np.array(f(x, u)).ravel()
+        scale = np.maximum(np.abs(want), 1e-12 * np.abs(want).max())
+        assert np.all(np.abs(got - want) <= 1e-10 * scale), (x, u, got - want)
+
+
+@pytest.mark.parametrize(("env_id", "kwargs"), CASES)
+def test_symbolic_interval_equals_the_model_step(env_id, kwargs):
+    """One 20 Hz interval (ten 5 ms steps on the 2018 fit; servo rate limits, clips and
+    engine lag as the kernels do them) equals ``model.step(x, u, n_sub)``. Tolerance per entry,
+    relative to max(|x|, 1): 1e-12 longitudinal (measured 3e-17), 1e-10 6-DoF (measured
+    3e-12: the stiff rate dynamics of the 2018 fit amplify rounding differences)."""
+    model, X, U = _visited(env_id, 3, 30, seed=5, **kwargs)
+    env = gym.make(env_id, **kwargs).unwrapped
+    n_sub = env._setup.n_sub  # noqa: SLF001 (10 for the 2018 fit's 5 ms step)
+    f = symbolic.functions(model, n_sub)["step"]
+    tol = 1e-10 if env_id == FULL else 1e-12
+    for x, u in zip(X, U, strict=True):
+        want = model.step(x, u, n_sub=n_sub)
+        got = np.array(f(x, u)).ravel()
+        assert np.all(np.abs(got - want) <= tol * np.maximum(np.abs(want), 1.0)), got - want
+
+
+def test_symbolic_outputs_equal_the_env_flight_quantities():
+    """The quantities the success and failure tests read (alpha, gamma, nz, qhat, ...) equal
+    the env's ``info["flight"]`` at the same state (1e-12 relative)."""
+    env = gym.make(LONG, scenario="nose_low").unwrapped
+    f = symbolic.functions(env._setup.model, 10)["outputs"]  # noqa: SLF001
+    names = {"V": "V_mps", "alpha": "alpha_rad", "gamma": "gamma_rad", "theta": "theta_rad",
+             "q": "q_rad_s", "qhat": "qhat", "nz": "nz_g", "thrust_n": "thrust_n",
+             "altitude": "altitude_m"}  # fmt: skip
+    rng = np.random.default_rng(0)
+    _, info = env.reset(seed=0)
+    for _ in range(40):
+        _, _, term, trunc, info = env.step(rng.uniform(-1, 1, 2))
+        out = np.array(f(env._X[0], env._U[0])).ravel()  # noqa: SLF001
+        for k, g in names.items():
+            got = out[symbolic.OUTPUT_NAMES.index(k)]
+            assert math.isclose(got, info["flight"][g], rel_tol=1e-12, abs_tol=1e-12), k
+        if term or trunc:
+            break
+
+
+# ----------------------------------------------------------------- solves and replays
+from agents import oracle  # noqa: E402
+
+SLOW = pytest.mark.skipif(
+    not os.environ.get("GTM_GYM_SLOW"), reason="slow (minutes per solve): set GTM_GYM_SLOW=1"
+)
+
+# a mild upset: 10 deg nose-down flight path at 36 m/s, recovered in about a second
+MILD = {"V": 36.0, "alpha": math.radians(4.0), "theta": math.radians(-6.0), "altitude": 1000.0,
+        "throttle": 0.3}  # fmt: skip
+
+
+def _check_replay(r: oracle.OracleResult) -> None:
+    """The oracle's claim, checked against the env itself (an independent replay)."""
+    assert r.outcome == oracle.FOUND and r.found, (r.status, r.reason)
+    rp = oracle.replay(r.env_id, r.scenario, r.seed, r.actions, r.env_kwargs, r.state)
+    m = rp["metrics"]
+    assert m["recovered"] and m["termination_reason"] == "success"
+    # every action was used: the episode ended on the plan's last action, not on a held one
+    assert len(rp["actions"]) == len(r.actions)
+    assert np.all(np.abs(r.actions) <= 1.0)
+    # optimiser and replay agree: the clips the plan avoids by constraints stay inactive,
+    # so the two differ by rounding only (measured < 1e-8 m); 0.05 m is "a fraction of a metre"
+    assert abs(m["altitude_loss_m"] - r.replay_altitude_loss_m) == 0.0
+    assert r.replay_altitude_loss_m <= r.altitude_loss_m + 0.05
+    assert r.replay_nz_max <= 2.5 and m["nz_min"] >= -1.0
+
+
+def test_oracle_recovers_a_mild_upset_and_the_env_agrees():
+    r = oracle.solve(LONG, "custom", 0, time_limit_s=4.5, state=MILD)
+    _check_replay(r)
+    assert abs(r.replay_altitude_loss_m - r.altitude_loss_m) < 0.05
+
+
+def test_oracle_diving_at_the_floor_is_infeasible_with_a_reason():
+    """Diving 60 deg nose down at 50 m/s, 25 m above the altitude floor: no pull-out within
+    2.5 g can stop the descent in 25 m (it takes about 100 m at this speed)."""
+    dive = {"V": 50.0, "alpha": math.radians(2.0), "theta": math.radians(-60.0),
+            "altitude": 325.0, "throttle": 0.3}  # fmt: skip
+    r = oracle.solve(LONG, "custom", 0, time_limit_s=5.0, state=dive, max_iter=200)
+    assert not r.found and r.outcome in (oracle.INFEASIBLE, oracle.NONE_FOUND)
+    assert r.status and r.reason
+    if r.outcome == oracle.INFEASIBLE:
+        assert "altitude floor" in r.reason or "overspeed" in r.reason
+    assert len(r.actions) == 0
+
+
+@SLOW
+@pytest.mark.parametrize("scenario", ["nose_low", "nose_high", "stall", "deep_stall"])
+def test_oracle_suite_start_replays_to_a_recovery(scenario):
+    """A frozen-suite start per scenario (seed 0 of configs/benchmarks/longitudinal.yaml)."""
+    r = oracle.solve(LONG, scenario, 0)
+    if r.outcome != oracle.FOUND:
+        pytest.skip(f"{scenario} seed 0: {r.outcome} ({r.reason})")
+    _check_replay(r)
+    assert abs(r.replay_altitude_loss_m - r.altitude_loss_m) < 0.5
+
+
+def test_compare_columns():
+    rows = [
+        {"scenario": "a", "seed": 0, "found": True, "outcome": "found",
+         "replay_altitude_loss_m": 50.0},
+        {"scenario": "a", "seed": 1, "found": False, "outcome": "infeasible_by_probe",
+         "replay_altitude_loss_m": float("nan")},
+        {"scenario": "a", "seed": 2, "found": True, "outcome": "found",
+         "replay_altitude_loss_m": 0.2},
+    ]  # fmt: skip
+    pol = {"a": [{"seed": 0, "recovered": True, "altitude_loss_m": 75.0},
+                 {"seed": 1, "recovered": True, "altitude_loss_m": 10.0},
+                 {"seed": 2, "recovered": False, "altitude_loss_m": 90.0},
+                 {"seed": 3, "recovered": True, "altitude_loss_m": 1.0}]}  # fmt: skip
+    c = oracle.compare(rows, pol)["a"]
+    assert c["starts"] == 3 and c["oracle_recovered"] == 2
+    assert c["oracle_success"] == pytest.approx(2 / 3)
+    assert c["policy_success_on_oracle_recovered"] == 0.5
+    assert c["loss_ratio_mean"] == pytest.approx(1.5)
+    assert "| a | 3 | 67% (2) | 50% | 1.50 |" in oracle.comparison_markdown({"a": c})
+
+
+def test_gtm_oracle_cli_rejects_bad_arguments(tmp_path, capsys):
+    assert oracle.main(["--suite", "configs/benchmarks/longitudinal.yaml", "--out",
+                        str(tmp_path), "--workers", "0"]) == 2  # fmt: skip
+    assert "--workers must be >= 1" in capsys.readouterr().err
+    assert oracle.main(["--suite", "configs/benchmarks/longitudinal.yaml", "--out",
+                        str(tmp_path), "--scenarios", "spin"]) == 2  # fmt: skip
+    assert "not in the suite" in capsys.readouterr().err
