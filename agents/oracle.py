@@ -496,7 +496,7 @@ def _g_names():
 
 
 # --------------------------------------------------------------------------- solve
-def solve(env_id: str, scenario: str, seed: int, env_kwargs: dict | None = None,
+def solve(env_id: str, scenario: str, seed: int, env_kwargs: dict | None = None,  # noqa: C901 (formulation, probe and replay in one documented sequence)
           time_limit_s: float | None = None, *, max_iter: int = 600,
           max_wall_s: float = 3600.0, state: dict | None = None,
           verbose: bool = False) -> OracleResult:  # fmt: skip
@@ -712,7 +712,7 @@ def _solve_task(args: tuple) -> dict:
     try:
         r = solve(env_id, scenario, seed, env_kwargs, time_limit_s, max_iter=max_iter,
                   max_wall_s=max_wall_s)  # fmt: skip
-    except Exception as e:  # noqa: BLE001 (one start's failure must not stop a suite)
+    except Exception as e:
         return {"row": {"env_id": env_id, "scenario": scenario, "seed": seed,
                         "outcome": NONE_FOUND, "found": False, "status": "error",
                         "reason": f"{type(e).__name__}: {e}"}, "actions": []}  # fmt: skip

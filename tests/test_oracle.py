@@ -27,7 +27,7 @@ def _visited(env_id: str, n_episodes: int, n_steps: int, seed: int, **kwargs):
     """(model, states, commands): states an env visits under random actions, and random
     commands inside the control limits (the states the oracle's model is evaluated at)."""
     env = gym.make(env_id, **kwargs).unwrapped
-    model = env._setup.model  # noqa: SLF001 (the env's own model, same settings)
+    model = env._setup.model
     p = model.params
     rng = np.random.default_rng(seed)
     lo = [p.eta_min_rad, p.thrust_idle_n]
@@ -39,7 +39,7 @@ def _visited(env_id: str, n_episodes: int, n_steps: int, seed: int, **kwargs):
     for ep in range(n_episodes):
         env.reset(seed=seed + ep)
         for _ in range(n_steps):
-            states.append(env._X[0].copy())  # noqa: SLF001
+            states.append(env._X[0].copy())
             # a little outside the limits too: the clips are part of the model
             commands.append(rng.uniform(np.array(lo) * 1.1, np.array(hi) * 1.1))
             _, _, term, trunc, _ = env.step(rng.uniform(-1, 1, env.action_space.shape))
@@ -81,7 +81,7 @@ def test_symbolic_interval_equals_the_model_step(env_id, kwargs):
     3e-12: the stiff rate dynamics of the 2018 fit amplify rounding differences)."""
     model, X, U = _visited(env_id, 3, 30, seed=5, **kwargs)
     env = gym.make(env_id, **kwargs).unwrapped
-    n_sub = env._setup.n_sub  # noqa: SLF001 (10 for the 2018 fit's 5 ms step)
+    n_sub = env._setup.n_sub
     f = symbolic.functions(model, n_sub)["step"]
     tol = 1e-10 if env_id == FULL else 1e-12
     for x, u in zip(X, U, strict=True):
@@ -94,7 +94,7 @@ def test_symbolic_outputs_equal_the_env_flight_quantities():
     """The quantities the success and failure tests read (alpha, gamma, nz, qhat, ...) equal
     the env's ``info["flight"]`` at the same state (1e-12 relative)."""
     env = gym.make(LONG, scenario="nose_low").unwrapped
-    f = symbolic.functions(env._setup.model, 10)["outputs"]  # noqa: SLF001
+    f = symbolic.functions(env._setup.model, 10)["outputs"]
     names = {"V": "V_mps", "alpha": "alpha_rad", "gamma": "gamma_rad", "theta": "theta_rad",
              "q": "q_rad_s", "qhat": "qhat", "nz": "nz_g", "thrust_n": "thrust_n",
              "altitude": "altitude_m"}  # fmt: skip
@@ -102,7 +102,7 @@ def test_symbolic_outputs_equal_the_env_flight_quantities():
     _, info = env.reset(seed=0)
     for _ in range(40):
         _, _, term, trunc, info = env.step(rng.uniform(-1, 1, 2))
-        out = np.array(f(env._X[0], env._U[0])).ravel()  # noqa: SLF001
+        out = np.array(f(env._X[0], env._U[0])).ravel()
         for k, g in names.items():
             got = out[symbolic.OUTPUT_NAMES.index(k)]
             assert math.isclose(got, info["flight"][g], rel_tol=1e-12, abs_tol=1e-12), k
