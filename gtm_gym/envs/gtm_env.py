@@ -41,7 +41,10 @@ STATE_KEYS = ("V", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "altit
               "eta", "zeta", "throttle")  # fmt: skip
 assert len(G_NAMES) == G.N and len(TERM_NAMES) == core.TERM.N
 _RUNNING, _TIME_LIMIT = int(END.RUNNING), int(END.TIME_LIMIT)
-MAX_DRAWS = 200
+# Redraws of an initial state before a reset gives up. The 2018 fit rejects about 93 % of spiral
+# draws (its pitch damping turns the turn's pitch rate into |nz| > 2.5 g), more under strong
+# randomisation: 1000 keeps a failed reset below 1e-9 per episode there.
+MAX_DRAWS = 1000
 PARALLEL_MIN_ENVS = 256
 # Longitudinal environments use the 6-DoF table in symmetric flight; this name selects the
 # separate Section III fit of the report instead (it has no pitch damping).
