@@ -79,6 +79,12 @@ def resolve_policy(policy, env_id: str, env_kwargs: dict | None = None):
         return (lambda o: bp.predict(o, deterministic=True)[0]), None, "baseline"
     if hasattr(policy, "predict"):
         return (lambda o: policy.predict(o, deterministic=True)[0]), None, type(policy).__name__
+    path = Path(policy)
+    if path.is_dir() and (path / "checkpoint" / "rllib_checkpoint.json").is_file():
+        # a gtm-train --engine rllib run (needs gtm-gym[rllib])
+        from .rllib_train import load_checkpoint_policy
+
+        return load_checkpoint_policy(path / "checkpoint"), None, str(path)
     loaded = load_policy(policy)
     return loaded.predict, loaded.normalizer, loaded.description
 

@@ -282,6 +282,15 @@ def parse_args(argv):
                     help="override a config key (dotted, value parsed as YAML)")  # fmt: skip
     ap.add_argument("--out", default="runs", help="parent directory of the run directory")
     ap.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its directory")
+    ap.add_argument("--engine", choices=("sb3", "rllib"), default="sb3",
+                    help="sb3 (default) or rllib: PPO on Ray RLlib (local, or RAY_ADDRESS), "
+                         "needs gtm-gym[rllib]")  # fmt: skip
+    ap.add_argument(
+        "--num-env-runners",
+        type=int,
+        default=2,
+        help="RLlib env runners (processes sampling n_envs aircraft each)",
+    )
     args = ap.parse_args(argv)
     if not args.config and not args.resume:
         ap.error("one of --config or --resume is required")
@@ -319,6 +328,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(cfg, sort_keys=False))
     cmd = shlex.join(["gtm-train", *(sys.argv[1:] if argv is None else argv)])
     atomic_write_text(run_dir / "command.txt", cmd + "\n")
+
+    if args.engine == "rllib":
+        if args.resume:
+            raise SystemExit("gtm-train: error: --resume is not supported with --engine rllib")
+        from agents import rllib_train
+
+        return rllib_train.main(cfg, run_dir, args.num_env_runners)
 
     # 2. environment, seeded ----------------------------------------------------
     venv, vecnorm = build_env(cfg)
