@@ -285,6 +285,10 @@ def parse_args(argv):
     ap.add_argument("--engine", choices=("sb3", "rllib"), default="sb3",
                     help="sb3 (default) or rllib: PPO on Ray RLlib (local, or RAY_ADDRESS), "
                          "needs gtm-gym[rllib]")  # fmt: skip
+    ap.add_argument("--seeds", type=int, nargs="+", metavar="S",
+                    help="train one run per seed in local processes, then aggregate "
+                         "(IQM, bootstrap intervals, learning curves with bands)")  # fmt: skip
+    ap.add_argument("--jobs", type=int, default=1, help="with --seeds: runs at a time")
     ap.add_argument(
         "--num-env-runners",
         type=int,
@@ -297,8 +301,25 @@ def parse_args(argv):
     return args
 
 
+def _main_seeds(args) -> int:
+    from agents import multiseed
+
+    if args.resume or not args.config:
+        raise SystemExit("gtm-train: error: --seeds needs --config (and no --resume)")
+    extra = [x for kv in args.set for x in ("--set", kv)]
+    if args.engine != "sb3":
+        extra += ["--engine", args.engine, "--num-env-runners", str(args.num_env_runners)]
+    group = multiseed.run_seeds(args.config, args.seeds, args.out, args.jobs, extra)
+    agg = multiseed.aggregate(group)
+    print(f"group dir: {group}")
+    print(multiseed.markdown(agg))
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
+    if args.seeds:
+        return _main_seeds(args)
     # Ctrl-C (and SIGTERM, and SIGINT even in a background job) -> KeyboardInterrupt -> save
     stop = _StopRequest()  # per run: an interrupted earlier main() in this process is forgotten
     signal.signal(signal.SIGINT, stop)
