@@ -5,7 +5,8 @@ Prints a Markdown table: the registered single envs (with Gymnasium's default wr
 unwrapped env, the native vector env (env-steps per second) nominal and with the robustness
 arguments on (turbulence, randomisation, sensor noise, all of them: the ratios to the nominal
 vector env are printed below the table) and ``Pendulum-v1`` as a reference measured in the
-same run. Each figure is the best of ``--repeats`` runs of ``--seconds``.
+same run, with each row's ratio to it and the load average before and after. Each figure
+is the best of ``--repeats`` runs of ``--seconds``.
 """
 
 from __future__ import annotations
@@ -76,6 +77,7 @@ def main() -> None:
     ap.add_argument("--num-envs", type=int, default=1024)
     args = ap.parse_args()
     s, r, n = args.seconds, args.repeats, args.num_envs
+    load0 = os.getloadavg()
 
     def vec(env_id, **kw):
         return lambda: gym.make_vec(
@@ -114,13 +116,20 @@ def main() -> None:
         ("`gym.make('Pendulum-v1')` (reference)", "steps/s",
          best(_single_rate, lambda: gym.make("Pendulum-v1"), s, r)),
     ]  # fmt: skip
-    load = os.getloadavg()[0]
-    print(f"best of {r} runs of {s:g} s, random actions, resets included; load {load:.2f}")
-    print("(per CPU second: robust to other load; the vector env's counts both threads)\n")
-    print("| environment | unit | per wall second | per CPU second |")
-    print("|---|---|---:|---:|")
+    load1 = os.getloadavg()
+    pw, pc = rows[-1][2]
+    print(f"best of {r} runs of {s:g} s, random actions, resets included; load average "
+          f"(1/5/15 min) before {load0[0]:.2f}/{load0[1]:.2f}/{load0[2]:.2f}, after "
+          f"{load1[0]:.2f}/{load1[1]:.2f}/{load1[2]:.2f}; {os.cpu_count()} CPUs")  # fmt: skip
+    print("(per CPU second: robust to other load; the vector env's counts both threads;")
+    print(" the ratios divide by Pendulum-v1 measured in this run, the same way)\n")
+    print(
+        "| environment | unit | per wall second | per CPU second | wall / Pendulum-v1 "
+        "| CPU / Pendulum-v1 |"
+    )
+    print("|---|---|---:|---:|---:|---:|")
     for name, unit, (wall, cpu) in rows:
-        print(f"| {name} | {unit} | {wall:,.0f} | {cpu:,.0f} |")
+        print(f"| {name} | {unit} | {wall:,.0f} | {cpu:,.0f} | {wall / pw:.2f} | {cpu / pc:.2f} |")
     nominal = rows[3][2][1]
     for name, _, (_, cpu) in rows:
         if not name.startswith("`GTMStallRecovery-v0` vector env") or not any(

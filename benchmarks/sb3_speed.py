@@ -41,7 +41,9 @@ def main() -> None:
     pend = make_vec_env("Pendulum-v1", n_envs=args.n_envs, seed=0)
     rows.append(("Pendulum-v1 (DummyVecEnv)", rate(pend, args.timesteps)))
     ref = rows[-1][1]
-    print(f"PPO, {args.n_envs} envs, {args.timesteps} timesteps, load {os.getloadavg()[0]:.2f}\n")
+    la = os.getloadavg()
+    print(f"PPO, {args.n_envs} envs, {args.timesteps} timesteps; load average (1/5/15 min) "
+          f"{la[0]:.2f}/{la[1]:.2f}/{la[2]:.2f} at the end; {os.cpu_count()} CPUs\n")  # fmt: skip
     print("| environment | steps/s | vs Pendulum-v1 |")
     print("|---|---:|---:|")
     for name, r in rows:
