@@ -82,7 +82,7 @@ def resolve_policy(policy, env_id: str, env_kwargs: dict | None = None):
     path = Path(policy)
     if path.is_dir() and (path / "checkpoint" / "rllib_checkpoint.json").is_file():
         # a gtm-train --engine rllib run (needs gtm-gym[rllib])
-        from .rllib_train import load_checkpoint_policy
+        from .rllib_policy import load_checkpoint_policy
 
         return load_checkpoint_policy(path / "checkpoint"), None, str(path)
     loaded = load_policy(policy)
@@ -148,6 +148,7 @@ def run_episodes(  # noqa: C901 (one lockstep loop over the episodes, its option
     does not change trajectories); the files are listed in each result's ``rrd``.
     """
     kwargs = dict(env_kwargs or {})
+    kwargs["info"] = "full"  # the rollouts read the per-step info (a minimal-info config too)
     if scenario is not None:
         kwargs["scenario"] = scenario
     n = len(seeds) if states is None else len(states)

@@ -18,6 +18,7 @@ these intervals are for: compare a re-run's seeds against them, not one run agai
 
 from __future__ import annotations
 
+import csv
 import json
 import subprocess
 import sys
@@ -64,9 +65,9 @@ def run_seeds(config: str, seeds: Sequence[int], out: str | Path, jobs: int = 1,
 
 
 def _rows(run: Path) -> list[dict]:
-    from agents.train import read_metrics
-
-    return read_metrics(run / "metrics.csv")
+    """A run's metrics.csv rows (the format of agents.train.write_metrics)."""
+    with open(run / "metrics.csv", newline="") as f:
+        return list(csv.DictReader(f))
 
 
 def aggregate(group: str | Path, n_boot: int = 2000, seed: int = 0) -> dict:

@@ -28,11 +28,8 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 from agents.evaluate import run_episodes, summarize
-
-RLLIB_MARKER = "rllib_checkpoint.json"  # written by RLlib in every algorithm checkpoint
+from agents.rllib_policy import module_predict
 
 
 def _number(x) -> float:
@@ -77,35 +74,11 @@ def ppo_config(cfg: dict, num_env_runners: int):
     )
 
 
-def module_predict(module):
-    """``predict(obs_batch) -> actions``: the mean action of an RLlib torch RLModule."""
-    import torch
-
-    def predict(obs: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
-            out = module.forward_inference({"obs": torch.as_tensor(obs, dtype=torch.float32)})
-        inputs = out["action_dist_inputs"].numpy()
-        n = inputs.shape[-1] // 2  # a diagonal Gaussian: means, then log stds
-        return np.clip(inputs[..., :n], -1.0, 1.0)
-
-    return predict
-
-
-def load_checkpoint_policy(path: str | os.PathLike):
-    """``predict`` of the RLModule in an algorithm checkpoint directory (``checkpoint/``)."""
-    from ray.rllib.core.rl_module.rl_module import RLModule
-
-    p = Path(path)
-    module = RLModule.from_checkpoint(p / "learner_group" / "learner" / "rl_module" /
-                                      "default_policy")  # fmt: skip
-    return module_predict(module)
-
-
-def train(cfg: dict, run_dir: Path, num_env_runners: int = 2, log=print) -> list[dict]:
-    """Train until ``n_timesteps``; validation rows as the SB3 engine writes them."""
+def train(cfg: dict, run_dir: Path, write_metrics, num_env_runners: int = 2,
+          log=print) -> list[dict]:  # fmt: skip
+    """Train until ``n_timesteps``; validation rows written by ``write_metrics(path, rows)``
+    (``agents.train.write_metrics``, passed in: this module is imported by it)."""
     import ray
-
-    from agents.train import write_metrics
 
     run_dir.mkdir(parents=True, exist_ok=True)
     if not ray.is_initialized():  # RAY_ADDRESS (an existing cluster) is honoured by ray.init
@@ -152,7 +125,7 @@ def train(cfg: dict, run_dir: Path, num_env_runners: int = 2, log=print) -> list
     return rows
 
 
-def main(cfg: dict, run_dir: Path, num_env_runners: int) -> int:
+def main(cfg: dict, run_dir: Path, num_env_runners: int, write_metrics) -> int:
     try:
         import ray  # noqa: F401
     except ImportError:
@@ -162,7 +135,7 @@ def main(cfg: dict, run_dir: Path, num_env_runners: int) -> int:
     if cfg.get("algo", "ppo") != "ppo":
         print("gtm-train: error: --engine rllib trains PPO only", file=sys.stderr)
         return 2
-    rows = train(cfg, run_dir, num_env_runners)
+    rows = train(cfg, run_dir, write_metrics, num_env_runners)
     best = max((r["success_rate"] for r in rows), default=float("nan"))
     print(f"run dir: {run_dir}\nsteps: {rows[-1]['timesteps'] if rows else 0}; "
           f"best validation success {best:.0%}")  # fmt: skip

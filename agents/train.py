@@ -355,7 +355,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise SystemExit("gtm-train: error: --resume is not supported with --engine rllib")
         from agents import rllib_train
 
-        return rllib_train.main(cfg, run_dir, args.num_env_runners)
+        return rllib_train.main(cfg, run_dir, args.num_env_runners, write_metrics)
 
     # 2. environment, seeded ----------------------------------------------------
     venv, vecnorm = build_env(cfg)

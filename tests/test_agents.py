@@ -314,3 +314,11 @@ def test_summary_and_tables_carry_intervals():
     assert ev.summarize(res)["altitude_loss_mean_ci95_m"] == [lo, hi]  # seeded
     md = ev.markdown("p", {"env_id": LONG}, {"nose_low": s})
     assert "| nose_low | 50 | 60% [46, 72] | 44.5 [" in md
+
+
+def test_evaluation_of_a_minimal_info_config():
+    """Validation and gtm-eval read the per-step info: a training config with
+    info="minimal" still evaluates (the rollouts use the full info)."""
+    res = ev.run_episodes(lambda o: np.zeros((len(o), 2)), LONG, "deep_stall", [0, 1],
+                          {"info": "minimal", "max_episode_seconds": 2.0})  # fmt: skip
+    assert [m["seed"] for m in res] == [0, 1] and all(m["duration_s"] > 0 for m in res)
