@@ -19,7 +19,7 @@ from pathlib import Path
 
 import yaml
 
-from agents.evaluate import atomic_write, atomic_write_text
+from .evaluate import atomic_write, atomic_write_text
 
 
 def export(policy_dir: str | Path, out: str | Path, exp_id: int = 1) -> Path:

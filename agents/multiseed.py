@@ -28,8 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.evaluate import atomic_write, atomic_write_text
-from agents.stats import aggregate_runs, bootstrap_ci, iqm
+from .evaluate import atomic_write, atomic_write_text
+from .stats import aggregate_runs, bootstrap_ci, iqm
 
 
 def run_seeds(config: str, seeds: Sequence[int], out: str | Path, jobs: int = 1,
@@ -44,10 +44,10 @@ def run_seeds(config: str, seeds: Sequence[int], out: str | Path, jobs: int = 1,
     while pending or running:
         while pending and len(running) < max(1, jobs):
             s = pending.pop(0)
-            cmd = [sys.executable, "-m", "agents.train", "--config", config, *extra, "--set",
-                   f"seed={s}", "--set", f"name=seed_{s}", "--out", str(group)]  # fmt: skip
-            log = open(group / f"seed_{s}.log", "w")  # noqa: SIM115 (closed when it ends)
-            running.append((s, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)))
+            cmd = [sys.executable, "-m", f"{__package__}.train", "--config", config, *extra]
+            cmd += ["--set", f"seed={s}", "--set", f"name=seed_{s}", "--out", str(group)]
+            with open(group / f"seed_{s}.log", "w") as log:  # the child keeps its own handle
+                running.append((s, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)))
         time.sleep(0.5)
         for item in list(running):
             s, p = item

@@ -28,8 +28,8 @@ import sys
 import time
 from pathlib import Path
 
-from agents.evaluate import run_episodes, summarize
-from agents.rllib_policy import module_predict
+from .evaluate import run_episodes, summarize
+from .rllib_policy import module_predict
 
 
 def _number(x) -> float:

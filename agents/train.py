@@ -302,7 +302,7 @@ def parse_args(argv):
 
 
 def _main_seeds(args) -> int:
-    from agents import multiseed
+    from . import multiseed
 
     if args.resume or not args.config:
         raise SystemExit("gtm-train: error: --seeds needs --config (and no --resume)")
@@ -353,7 +353,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.engine == "rllib":
         if args.resume:
             raise SystemExit("gtm-train: error: --resume is not supported with --engine rllib")
-        from agents import rllib_train
+        from . import rllib_train
 
         return rllib_train.main(cfg, run_dir, args.num_env_runners, write_metrics)
 

@@ -13,9 +13,9 @@ import pytest
 
 pytest.importorskip("ray.rllib", reason="needs Ray RLlib: pip install 'gtm-gym[rllib]'")
 
-import gymnasium as gym  # noqa: E402
+import gymnasium as gym
 
-import gtm_gym  # noqa: E402, F401
+import gtm_gym  # noqa: F401
 
 LONG = "GTMStallRecoveryLongitudinal-v0"
 ALT = gym.make(LONG).unwrapped.observation_names.index("altitude_change")

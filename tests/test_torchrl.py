@@ -11,7 +11,7 @@ import pytest
 
 pytest.importorskip("torchrl", reason="needs TorchRL: pip install torchrl")
 
-import gtm_gym  # noqa: E402, F401
+import gtm_gym  # noqa: F401
 
 LONG = "GTMStallRecoveryLongitudinal-v0"
 

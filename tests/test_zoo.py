@@ -23,7 +23,7 @@ def test_readme_plain_sb3_loading_code_flies(capfd):
     cwd = os.getcwd()
     try:
         os.chdir(ROOT)
-        exec(compile(block, "README.md", "exec"), {})  # noqa: S102 (our own documentation)
+        exec(compile(block, "README.md", "exec"), {})
     finally:
         os.chdir(cwd)
     # the shipped policy recovers every deep stall of the frozen suite (RESULTS.md)
