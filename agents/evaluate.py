@@ -79,6 +79,12 @@ def resolve_policy(policy, env_id: str, env_kwargs: dict | None = None):
         return (lambda o: bp.predict(o, deterministic=True)[0]), None, "baseline"
     if hasattr(policy, "predict"):
         return (lambda o: policy.predict(o, deterministic=True)[0]), None, type(policy).__name__
+    path = Path(policy)
+    if path.is_dir() and (path / "checkpoint" / "rllib_checkpoint.json").is_file():
+        # a gtm-train --engine rllib run (needs gtm-gym[rllib])
+        from .rllib_policy import load_checkpoint_policy
+
+        return load_checkpoint_policy(path / "checkpoint"), None, str(path)
     loaded = load_policy(policy)
     return loaded.predict, loaded.normalizer, loaded.description
 
@@ -142,6 +148,7 @@ def run_episodes(  # noqa: C901 (one lockstep loop over the episodes, its option
     does not change trajectories); the files are listed in each result's ``rrd``.
     """
     kwargs = dict(env_kwargs or {})
+    kwargs["info"] = "full"  # the rollouts read the per-step info (a minimal-info config too)
     if scenario is not None:
         kwargs["scenario"] = scenario
     n = len(seeds) if states is None else len(states)

@@ -282,14 +282,44 @@ def parse_args(argv):
                     help="override a config key (dotted, value parsed as YAML)")  # fmt: skip
     ap.add_argument("--out", default="runs", help="parent directory of the run directory")
     ap.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its directory")
+    ap.add_argument("--engine", choices=("sb3", "rllib"), default="sb3",
+                    help="sb3 (default) or rllib: PPO on Ray RLlib (local, or RAY_ADDRESS), "
+                         "needs gtm-gym[rllib]")  # fmt: skip
+    ap.add_argument("--seeds", type=int, nargs="+", metavar="S",
+                    help="train one run per seed in local processes, then aggregate "
+                         "(IQM, bootstrap intervals, learning curves with bands)")  # fmt: skip
+    ap.add_argument("--jobs", type=int, default=1, help="with --seeds: runs at a time")
+    ap.add_argument(
+        "--num-env-runners",
+        type=int,
+        default=2,
+        help="RLlib env runners (processes sampling n_envs aircraft each)",
+    )
     args = ap.parse_args(argv)
     if not args.config and not args.resume:
         ap.error("one of --config or --resume is required")
     return args
 
 
+def _main_seeds(args) -> int:
+    from . import multiseed
+
+    if args.resume or not args.config:
+        raise SystemExit("gtm-train: error: --seeds needs --config (and no --resume)")
+    extra = [x for kv in args.set for x in ("--set", kv)]
+    if args.engine != "sb3":
+        extra += ["--engine", args.engine, "--num-env-runners", str(args.num_env_runners)]
+    group = multiseed.run_seeds(args.config, args.seeds, args.out, args.jobs, extra)
+    agg = multiseed.aggregate(group)
+    print(f"group dir: {group}")
+    print(multiseed.markdown(agg))
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
+    if args.seeds:
+        return _main_seeds(args)
     # Ctrl-C (and SIGTERM, and SIGINT even in a background job) -> KeyboardInterrupt -> save
     stop = _StopRequest()  # per run: an interrupted earlier main() in this process is forgotten
     signal.signal(signal.SIGINT, stop)
@@ -319,6 +349,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(cfg, sort_keys=False))
     cmd = shlex.join(["gtm-train", *(sys.argv[1:] if argv is None else argv)])
     atomic_write_text(run_dir / "command.txt", cmd + "\n")
+
+    if args.engine == "rllib":
+        if args.resume:
+            raise SystemExit("gtm-train: error: --resume is not supported with --engine rllib")
+        from . import rllib_train
+
+        return rllib_train.main(cfg, run_dir, args.num_env_runners, write_metrics)
 
     # 2. environment, seeded ----------------------------------------------------
     venv, vecnorm = build_env(cfg)
