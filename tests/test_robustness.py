@@ -537,3 +537,28 @@ def test_sb3_adapter_with_perturbations():
     for _ in range(40):
         obs, rew, dones, infos = venv.step(np.zeros((4, 4), dtype=np.float32))
         assert np.isfinite(obs).all()
+
+
+def test_aero_list_both_fits():
+    """aero=["cunis2018", "cunis2019"]: each aircraft flies its drawn fit with that fit's own
+    parameter set, exactly as a single env of that fit (one physics rate for the list)."""
+    from gtm_gym import aero
+
+    if "cunis2019" not in aero.available():
+        pytest.skip("the built-in cunis2019 model is not in this checkout")
+    kw = {"scenario": "stall", "physics_hz": 200.0}
+    venv = gym.make_vec(FULL_ID, num_envs=6, vectorization_mode="vector_entry_point",
+                        aero=["cunis2018", "cunis2019"], **kw)  # fmt: skip
+    _, info = venv.reset(seed=50)
+    names = info["perturbation"]["aero"].tolist()
+    assert set(names) == {"cunis2018", "cunis2019"}
+    acts = np.random.default_rng(1).uniform(-1, 1, (10, 6, 4)).astype(np.float32)
+    vobs = [venv.step(a)[0] for a in acts]
+    for i, name in enumerate(names):
+        env = gym.make(FULL_ID, aero=name, **kw)
+        env.reset(seed=50 + i)
+        for k, a in enumerate(acts):
+            obs, _, te, tr, _ = env.step(a[i])
+            assert np.array_equal(obs, vobs[k][i]), (i, name, k)
+            if te or tr:
+                break
