@@ -43,7 +43,7 @@ ROBUST_SUITES = {
     ("nominal", "cunis2018"): "full",
     ("nominal", "cunis2019"): "full_cunis2019",
     ("perturbed", "cunis2018"): "full_robust",
-    ("perturbed", "cunis2019"): "full_robust_cunis2019",
+    ("perturbed", "cunis2019"): "full_cunis2019_robust",
 }
 ROBUST_POLICIES = {
     "policy 2018": "agents/pretrained/full",
