@@ -1,12 +1,14 @@
 # PPO on the 6-DoF environment flying the corrected 2019 fit (aero: cunis2019, with its NASA
-# design parameters and 100 Hz physics), otherwise the recipe of full_ppo.yaml.
-# Trained agents/pretrained/full_cunis2019 (NUMBA_NUM_THREADS=1).
+# design parameters and 100 Hz physics): the recipe of full_ppo.yaml with the altitude-loss term
+# weighted 3x (weight 1: 100 % validation but twice the baseline's altitude loss in a deep stall;
+# weight 10: 75 % validation at 7M steps). Trained agents/pretrained/full_cunis2019
+# (NUMBA_NUM_THREADS=1).
 env_id: GTMStallRecovery-v0
 env_kwargs:
   aero: cunis2019
   scenario: mixed
   # the default dense reward with a heavier failure penalty (default 10)
-  reward_weights: {failure: 20.0}
+  reward_weights: {failure: 20.0, altitude_loss: 3.0}
 algo: ppo
 n_envs: 64
 n_timesteps: 10000000
