@@ -1,6 +1,6 @@
 # Robust PPO on the 6-DoF environment: strong parameter randomisation, moderate Dryden
 # turbulence, moderate sensor noise and both aero fits drawn per episode
-# (docs/robustness.md). Trained agents/pretrained/full_robust (NUMBA_NUM_THREADS=1; 5M steps,
+# (docs/robustness.md). Trained agents/pretrained/full_robust (NUMBA_NUM_THREADS=1; 4M steps,
 # half the nominal recipe, for the time this session had).
 env_id: GTMStallRecovery-v0
 env_kwargs:
@@ -13,7 +13,7 @@ env_kwargs:
   aero: [cunis2018, cunis2019]
 algo: ppo
 n_envs: 64
-n_timesteps: 5000000
+n_timesteps: 4000000
 seed: 0
 normalize: true
 progress_bar: false

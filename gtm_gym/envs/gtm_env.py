@@ -45,6 +45,9 @@ _RUNNING, _TIME_LIMIT = int(END.RUNNING), int(END.TIME_LIMIT)
 # draws (its pitch damping turns the turn's pitch rate into |nz| > 2.5 g), more under strong
 # randomisation: 1000 keeps a failed reset below 1e-9 per episode there.
 MAX_DRAWS = 1000
+# With perturbations, a drawn aircraft may be unable to fly an upset at all (a strongly
+# randomised 2018-fit aircraft and the spiral): after this many failed states, draw another.
+STATE_DRAWS_PER_PERTURBATION = 100
 PARALLEL_MIN_ENVS = 256
 # Longitudinal environments use the 6-DoF table in symmetric flight; this name selects the
 # separate Section III fit of the report instead (it has no pitch damping).
@@ -728,14 +731,7 @@ class GTMStallRecoveryEnv(_PackedState, gym.Env):
                     f"{END_NAMES[code]}"
                 )
         else:
-            for _ in range(MAX_DRAWS):
-                ic = self._sampler.sample(self.np_random, self._curriculum)
-                if self._start(ic, draw) == END.RUNNING:
-                    break
-            else:
-                raise RuntimeError(
-                    f"scenario {self._scenario_name!r}: no valid draw in {MAX_DRAWS}"
-                )
+            ic = self._draw_start(draw)
         self._needs_reset = False
         if self._minimal:
             return self._OBS[0].copy(), {}
@@ -745,6 +741,21 @@ class GTMStallRecoveryEnv(_PackedState, gym.Env):
         if s.perturbed:
             info["perturbation"] = self._perturbation
         return self._OBS[0].copy(), info
+
+    def _draw_start(self, draw) -> InitialCondition:
+        """Draw initial conditions until one is valid and start from it (see MAX_DRAWS)."""
+        tries = 0
+        while True:
+            ic = self._sampler.sample(self.np_random, self._curriculum)
+            if self._start(ic, draw) == END.RUNNING:
+                return ic
+            tries += 1
+            if tries >= MAX_DRAWS:
+                raise RuntimeError(
+                    f"scenario {self._scenario_name!r}: no valid draw in {MAX_DRAWS}"
+                )
+            if self._setup.perturbed and tries % STATE_DRAWS_PER_PERTURBATION == 0:
+                draw = self._setup.draw(self._prng)  # this aircraft cannot fly it: another one
 
     def _start(self, ic: InitialCondition, draw: dict | None = None) -> int:
         s = self._setup
@@ -943,6 +954,7 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
         s = self._setup
         pending = np.asarray(rows, dtype=np.int64)
         draws = {i: s.draw(self._prngs[i]) for i in pending.tolist()} if s.perturbed else {}
+        failed = dict.fromkeys(pending.tolist(), 0)
         for _ in range(MAX_DRAWS):
             ics = []
             for i in pending.tolist():
@@ -965,6 +977,11 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
             pending = pending[codes != _RUNNING]
             if not pending.size:
                 return
+            if s.perturbed:  # as the single env: a new aircraft after every 100 failed states
+                for i in pending.tolist():
+                    failed[i] += 1
+                    if failed[i] % STATE_DRAWS_PER_PERTURBATION == 0:
+                        draws[i] = s.draw(self._prngs[i])
         raise RuntimeError(f"no valid draw in {MAX_DRAWS}")
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
