@@ -22,8 +22,12 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from agents import oracle
-from agents.evaluate import atomic_write, resolve_policy
+try:  # installed: the repository's agents/ folder is the package gtm_gym_agents
+    from gtm_gym_agents import oracle
+    from gtm_gym_agents.evaluate import atomic_write, resolve_policy
+except ImportError:  # a checkout run with PYTHONPATH=.
+    from agents import oracle
+    from agents.evaluate import atomic_write, resolve_policy
 
 
 def policy_trajectory(predict, normalizer, env_id: str, scenario: str, seed: int,
