@@ -1,0 +1,50 @@
+name: full_robust_ppo
+env_id: GTMStallRecovery-v0
+env_kwargs:
+  scenario: mixed
+  reward_weights:
+    failure: 20.0
+  randomize: strong
+  turbulence: moderate
+  sensor_noise: moderate
+  aero:
+  - cunis2018
+  - cunis2019
+algo: ppo
+n_envs: 64
+n_timesteps: 4000000
+seed: 0
+normalize: true
+progress_bar: false
+device: cpu
+eval:
+  freq: 250000
+  n_episodes: 10
+  scenarios:
+  - deep_stall
+  - stall
+  - nose_high
+  - nose_low
+  - high_bank
+  - spiral
+  seed: 10000
+hyperparams:
+  policy: MlpPolicy
+  n_steps: 64
+  batch_size: 1024
+  n_epochs: 5
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch:
+      pi:
+      - 128
+      - 128
+      vf:
+      - 128
+      - 128
+    activation_fn: tanh
+    log_std_init: -0.5
