@@ -104,7 +104,7 @@ def test_console_scripts_resolve():
     """Every console script names a callable; gtm_gym_agents is the agents/ folder."""
     tomllib = pytest.importorskip("tomllib")
     scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
-    assert set(scripts) == {"gtm-gym", "gtm-replay", "gtm-train", "gtm-eval"}
+    assert set(scripts) == {"gtm-gym", "gtm-replay", "gtm-train", "gtm-eval", "gtm-oracle"}
     for target in scripts.values():
         module, func = target.split(":")
         assert module.split(".")[0] in ("gtm_gym", "gtm_gym_agents"), target
