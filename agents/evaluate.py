@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import copy
 import json
 import math
 import os
@@ -60,6 +61,63 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
 
 def variant_of(env_id: str) -> str:
     return "longitudinal" if "Longitudinal" in env_id else "full"
+
+
+# --------------------------------------------------------------------------- env arguments
+class EnvArgumentError(ValueError):
+    """A bad ``--env-kwargs`` item, env id or env argument (one line, exit 2)."""
+
+
+def parse_env_kwargs(items: Sequence[str] | None) -> dict:
+    """``KEY=VALUE`` items -> a dict; each value is parsed as YAML (scalars, lists,
+    mappings: ``aero=cunis2019``, ``success={hold_s: 2}``). Dotted keys set a nested key
+    (``failure.nz_max=3``)."""
+    out: dict = {}
+    for item in items or ():
+        key, sep, raw = item.partition("=")
+        if not sep or not key.strip():
+            raise EnvArgumentError(f"--env-kwargs expects KEY=VALUE, got {item!r}")
+        try:
+            value = yaml.safe_load(raw) if raw.strip() else None
+        except yaml.YAMLError as e:
+            first = str(e).splitlines()[0]
+            raise EnvArgumentError(f"--env-kwargs {item!r}: value is not YAML ({first})") from e
+        node = out
+        parts = key.strip().split(".")
+        for part in parts[:-1]:
+            if not isinstance(node.get(part), dict):
+                node[part] = {}
+            node = node[part]
+        node[parts[-1]] = value
+    return out
+
+
+def merge_env_kwargs(base: dict | None, over: dict) -> dict:
+    """``base`` updated by ``over``; nested mappings (``success``, ``failure``) merged."""
+    out = copy.deepcopy(dict(base or {}))
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = merge_env_kwargs(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def check_env(env_id: object, env_kwargs: dict | None, scenarios: Iterable[str] = ()) -> None:
+    """Build the env once (and each scenario's draw) so a bad id, argument or scenario is
+    found before any episode runs; raises :class:`EnvArgumentError` with one line."""
+    if not isinstance(env_id, str) or env_id not in gym.registry:
+        ids = ", ".join(k for k in gym.registry if k.startswith("GTM"))
+        raise EnvArgumentError(f"unknown env id {env_id!r}; available: {ids}")
+    kwargs = dict(env_kwargs or {})
+    for sc in [None, *scenarios]:
+        try:
+            env = gym.make(env_id, **(kwargs if sc is None else {**kwargs, "scenario": sc}))
+            env.reset(seed=0)
+            env.close()
+        except (ValueError, TypeError, OSError, RuntimeError) as e:
+            where = "env_kwargs" if sc is None else f"scenario {sc!r}"
+            raise EnvArgumentError(f"{where}: {' '.join(str(e).split())}") from e
 
 
 # --------------------------------------------------------------------------- policies
@@ -472,6 +530,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--out", default=None, help="directory for results.json/.md and plots")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--map-grid", type=int, default=8, help="recoverability map size (0: off)")
+    ap.add_argument("--env-kwargs", nargs="+", action="extend", default=[],
+                    metavar="KEY=VALUE",
+                    help="environment arguments over the suite's env_kwargs (values parsed "
+                         "as YAML), e.g. --env-kwargs aero=cunis2019 failure.nz_max=3")  # fmt: skip
     ap.add_argument("--record", type=int, default=1, metavar="N",
                     help="rerun recordings of the first N episodes per scenario in "
                          "OUT/recordings (needs --out and gtm-gym[rerun]; 0: off)")  # fmt: skip
@@ -488,8 +550,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
     try:
         suite = load_suite(args.suite)
+        suite["env_kwargs"] = merge_env_kwargs(suite.get("env_kwargs"),
+                                               parse_env_kwargs(args.env_kwargs))  # fmt: skip
+        check_env(suite["env_id"], suite["env_kwargs"], suite["scenarios"])
     except (OSError, ValueError, yaml.YAMLError) as e:
-        print(f"gtm-eval: error: {e}", file=sys.stderr)
+        print(f"gtm-eval: error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
     try:
         run_suite(args.policy, suite, Path(args.out) if args.out else None,

@@ -9,7 +9,7 @@ The YAML is RL Zoo style: ``env_id``, ``env_kwargs``, ``algo``, ``n_envs``, ``n_
 algorithm (``policy_kwargs`` as a
 mapping; ``lin_3e-4`` linear schedules; ``activation_fn: tanh|relu|elu|leaky_relu``; TD3/SAC
 ``action_noise_std``). Strings are never evaluated. ``--set a.b=value`` overrides a key (the
-value is parsed as YAML).
+value is parsed as YAML); ``--env-kwargs KEY=VALUE ...`` overrides ``env_kwargs`` keys.
 
 The run directory ``runs/<name>-<YYYYmmdd-HHMMSS>/`` gets: config.yaml (resolved),
 command.txt, TensorBoard logs, model.zip, vecnormalize.pkl, best_model.zip (+
@@ -33,7 +33,7 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 import yaml
@@ -42,6 +42,9 @@ from .evaluate import (
     ObsNormalizer,
     atomic_write,
     atomic_write_text,
+    check_env,
+    merge_env_kwargs,
+    parse_env_kwargs,
     run_episodes,
     summarize,
 )
@@ -65,6 +68,15 @@ ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu", "silu")
 EXIT_INTERRUPTED = 130
 
 
+EXIT_USAGE = 2
+
+
+def fail(message: str) -> NoReturn:
+    """A user error: one line on stderr, exit status 2 (before anything is written)."""
+    print(f"gtm-train: error: {' '.join(str(message).split())}", file=sys.stderr)
+    raise SystemExit(EXIT_USAGE)
+
+
 # --------------------------------------------------------------------------- config
 def deep_merge(base: dict, over: dict) -> dict:
     out = copy.deepcopy(base)
@@ -81,7 +93,7 @@ def apply_set(cfg: dict, assignments: Sequence[str]) -> dict:
     for item in assignments:
         key, sep, raw = item.partition("=")
         if not sep or not key:
-            raise SystemExit(f"gtm-train: error: --set expects key=value, got {item!r}")
+            fail(f"--set expects key=value, got {item!r}")
         node = cfg
         parts = key.split(".")
         for p in parts[:-1]:
@@ -280,6 +292,10 @@ def parse_args(argv):
     ap.add_argument("--config", help="training YAML (configs/*.yaml)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a config key (dotted, value parsed as YAML)")  # fmt: skip
+    ap.add_argument("--env-kwargs", nargs="+", action="extend", default=[],
+                    metavar="KEY=VALUE",
+                    help="environment arguments over the config's env_kwargs (values parsed "
+                         "as YAML), e.g. --env-kwargs aero=cunis2019 scenario=stall")  # fmt: skip
     ap.add_argument("--out", default="runs", help="parent directory of the run directory")
     ap.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its directory")
     ap.add_argument("--engine", choices=("sb3", "rllib"), default="sb3",
@@ -343,9 +359,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         cfg = apply_set(deep_merge(DEFAULTS, user), args.set)
         cfg["name"] = cfg.get("name") or Path(args.config).stem
         run_dir = Path(args.out) / f"{cfg['name']}-{time.strftime('%Y%m%d-%H%M%S')}"
-        run_dir.mkdir(parents=True, exist_ok=False)
     if cfg["algo"] not in ALGOS:
-        raise SystemExit(f"gtm-train: error: algo must be one of {ALGOS}, got {cfg['algo']!r}")
+        fail(f"algo must be one of {ALGOS}, got {cfg['algo']!r}")
+    try:
+        cfg["env_kwargs"] = merge_env_kwargs(cfg.get("env_kwargs"),
+                                             parse_env_kwargs(args.env_kwargs))  # fmt: skip
+        check_env(cfg["env_id"], cfg["env_kwargs"], (cfg.get("eval") or {}).get("scenarios") or ())
+    except ValueError as e:
+        fail(str(e))
+    if not args.resume:
+        run_dir.mkdir(parents=True, exist_ok=False)
     atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(cfg, sort_keys=False))
     cmd = shlex.join(["gtm-train", *(sys.argv[1:] if argv is None else argv)])
     atomic_write_text(run_dir / "command.txt", cmd + "\n")
