@@ -125,6 +125,7 @@ def _send_default_blueprint(rec: rr.RecordingStream, chunks) -> None:
     bindings.send_blueprint(
         memory.storage, make_active=False, make_default=True, recording=rec.to_native()
     )
+    bp_stream.disconnect()  # else its sink (the blueprint, ~0.6 MiB) stays for good
 
 
 @functools.lru_cache(maxsize=1)
@@ -185,6 +186,12 @@ class _Episode:
         self.n = k + 1
 
 
+def _cleanup_recordings() -> None:
+    from rerun import bindings
+
+    bindings.flush_and_cleanup_orphaned_recordings()
+
+
 def _encode(
     ep: _Episode, variant: str, reason: str, metrics, strict: bool, embed_blueprint: bool = True
 ) -> bytes:
@@ -204,6 +211,11 @@ def _encode(
         data = stream.read(flush=True)
     finally:
         rec.disconnect()
+        # rerun keeps every recording it made (and the blueprint one) in a process-wide
+        # registry until it is swept; dropped ones are only disconnected, not freed, by
+        # __del__: about 1 MiB per file kept for good. Drop ours and sweep.
+        del rec, stream
+        _cleanup_recordings()
     if not data:
         raise RuntimeError("rerun produced an empty recording")
     return data
