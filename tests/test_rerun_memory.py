@@ -14,8 +14,8 @@ import pytest
 
 pytest.importorskip("rerun")
 
-from gtm_gym.envs.core import TERM_NAMES, G  # noqa: E402
-from gtm_gym.rerun import recorder as R  # noqa: E402
+from gtm_gym.envs.core import TERM_NAMES, G
+from gtm_gym.rerun import recorder as R
 
 
 def _rss_mib() -> float:
