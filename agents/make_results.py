@@ -104,7 +104,7 @@ def summary_tables(reports: dict) -> list[str]:
         "Success rate / mean altitude loss (m), 50 seeded upsets per scenario; the policies "
         "trained on one fit are also flown on the other (cross terms, in italics).",
         "",
-        "| variant | scenario | fit flown | baseline | policy 2018 | policy 2019 |",
+        "| variant | scenario | fit flown | " + " | ".join(VARIANTS["6-DoF"][1]) + " |",
         "|---|---|---|---:|---:|---:|",
     ]
     for variant, (_, policies) in VARIANTS.items():
