@@ -328,7 +328,8 @@ def load(name: str = DEFAULT_MODEL, blend_width_rad: float = 0.0) -> AeroModel:
                 f"unknown aero model {name!r}: available are {', '.join(available())} "
                 f"(import one with `gtm-gym import-gtmpw PATH --name {name}`)"
             )
-        table = read_csv(path, FULL_VARIABLES, FULL_OUTPUTS)
+        # imported tables must carry their term count and checksum (written by save)
+        table = read_csv(path, FULL_VARIABLES, FULL_OUTPUTS, require_checksum=True)
     return AeroModel(
         table, name=str(key), blend_width_rad=blend_width_rad, params_name=default_params_name(key)
     )

@@ -19,6 +19,7 @@ equation number, or ``file:line`` of an imported listing).
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import math
 import os
@@ -143,8 +144,9 @@ class CoefficientTable:
 
     # ------------------------------------------------------------------ CSV I/O
     def to_csv(self) -> str:
+        """The CSV text: ``# alpha0_rad``, ``# terms`` (data rows) and ``# sha256`` (of the
+        header and data rows, see :func:`body_sha256`) lines, then the rows."""
         buf = io.StringIO()
-        buf.write(f"# alpha0_rad: {self.alpha0_rad!r}\n")
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(["output", "piece", "block", *self.variables, "value", "equation"])
         for i in range(self.n_terms):
@@ -158,11 +160,20 @@ class CoefficientTable:
                     self.source[i],
                 ]
             )
-        return buf.getvalue()
+        body = buf.getvalue()
+        return (f"# alpha0_rad: {self.alpha0_rad!r}\n# terms: {self.n_terms}\n"
+                f"# sha256: {body_sha256(body.splitlines())}\n{body}")  # fmt: skip
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the table atomically (a temporary file renamed into place)."""
         write_text_atomic(Path(path), self.to_csv())
+
+
+def body_sha256(lines) -> str:
+    """SHA-256 of a table's header and data rows (comments and blank lines left out, each
+    row stripped, joined with newlines): what ``# sha256:`` records."""
+    rows = [ln.strip() for ln in lines if ln.strip() and not ln.strip().startswith("#")]
+    return hashlib.sha256("\n".join(rows).encode("utf-8")).hexdigest()
 
 
 def write_text_atomic(path: Path, text: str) -> None:
@@ -174,14 +185,25 @@ def write_text_atomic(path: Path, text: str) -> None:
 
 
 def read_csv(  # noqa: C901 (one check per format error, each naming its line)
-    path: str | os.PathLike, variables: tuple[str, ...], outputs: tuple[str, ...]
+    path: str | os.PathLike,
+    variables: tuple[str, ...],
+    outputs: tuple[str, ...],
+    require_checksum: bool = False,
 ) -> CoefficientTable:
-    """Read a table in the CSV format above; errors name the file and line."""
+    """Read a table in the CSV format above; errors name the file and line.
+
+    ``# terms:`` and ``# sha256:`` lines (written by :meth:`CoefficientTable.save`) are
+    checked when present, so a truncated or altered file is refused; with
+    ``require_checksum`` (imported tables) they must be present.
+    """
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
-    except OSError as e:
+    except (OSError, UnicodeDecodeError) as e:
         raise TableFormatError(f"{path}: cannot read coefficient table: {e}") from e
+    n_terms_declared: int | None = None
+    sha_declared: str | None = None
+    n_data = 0
     alpha0_rad: float | None = None
     header: list[str] | None = None
     rows = []
@@ -199,6 +221,10 @@ def read_csv(  # noqa: C901 (one check per format error, each naming its line)
                     alpha0_rad = math.radians(float(val))
                 elif key == "alpha0_rad":
                     alpha0_rad = float(val)
+                elif key == "terms":
+                    n_terms_declared = int(val)
+                elif key == "sha256":
+                    sha_declared = val.strip()
             except ValueError as e:
                 raise TableFormatError(f"{where}: bad {key} value {val.strip()!r}") from e
             continue
@@ -225,12 +251,26 @@ def read_csv(  # noqa: C901 (one check per format error, each naming its line)
         if not math.isfinite(value):
             raise TableFormatError(f"{where}: value must be finite")
         source = fields[-1].strip()
+        n_data += 1
         for p in PIECES if piece == "all" else (piece,):
             rows.append((outputs.index(out), PIECES.index(p), block, exps, value, source))
     if header is None:
         raise TableFormatError(f"{path}: no header line")
     if alpha0_rad is None:
         raise TableFormatError(f"{path}: no '# alpha0_deg:' or '# alpha0_rad:' line")
+    if require_checksum and (n_terms_declared is None or sha_declared is None):
+        raise TableFormatError(
+            f"{path}: no '# terms:' and '# sha256:' lines; import it again "
+            "(gtm-gym import-gtmpw PATH --name NAME --force)"
+        )
+    if n_terms_declared is not None and n_data != n_terms_declared:
+        raise TableFormatError(
+            f"{path}: {n_data} terms but the header says {n_terms_declared} (truncated file?)"
+        )
+    if sha_declared is not None and body_sha256(text.splitlines()) != sha_declared:
+        raise TableFormatError(f"{path}: checksum mismatch (the file was altered or is damaged)")
+    if not rows:
+        raise TableFormatError(f"{path}: no terms (a header without rows)")
     return CoefficientTable(
         variables=variables,
         outputs=outputs,
