@@ -16,6 +16,7 @@ from typing import Any
 
 import yaml
 
+from gtm_gym.aero.model import canonical_name
 from gtm_gym.envs import perturbation
 from gtm_gym.envs.errors import ConfigError, UnknownArgumentError
 
@@ -172,17 +173,20 @@ def resolve(config: str | os.PathLike | Mapping | None, kwargs: Mapping[str, Any
                     merged[key][sub] = v
             else:
                 merged[key] = value
-    if merged["physics_hz"] is None and isinstance(merged["aero"], str):
-        name = {"seed": "cunis2018"}.get(merged["aero"], merged["aero"])
-        merged["physics_hz"] = PHYSICS_HZ_BY_MODEL.get(name, DEFAULT_PHYSICS_HZ)
-    elif merged["physics_hz"] is None and isinstance(merged["aero"], (list, tuple)):
+    if merged["physics_hz"] is None:
         # a list of models shares one physics rate: the finest any of them needs
+        names = merged["aero"] if isinstance(merged["aero"], (list, tuple)) else [merged["aero"]]
         merged["physics_hz"] = max(
-            (PHYSICS_HZ_BY_MODEL.get({"seed": "cunis2018"}.get(n, n), DEFAULT_PHYSICS_HZ)
-             for n in merged["aero"] if isinstance(n, str)), default=DEFAULT_PHYSICS_HZ,
-        )  # fmt: skip
+            (_model_physics_hz(n) for n in names if isinstance(n, str)),
+            default=DEFAULT_PHYSICS_HZ,
+        )
     validate(merged)
     return merged
+
+
+def _model_physics_hz(name: str) -> float:
+    """The default physics rate of an aero model name (aliases resolved by the aero layer)."""
+    return PHYSICS_HZ_BY_MODEL.get(canonical_name(name), DEFAULT_PHYSICS_HZ)
 
 
 def validate(cfg: dict) -> None:  # noqa: C901 (one check per configuration key)
