@@ -60,6 +60,11 @@ def _cell(s: dict) -> str:
     return f"{s['success_rate']:.0%} / {'-' if loss is None else f'{loss:.1f}'}"
 
 
+def own_policy(fit: str) -> str:
+    """The label of the policy trained on ``fit``."""
+    return "policy 2018" if fit == "cunis2018" else "policy 2019"
+
+
 def paired(policy: dict, baseline: dict, scenario: str) -> tuple[float, float, int]:
     """Mean altitude loss of policy and baseline over the seeds both recover, and their count."""
     base = {e["seed"]: e for e in baseline["episodes"][scenario]}
@@ -87,7 +92,7 @@ def goal_table(reports: dict) -> list[str]:
     ]
     for variant in VARIANTS:
         for fit in FITS:
-            own = "policy 2018" if fit == "cunis2018" else "policy 2019"
+            own = own_policy(fit)
             pol, base = reports[(variant, fit, own)], reports[(variant, fit, "baseline")]
             for sc in pol["summary"]:
                 a, b, n = paired(pol, base, sc)
@@ -128,7 +133,7 @@ def summary_tables(reports: dict) -> list[str]:
     for variant in VARIANTS:
         scenarios = list(reports[(variant, FITS[0], "baseline")]["summary"])
         for fit in FITS:
-            own = "policy 2018" if fit == "cunis2018" else "policy 2019"
+            own = own_policy(fit)
             for sc in scenarios:
                 row = []
                 for label in ("baseline", own):
