@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import gymnasium as gym
 import pytest
 
 from agents.evaluate import ElevatorActivity, run_episodes
@@ -29,13 +30,13 @@ def test_motion_inside_the_dead_band_is_not_a_reversal():
 
 
 def test_held_elevator_is_perfectly_smooth_in_an_episode():
-    res = run_episodes(
-        lambda x: [[0.0, 0.0]] * len(x),
-        "GTMStallRecoveryLongitudinal-v0",
-        "stall",
-        [0],
-        {"max_episode_seconds": 2.0},
-    )
-    # a held zero command: the servo moves once towards 0 and settles, it never reverses
-    assert res[0]["elevator_reversals_per_s"] == 0.0
-    assert res[0]["elevator_rate_mean_dps"] >= 0.0
+    env_id, kw = "GTMStallRecoveryLongitudinal-v0", {"max_episode_seconds": 2.0}
+    _, info = gym.make(env_id, scenario="stall", **kw).reset(seed=0)
+    eta0 = info["flight"]["eta_rad"]
+    res = run_episodes(lambda x: [[0.0, 0.0]] * len(x), env_id, "stall", [0], kw)
+    m = res[0]
+    # a held zero command: the servo moves once towards 0 and settles, it never reverses, and
+    # its travel is at most |eta0| (the start's held elevator) over the episode
+    assert eta0 != 0.0
+    assert m["elevator_reversals_per_s"] == 0.0
+    assert 0.0 < m["elevator_rate_mean_dps"] <= math.degrees(abs(eta0)) / m["duration_s"] + 1e-9
