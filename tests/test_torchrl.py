@@ -17,10 +17,13 @@ LONG = "GTMStallRecoveryLongitudinal-v0"
 
 
 def test_gym_env_probes_frameskip_and_builds():
+    import torch
     from torchrl.envs import GymEnv
     from torchrl.envs.utils import check_env_specs
 
+    torch.manual_seed(0)  # the rollout's random actions
     env = GymEnv(LONG)  # passes frameskip, falls back on the TypeError
+    env.set_seed(0)  # and its upsets: an unseeded run can end an episode early
     check_env_specs(env)
     td = env.rollout(30)
     assert td["next", "observation"].shape == (30, 11)
@@ -32,7 +35,12 @@ def test_gym_wrapper_reads_the_native_vector_env(mode):
 
     venv = gym.make_vec(LONG, 3, vectorization_mode="vector_entry_point", info="minimal",
                         max_episode_seconds=1.0, autoreset_mode=mode)  # fmt: skip
-    td = GymWrapper(venv).rollout(45, break_when_any_done=False)
+    import torch
+
+    torch.manual_seed(0)  # random actions and upsets seeded: an early failure changes the count
+    env = GymWrapper(venv)
+    env.set_seed(0)
+    td = env.rollout(45, break_when_any_done=False)
     done = td["next", "done"][..., 0]
     alt = venv.unwrapped.observation_names.index("altitude_change")
     assert int(done.sum()) == 6  # 1 s episodes, three envs, 45 steps
