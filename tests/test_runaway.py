@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
+import pytest
 
 import gtm_gym  # noqa: F401
 from gtm_gym.dynamics import kernels as K
@@ -71,3 +72,38 @@ def test_runaway_step_ends_with_the_limit_it_crossed():
     assert info["termination_reason"].startswith("envelope_")
     assert np.isfinite(obs).all() and np.isfinite(r)
     assert abs(info["flight"]["p_rad_s"]) < K.RATE_BAIL_RAD_S
+
+
+def test_failed_step_ends_at_the_crossing_not_after_the_runaway():
+    """From RUNAWAY_STATE the second of the agent step's ten physics steps leaves the
+    envelope (|phat| 0.31 > 0.107, p -10.9 rad/s); the rest of the step runs away (old code:
+    p 5e4 rad/s, nz 9e5 g at the end of the step). The episode must end with the state of
+    that crossing: envelope_phat, p within 1 % of -10.89 rad/s, V near 36.6 m/s."""
+    env = gym.make(FULL_ID)
+    env.reset(seed=0, options={"state": RUNAWAY_STATE})
+    obs, r, te, tr, info = env.step(RUNAWAY_ACTION)
+    f = info["flight"]
+    assert te and info["termination_reason"] == "envelope_phat"
+    assert f["p_rad_s"] == pytest.approx(-10.89, rel=0.01)
+    assert f["V_mps"] == pytest.approx(36.6, abs=0.1)
+    assert abs(f["nz_g"]) < 2.5
+    assert np.abs(obs).max() < 15.0  # p in rad/s is the largest entry
+    m = info["episode_metrics"]
+    assert -1.0 <= m["nz_min"] <= m["nz_max"] <= 2.5
+
+
+def test_failed_step_in_moving_air_ends_at_the_crossing():
+    """The same start in moving air (a 2 m/s steady wind: the moving-air integrator): the
+    step is caught and ends at the crossing too (old code: the moving-air step had no
+    runaway catch and ran on to p ~5e4 rad/s, ending non_finite or with the peaks of the
+    runaway). The light wind moves the crossing little: p within 5 % of -10.89 rad/s."""
+    env = gym.make(FULL_ID, wind={"speed_mps": 2.0, "direction_deg": 90.0})
+    env.reset(seed=0, options={"state": RUNAWAY_STATE})
+    obs, r, te, tr, info = env.step(RUNAWAY_ACTION)
+    f = info["flight"]
+    assert te and info["termination_reason"].startswith("envelope_")
+    assert f["p_rad_s"] == pytest.approx(-10.89, rel=0.05)
+    assert abs(f["nz_g"]) < 2.5
+    assert np.isfinite(obs).all() and np.isfinite(r) and np.abs(obs).max() < 15.0
+    m = info["episode_metrics"]
+    assert -1.0 <= m["nz_min"] <= m["nz_max"] <= 2.5

@@ -48,7 +48,11 @@ from gtm_gym.dynamics.kernels import (
     FS,
     LC,
     LS,
+    REFINE,
     RK4,
+    STOPPED,
+    X0_AIR,
+    _all_finite,
     _clip,
     _dcm,
     _engine_rates,
@@ -313,9 +317,13 @@ def full_rhs_air(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, wc, t
 
 @njit(cache=True, nogil=True)
 def full_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
-                  dt, n_sub, method, st, wc, t):  # fmt: skip
+                  dt, n_sub, method, st, wc, t, j0, j1):  # fmt: skip
     """:func:`~gtm_gym.dynamics.kernels.full_step` in moving air; the gust goes linearly
-    from G0 to G1 over the ``n_sub`` substeps (held within each, at its middle)."""
+    from G0 to G1 over the ``n_sub`` substeps (held within each, at its middle).
+
+    Runs substeps ``j0`` to ``j1 - 1`` of the ``n_sub`` (all of them: 0, n_sub), so that a
+    step can be redone one substep at a time, bit for bit. A runaway substep is rejected
+    and refined as in :func:`~gtm_gym.dynamics.kernels.full_step` (same return value)."""
     n = FS.N
     k1 = st[0:n]
     k2 = st[n : 2 * n]
@@ -327,6 +335,7 @@ def full_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, e
     wmat = st[6 * n + 9 : 6 * n + 18]
     jv = st[6 * n + 18 : 6 * n + 27]
     wk = st[6 * n + 27 :]
+    x0 = st[X0_AIR : X0_AIR + n]
     if surf_ideal:
         x[FS.XI] = _clip(u[FC.XI], par[P.XI_MIN], par[P.XI_MAX])
         x[FS.ETA] = _clip(u[FC.ETA], par[P.ETA_MIN], par[P.ETA_MAX])
@@ -334,16 +343,21 @@ def full_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, e
     if eng_ideal:
         x[FS.ENG1] = _clip(u[FC.THRUST], par[P.T_IDLE], par[P.T_MAX]) / par[P.ENG_A0]
         x[FS.ENG2] = 0.0
-    gh = _GAMMA_ROS2 * dt
-    for j in range(n_sub):
+    h = dt
+    j = j0
+    left = 0  # refined steps of dt / REFINE left in substep j (0: not refining)
+    while j < j1:
+        for i in range(n):
+            x0[i] = x[i]
         f = (j + 0.5) / n_sub
+        gh = _GAMMA_ROS2 * h
         if method == RK4:
             for stage in range(4):
-                _rk4_stage_input(x, st, stage, n, dt, y)
+                _rk4_stage_input(x, st, stage, n, h, y)
                 full_rhs_air(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, wc, t,
                              f, st[stage * n : (stage + 1) * n], wk, xa)  # fmt: skip
             for i in range(n):
-                x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         else:
             full_rhs_air(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, wc, t, f,
                          k1, wk, xa)  # fmt: skip
@@ -358,17 +372,32 @@ def full_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, e
             _inv3(jac, wmat)
             _solve_w(x, wmat, jv, gh, k1)
             for i in range(n):
-                y[i] = x[i] + dt * k1[i]
+                y[i] = x[i] + h * k1[i]
             full_rhs_air(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, wc, t, f,
                          k2, wk, xa)  # fmt: skip
             for i in range(n):
                 k2[i] -= 2.0 * k1[i]
             _solve_w(x, wmat, jv, gh, k2)
             for i in range(n):
-                x[i] += dt * (1.5 * k1[i] + 0.5 * k2[i])
+                x[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
         _normalise_quaternion(x)
-        if not _sane_full(x):
-            break
+        if _sane_full(x):
+            if left:
+                left -= 1
+                if left:
+                    continue
+                h = dt
+            j += 1
+            continue
+        if not (_all_finite(x0) and _all_finite(u)):
+            return STOPPED
+        for i in range(n):
+            x[i] = x0[i]
+        if left:
+            return STOPPED
+        h = dt / REFINE
+        left = REFINE
+    return 0
 
 
 # ------------------------------------------------------------------ longitudinal
@@ -433,7 +462,7 @@ def long_rhs_air(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ide
 
 @njit(cache=True, nogil=True)
 def long_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
-                  eng_ideal, dt, n_sub, method, st, wc, t):  # fmt: skip
+                  eng_ideal, dt, n_sub, method, st, wc, t, j0, j1):  # fmt: skip
     """:func:`~gtm_gym.dynamics.kernels.long_step` in moving air (see :func:`full_step_air`)."""
     n = LS.N
     k1 = st[0:n]
@@ -444,21 +473,27 @@ def long_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf
     xa = st[5 * n : 6 * n]
     jq = st[6 * n : 6 * n + 4]
     wk = st[6 * n + 27 :]
+    x0 = st[X0_AIR : X0_AIR + n]
     if surf_ideal:
         x[LS.ETA] = _clip(u[LC.ETA], par[P.ETA_MIN], par[P.ETA_MAX])
     if eng_ideal:
         x[LS.ENG1] = _clip(u[LC.THRUST], par[P.T_IDLE], par[P.T_MAX]) / par[P.ENG_A0]
         x[LS.ENG2] = 0.0
-    gh = _GAMMA_ROS2 * dt
-    for j in range(n_sub):
+    h = dt
+    j = j0
+    left = 0
+    while j < j1:  # runaway substeps rejected and refined as in full_step_air
+        for i in range(n):
+            x0[i] = x[i]
         f = (j + 0.5) / n_sub
+        gh = _GAMMA_ROS2 * h
         if method == RK4:
             for stage in range(4):
-                _rk4_stage_input(x, st, stage, n, dt, y)
+                _rk4_stage_input(x, st, stage, n, h, y)
                 long_rhs_air(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
                              wc, t, f, st[stage * n : (stage + 1) * n], wk, xa)  # fmt: skip
             for i in range(n):
-                x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         else:
             long_rhs_air(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, wc,
                          t, f, k1, wk, xa)  # fmt: skip
@@ -466,16 +501,31 @@ def long_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf
             w = 1.0 / (1.0 - gh * jq[2])
             _solve_w_long(jq, w, gh, k1)
             for i in range(n):
-                y[i] = x[i] + dt * k1[i]
+                y[i] = x[i] + h * k1[i]
             long_rhs_air(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, wc,
                          t, f, k2, wk, xa)  # fmt: skip
             for i in range(n):
                 k2[i] -= 2.0 * k1[i]
             _solve_w_long(jq, w, gh, k2)
             for i in range(n):
-                x[i] += dt * (1.5 * k1[i] + 0.5 * k2[i])
-        if not _sane_long(x):
-            break
+                x[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
+        if _sane_long(x):
+            if left:
+                left -= 1
+                if left:
+                    continue
+                h = dt
+            j += 1
+            continue
+        if not (_all_finite(x0) and _all_finite(u)):
+            return STOPPED
+        for i in range(n):
+            x[i] = x0[i]
+        if left:
+            return STOPPED
+        h = dt / REFINE
+        left = REFINE
+    return 0
 
 
 @njit(cache=True, nogil=True)

@@ -484,7 +484,10 @@ def _solve_w(x, wmat, jv, gh, k):
     k[FS.Q3] += h * (-q2 * kp + q1 * kq + q0 * kr)
 
 
-STEP_SCRATCH = 6 * FS.N + 27 + WORK_SIZE
+# the air steps (gtm_gym.dynamics.atmosphere) keep the state before a (sub)step here: their
+# st[5n:6n] holds the air-relative state
+X0_AIR = 6 * FS.N + 27 + WORK_SIZE
+STEP_SCRATCH = X0_AIR + FS.N
 
 
 @njit(cache=True, nogil=True)

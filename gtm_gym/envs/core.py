@@ -267,11 +267,12 @@ def flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ide
 
 @njit(cache=True, nogil=True)
 def flight_quantities_air(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
-                          eng_ideal, wc, t, g, out, wk, xa):  # fmt: skip
-    """:func:`flight_quantities` in moving air (gust at the end of the step, G1): the aero
-    quantities of the air-relative state, the rates, gamma and vertical speed inertial."""
+                          eng_ideal, wc, t, g, out, wk, xa, f=1.0):  # fmt: skip
+    """:func:`flight_quantities` in moving air (gust at fraction ``f`` of the step, G0 + f
+    (G1 - G0); 1: its end): the aero quantities of the air-relative state, the rates, gamma
+    and vertical speed inertial."""
     if kind == FULL:
-        wu, wv, ww = atm.full_air_state(x, wc, t, 1.0, xa)
+        wu, wv, ww = atm.full_air_state(x, wc, t, f, xa)
         flight_quantities(kind, xa, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
                           eng_ideal, g, out, wk)  # fmt: skip
         g[G.P] = x[FS.P]
@@ -287,7 +288,7 @@ def flight_quantities_air(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf
         g[G.VS] = -vd
         g[G.GROUNDSPEED] = gs
     else:
-        wu, ww = atm.long_air_state(x, wc, t, 1.0, xa)
+        wu, ww = atm.long_air_state(x, wc, t, f, xa)
         wv = 0.0
         flight_quantities(kind, xa, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
                           eng_ideal, g, out, wk)  # fmt: skip
@@ -463,6 +464,65 @@ def _emit_observation(kind, g, ep, par, cfg, obs, pt, hist, noise, delay, noise_
             pt[PT.HIST_K] = float(kk)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _physics(kind, x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
+             eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, j0, j1):  # fmt: skip
+    """Physics steps ``j0`` to ``j1 - 1`` of an agent step's ``n_sub``, in still or moving
+    air; True if the integrator stopped before a runaway (see ``kernels.STOPPED``)."""
+    if wind:
+        if kind == FULL:
+            r = atm.full_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal,
+                                  eng_ideal, dt_phys, n_sub, method, st, wc, t, j0,
+                                  j1)  # fmt: skip
+        else:
+            r = atm.long_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
+                                  surf_ideal, eng_ideal, dt_phys, n_sub, method, st, wc, t,
+                                  j0, j1)  # fmt: skip
+    elif kind == FULL:
+        r = full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
+                      dt_phys, j1 - j0, method, st)  # fmt: skip
+    else:
+        r = long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
+                      eng_ideal, dt_phys, j1 - j0, method, st)  # fmt: skip
+    return r != 0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, g,
+                out, wk, xa, wind, wc, t, f):  # fmt: skip
+    """Flight quantities of ``x`` into ``g``, in still or moving air (gust at fraction
+    ``f`` of the agent step)."""
+    if wind:
+        flight_quantities_air(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
+                              eng_ideal, wc, t, g, out, wk, xa, f)  # fmt: skip
+    else:
+        flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
+                          eng_ideal, g, out, wk)  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def _redo_to_crossing(kind, x, xs, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
+                      surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, st, g, out, wk, xa,
+                      wind, wc, t):  # fmt: skip
+    """Redo an agent step from its start ``xs`` one physics step at a time, checking the
+    limits after each; stop at the first state past one (or where the integrator stops).
+    Returns (outcome code, stopped); ``x`` and ``g`` are that state's."""
+    for k in range(x.shape[0]):
+        x[k] = xs[k]
+    code = END.RUNNING
+    stopped = False
+    for j in range(n_sub):
+        stopped = _physics(kind, x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
+                           surf_ideal, eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, j,
+                           j + 1)  # fmt: skip
+        _quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
+                    g, out, wk, xa, wind, wc, t, (j + 1.0) / n_sub)  # fmt: skip
+        code = _outcome(g, x, cfg)
+        if code != END.RUNNING or stopped:
+            break
+    return code, stopped
+
+
 @njit(cache=True, nogil=True)
 def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
               surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
@@ -478,31 +538,30 @@ def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, b
     ep = EPS[i]
     g = GQ[i]
     t = pt[:_N_T]
-    stopped = False  # the still-air integrator's runaway catch (the wind step has none yet)
+    xs = xa[_N_XA_SCR:]  # the state at the start of the step (kept to redo it)
+    for k in range(x.shape[0]):
+        xs[k] = x[k]
     if wind:
         # the gust knots of this step: the field moves past at the last airspeed
         atm.gusts_advance(t, wc, g[G.V] * dt, ep[EP.T] + dt, turb, par[P.B])
-        if kind == FULL:
-            atm.full_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal,
-                              eng_ideal, dt_phys, n_sub, method, st, wc, t)  # fmt: skip
-        else:
-            atm.long_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-                              surf_ideal, eng_ideal, dt_phys, n_sub, method, st, wc,
-                              t)  # fmt: skip
-        flight_quantities_air(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
-                              eng_ideal, wc, t, g, out, wk, xa)  # fmt: skip
-    else:
-        if kind == FULL:
-            stopped = full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal,
-                                eng_ideal, dt_phys, n_sub, method, st)  # fmt: skip
-        else:
-            stopped = long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-                                surf_ideal, eng_ideal, dt_phys, n_sub, method, st)  # fmt: skip
-        flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
-                          eng_ideal, g, out, wk)  # fmt: skip
+    stopped = _physics(kind, x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
+                       surf_ideal, eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, 0,
+                       n_sub)  # fmt: skip
+    _quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, g,
+                out, wk, xa, wind, wc, t, 1.0)  # fmt: skip
     ep[EP.T] += dt
     ep[EP.STEPS] += 1.0
     code = _outcome(g, x, cfg)
+    if (code != END.RUNNING and n_sub > 1) or stopped:
+        # a limit was crossed during the step (or the integrator stopped before a runaway):
+        # redo it one physics step at a time and end the episode at the first state past
+        # a limit, so that the terminal observation, reward and peaks are those of the
+        # crossing, not of the flight after it (rare: once per failed episode; the same
+        # physics steps, bit for bit)
+        code, stopped = _redo_to_crossing(kind, x, xs, u, par, ints, vals, dints, dvals,
+                                          alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
+                                          n_sub, method, cfg, st, g, out, wk, xa, wind, wc,
+                                          t)  # fmt: skip
     if stopped and code == END.RUNNING:
         # the integrator stopped before a runaway at a state inside every limit: it cannot go
         # on, and there is no limit to name (rare: benchmarks/fuzz.py counts it)
@@ -581,20 +640,21 @@ def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, b
 
 
 _N_G_SCR, _N_XA_SCR = int(G.N), int(FS.N)
-SCRATCH_SIZE = STEP_SCRATCH + OUT_SIZE + WORK_SIZE + _N_G_SCR + _N_XA_SCR
+# the last view holds the air-relative state, then the state at the start of a step
+SCRATCH_SIZE = STEP_SCRATCH + OUT_SIZE + WORK_SIZE + _N_G_SCR + 2 * _N_XA_SCR
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _scratch(row):
     """(integrator scratch, model outputs, aero work, noisy flight quantities, air-relative
-    state) views of one scratch row."""
+    state + start state) views of one scratch row."""
     o = STEP_SCRATCH + OUT_SIZE
     return (
         row[:STEP_SCRATCH],
         row[STEP_SCRATCH:o],
         row[o : o + WORK_SIZE],
         row[o + WORK_SIZE : o + WORK_SIZE + _N_G_SCR],
-        row[o + WORK_SIZE + _N_G_SCR : o + WORK_SIZE + _N_G_SCR + _N_XA_SCR],
+        row[o + WORK_SIZE + _N_G_SCR : o + WORK_SIZE + _N_G_SCR + 2 * _N_XA_SCR],
     )
 
 
