@@ -14,6 +14,7 @@ from pathlib import Path
 
 _KERNEL_MODULES = (
     "aero/kernel.py",
+    "dynamics/frames.py",
     "dynamics/kernels.py",
     "dynamics/atmosphere.py",
     "envs/core.py",

@@ -3,6 +3,8 @@
 Physics only: nothing here imports Gymnasium.
 """
 
+from gtm_gym.dynamics import frames
+from gtm_gym.dynamics.frames import quaternion_from_euler
 from gtm_gym.dynamics.kernels import FC, FO, FS, LC, LO, LS
 from gtm_gym.dynamics.models import (
     DEFAULT_DT_S,
@@ -10,7 +12,6 @@ from gtm_gym.dynamics.models import (
     FullModel,
     LongitudinalModel,
     NonFiniteStateError,
-    quaternion_from_euler,
 )
 from gtm_gym.dynamics.parameters import Parameters
 from gtm_gym.dynamics.trim import (
@@ -39,6 +40,7 @@ __all__ = [
     "TrimError",
     "TrimResult",
     "eigenvalues",
+    "frames",
     "equilibria",
     "linearize",
     "quaternion_from_euler",

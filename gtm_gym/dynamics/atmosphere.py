@@ -42,6 +42,7 @@ from enum import IntEnum
 import numpy as np
 from numba import njit, uint64
 
+from gtm_gym.dynamics.frames import dcm_terms
 from gtm_gym.dynamics.kernels import (
     _GAMMA_ROS2,
     FC,
@@ -54,7 +55,6 @@ from gtm_gym.dynamics.kernels import (
     X0_AIR,
     _all_finite,
     _clip,
-    _dcm,
     _engine_rates,
     _inv3,
     _normalise_quaternion,
@@ -288,7 +288,7 @@ def full_air_state(x, wc, t, f, xa):
     """``xa`` = ``x`` with the velocity and rates relative to the air, the gust taken at
     fraction ``f`` of the agent step; returns the wind (u, v, w) in body axes."""
     wn, we, wd = _steady_ned(wc, t[T.H_REF], x[FS.ALT])
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = _dcm(x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3])
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm_terms(x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3])
     g0, g1 = T.G0, T.G1
     wu = r00 * wn + r10 * we + r20 * wd + t[g0] + f * (t[g1] - t[g0])
     wv = r01 * wn + r11 * we + r21 * wd + t[g0 + 1] + f * (t[g1 + 1] - t[g0 + 1])

@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit
 
 from gtm_gym.aero.kernel import eval_coefficients, eval_coefficients_powers
+from gtm_gym.dynamics.frames import dcm_terms, euler_from_quaternion_scalar
 from gtm_gym.dynamics.parameters import P
 
 
@@ -114,16 +115,6 @@ def _clip(x, lo, hi):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _dcm(q0, q1, q2, q3):
-    """Rotation matrix body -> NED of a unit quaternion, row-major (9 values)."""
-    return (
-        1.0 - 2.0 * (q2 * q2 + q3 * q3), 2.0 * (q1 * q2 - q0 * q3), 2.0 * (q1 * q3 + q0 * q2),
-        2.0 * (q1 * q2 + q0 * q3), 1.0 - 2.0 * (q1 * q1 + q3 * q3), 2.0 * (q2 * q3 - q0 * q1),
-        2.0 * (q1 * q3 - q0 * q2), 2.0 * (q2 * q3 + q0 * q1), 1.0 - 2.0 * (q1 * q1 + q2 * q2),
-    )  # fmt: skip
-
-
-@njit(cache=True, nogil=True, inline="always")
 def _engine_thrust(e1, e2, par):
     """Thrust (N) of the engine-lag states: b0 e1 + b1 e2, within idle..max."""
     return _clip(par[P.ENG_B0] * e1 + par[P.ENG_B1] * e2, par[P.T_IDLE], par[P.T_MAX])
@@ -206,7 +197,7 @@ def full_motion(x, u, par, surf_ideal, eng_ideal, FX, FY, FZ, L, M, N, T, xdot):
     uu, vv, ww = x[FS.U], x[FS.V], x[FS.W]
     q0, q1, q2, q3 = x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3]
     p, q, r = x[FS.P], x[FS.Q], x[FS.R]
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = _dcm(q0, q1, q2, q3)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm_terms(q0, q1, q2, q3)
     # position
     xdot[FS.NORTH] = r00 * uu + r01 * vv + r02 * ww
     xdot[FS.EAST] = r10 * uu + r11 * vv + r12 * ww
@@ -500,15 +491,13 @@ def full_outputs(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, out, 
     out[FO.V] = V
     out[FO.ALPHA] = alpha
     out[FO.BETA] = beta
-    out[FO.PHI] = math.atan2(2.0 * (q0 * q1 + q2 * q3), 1.0 - 2.0 * (q1 * q1 + q2 * q2))
-    out[FO.THETA] = math.asin(_clip(2.0 * (q0 * q2 - q3 * q1), -1.0, 1.0))
-    out[FO.PSI] = math.atan2(2.0 * (q0 * q3 + q1 * q2), 1.0 - 2.0 * (q2 * q2 + q3 * q3))
+    out[FO.PHI], out[FO.THETA], out[FO.PSI] = euler_from_quaternion_scalar(q0, q1, q2, q3)
     # air-path axes in NED: x_a along V, z_a in the body symmetry plane
     ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
     xa0, xa1, xa2 = ca * cb, sb, sa * cb
     ya0, ya1, ya2 = -ca * sb, cb, -sa * sb
     za0, za1, za2 = -sa, 0.0, ca
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = _dcm(q0, q1, q2, q3)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm_terms(q0, q1, q2, q3)
     Xn = r00 * xa0 + r01 * xa1 + r02 * xa2
     Xe = r10 * xa0 + r11 * xa1 + r12 * xa2
     Xd = r20 * xa0 + r21 * xa1 + r22 * xa2

@@ -15,6 +15,7 @@ import numpy as np
 from gtm_gym import aero as aero_pkg
 from gtm_gym.aero.model import AeroModel, LongitudinalAeroModel
 from gtm_gym.dynamics import kernels as K
+from gtm_gym.dynamics.frames import dcm_from_quaternion, quaternion_from_euler
 from gtm_gym.dynamics.kernels import FC, FO, FO_NAMES, FS, LC, LO, LO_NAMES, LS, QUAT, RATES, VEL
 from gtm_gym.dynamics.parameters import Parameters
 
@@ -56,22 +57,6 @@ def _check_step(dt: float, n_sub: int) -> None:
         raise ValueError(f"dt must be in (0, 0.1] s, got {dt}")
     if int(n_sub) != n_sub or n_sub < 1:
         raise ValueError(f"n_sub must be an integer >= 1, got {n_sub}")
-
-
-def quaternion_from_euler(phi, theta, psi) -> np.ndarray:
-    """Unit quaternion (scalar first) of the ZYX Euler angles, body -> north-east-down."""
-    cr, sr = np.cos(np.multiply(phi, 0.5)), np.sin(np.multiply(phi, 0.5))
-    cp, sp = np.cos(np.multiply(theta, 0.5)), np.sin(np.multiply(theta, 0.5))
-    cy, sy = np.cos(np.multiply(psi, 0.5)), np.sin(np.multiply(psi, 0.5))
-    return np.stack(
-        [
-            cr * cp * cy + sr * sp * sy,
-            sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy,
-        ],
-        axis=-1,
-    )
 
 
 class _Model:
@@ -316,7 +301,7 @@ class FullModel(_Model):
         Vd = (u * ud + v * vd + w * wd) / V
         alpha_d = (u * wd - w * ud) / (u * u + w * w)
         beta_d = (vd * V - v * Vd) / (V * np.sqrt(u * u + w * w))
-        R = _rotation(x[..., QUAT])
+        R = dcm_from_quaternion(x[..., QUAT])
         omega = x[..., RATES]
         omega_d = xd[..., RATES]
         # earth-frame velocity and acceleration
@@ -352,24 +337,6 @@ class FullModel(_Model):
             "mu": mu_d, "phi": phi_d, "theta": theta_d, "psi": psi_d,
             "p": omega_d[..., 0], "q": omega_d[..., 1], "r": omega_d[..., 2],
         }  # fmt: skip
-
-
-def _rotation(quat: np.ndarray) -> np.ndarray:
-    q0, q1, q2, q3 = (quat[..., i] for i in range(4))
-    return np.stack(
-        [
-            np.stack(
-                [1 - 2 * (q2**2 + q3**2), 2 * (q1 * q2 - q0 * q3), 2 * (q1 * q3 + q0 * q2)], -1
-            ),
-            np.stack(
-                [2 * (q1 * q2 + q0 * q3), 1 - 2 * (q1**2 + q3**2), 2 * (q2 * q3 - q0 * q1)], -1
-            ),
-            np.stack(
-                [2 * (q1 * q3 - q0 * q2), 2 * (q2 * q3 + q0 * q1), 1 - 2 * (q1**2 + q2**2)], -1
-            ),
-        ],
-        axis=-2,
-    )
 
 
 class LongitudinalModel(_Model):

@@ -31,6 +31,7 @@ except ImportError as e:  # pragma: no cover - exercised only without the extra
     ) from e
 
 from gtm_gym.aero import kernel
+from gtm_gym.dynamics.frames import dcm_terms, euler_terms
 from gtm_gym.dynamics.kernels import _GAMMA_ROS2, FC, FS, LC, LS, ROS2
 from gtm_gym.dynamics.models import FullModel, LongitudinalModel
 from gtm_gym.dynamics.parameters import P
@@ -245,7 +246,7 @@ class SymbolicModel:
         uu, vv, ww = x[FS.U], x[FS.V], x[FS.W]
         q0, q1, q2, q3 = x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3]
         p, q, r = x[FS.P], x[FS.Q], x[FS.R]
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = _dcm(q0, q1, q2, q3)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm_terms.py_func(q0, q1, q2, q3)
         xd = [None] * FS.N
         xd[FS.NORTH] = r00 * uu + r01 * vv + r02 * ww
         xd[FS.EAST] = r10 * uu + r11 * vv + r12 * ww
@@ -436,24 +437,16 @@ class SymbolicModel:
         q0, q1, q2, q3 = x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3]
         cal, sal, cb, sb = ca.cos(alpha), ca.sin(alpha), ca.cos(beta), ca.sin(beta)
         xa0, xa1, xa2 = cal * cb, sb, sal * cb
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = _dcm(q0, q1, q2, q3)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm_terms.py_func(q0, q1, q2, q3)
         Xd = r20 * xa0 + r21 * xa1 + r22 * xa2
+        fy, fx, st, _, _ = euler_terms.py_func(q0, q1, q2, q3)
         return {
             "V": V, "alpha": alpha, "beta": beta, "gamma": -ca.asin(clip(Xd, -1.0, 1.0)),
-            "theta": ca.asin(clip(2.0 * (q0 * q2 - q3 * q1), -1.0, 1.0)),
-            "phi": ca.atan2(2.0 * (q0 * q1 + q2 * q3), 1.0 - 2.0 * (q1 * q1 + q2 * q2)),
+            "theta": ca.asin(clip(st, -1.0, 1.0)), "phi": ca.atan2(fy, fx),
             "p": x[FS.P], "q": x[FS.Q], "r": x[FS.R], "phat": x8[5], "qhat": x8[6],
             "rhat": x8[7], "nz": -FZ / (par(P.M) * par(P.G)), "thrust_n": T,
             "altitude": x[FS.ALT], "xi": xi, "eta": eta, "zeta": zeta,
         }  # fmt: skip
-
-
-def _dcm(q0, q1, q2, q3):
-    return (
-        1.0 - 2.0 * (q2 * q2 + q3 * q3), 2.0 * (q1 * q2 - q0 * q3), 2.0 * (q1 * q3 + q0 * q2),
-        2.0 * (q1 * q2 + q0 * q3), 1.0 - 2.0 * (q1 * q1 + q3 * q3), 2.0 * (q2 * q3 - q0 * q1),
-        2.0 * (q1 * q3 - q0 * q2), 2.0 * (q2 * q3 + q0 * q1), 1.0 - 2.0 * (q1 * q1 + q2 * q2),
-    )  # fmt: skip
 
 
 def _inv3(a):

@@ -24,8 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gtm_gym.dynamics.frames import euler_from_quaternion_scalar, quaternion_from_euler
 from gtm_gym.dynamics.kernels import FS, LS
-from gtm_gym.dynamics.models import FullModel, LongitudinalModel, quaternion_from_euler
+from gtm_gym.dynamics.models import FullModel, LongitudinalModel
 from gtm_gym.dynamics.parameters import P
 
 Model = FullModel | LongitudinalModel
@@ -537,9 +538,7 @@ def _reduced_rhs(model: Model, state: np.ndarray):
 
         return z0, fun
     q0, q1, q2, q3 = state[FS.Q0], state[FS.Q1], state[FS.Q2], state[FS.Q3]
-    phi = math.atan2(2.0 * (q0 * q1 + q2 * q3), 1.0 - 2.0 * (q1 * q1 + q2 * q2))
-    theta = math.asin(max(-1.0, min(1.0, 2.0 * (q0 * q2 - q3 * q1))))
-    psi = math.atan2(2.0 * (q0 * q3 + q1 * q2), 1.0 - 2.0 * (q2 * q2 + q3 * q3))
+    phi, theta, psi = euler_from_quaternion_scalar(q0, q1, q2, q3)
     body = [FS.U, FS.V, FS.W, FS.P, FS.Q, FS.R]
     z0 = np.concatenate([state[body], [phi, theta], state[act]])
 

@@ -24,6 +24,7 @@ from numba import njit, prange
 
 from gtm_gym.dynamics import atmosphere as atm
 from gtm_gym.dynamics.atmosphere import WC, T
+from gtm_gym.dynamics.frames import dcm_terms
 from gtm_gym.dynamics.kernels import (
     FC,
     FO,
@@ -279,10 +280,9 @@ def flight_quantities_air(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf
         g[G.Q] = x[FS.Q]
         g[G.R] = x[FS.R]
         uu, vv, ww_ = x[FS.U], x[FS.V], x[FS.W]
-        q0, q1, q2, q3 = x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3]
         # down component of the inertial velocity (third row of the body -> NED matrix)
-        vd = (2.0 * (q1 * q3 - q0 * q2) * uu + 2.0 * (q2 * q3 + q0 * q1) * vv
-              + (1.0 - 2.0 * (q1 * q1 + q2 * q2)) * ww_)  # fmt: skip
+        r20, r21, r22 = dcm_terms(x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3])[6:]
+        vd = r20 * uu + r21 * vv + r22 * ww_
         gs = math.sqrt(uu * uu + vv * vv + ww_ * ww_)
         g[G.GAMMA] = -math.asin(_clip(vd / gs, -1.0, 1.0)) if gs > 0.0 else 0.0
         g[G.VS] = -vd

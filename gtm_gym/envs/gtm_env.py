@@ -16,7 +16,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from gtm_gym import aero as aero_pkg
-from gtm_gym.dynamics import FullModel, LongitudinalModel, Parameters, stall_speed
+from gtm_gym.dynamics import FullModel, LongitudinalModel, Parameters, frames, stall_speed
 from gtm_gym.dynamics.kernels import FC, FS, LC, LS
 from gtm_gym.dynamics.parameters import P
 from gtm_gym.envs import config as config_mod
@@ -247,12 +247,7 @@ class _Setup:
             return
         wn, we, wd = (float(self.wind[k]) for k in range(3))
         if self.kind == FULL:
-            q0, q1, q2, q3 = x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3]
-            R = np.array([
-                [1 - 2 * (q2 * q2 + q3 * q3), 2 * (q1 * q2 - q0 * q3), 2 * (q1 * q3 + q0 * q2)],
-                [2 * (q1 * q2 + q0 * q3), 1 - 2 * (q1 * q1 + q3 * q3), 2 * (q2 * q3 - q0 * q1)],
-                [2 * (q1 * q3 - q0 * q2), 2 * (q2 * q3 + q0 * q1), 1 - 2 * (q1 * q1 + q2 * q2)],
-            ])  # fmt: skip
+            R = frames.dcm_from_quaternion(x[FS.Q0 : FS.Q3 + 1])
             x[FS.U : FS.W + 1] += R.T @ np.array([wn, we, wd])
         else:
             vx = x[LS.V] * math.cos(x[LS.GAMMA]) + wn
@@ -385,13 +380,7 @@ def _full_state(ic: InitialCondition, thrust: float, engine_a0: float) -> np.nda
     x[FS.U] = ic.V * ca * cb
     x[FS.V] = ic.V * sb
     x[FS.W] = ic.V * sa * cb
-    cr, sr = math.cos(0.5 * ic.phi), math.sin(0.5 * ic.phi)
-    cp, sp = math.cos(0.5 * ic.theta), math.sin(0.5 * ic.theta)
-    cy, sy = math.cos(0.5 * ic.psi), math.sin(0.5 * ic.psi)
-    x[FS.Q0] = cr * cp * cy + sr * sp * sy
-    x[FS.Q1] = sr * cp * cy - cr * sp * sy
-    x[FS.Q2] = cr * sp * cy + sr * cp * sy
-    x[FS.Q3] = cr * cp * sy - sr * sp * cy
+    x[FS.Q0 : FS.Q3 + 1] = frames.quaternion_from_euler_scalar.py_func(ic.phi, ic.theta, ic.psi)
     x[FS.P], x[FS.Q], x[FS.R] = ic.p, ic.q, ic.r
     x[FS.XI], x[FS.ETA], x[FS.ZETA] = ic.xi, ic.eta, ic.zeta
     x[FS.ENG1] = thrust / engine_a0

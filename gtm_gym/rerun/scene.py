@@ -20,7 +20,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from gtm_gym.dynamics import quaternion_from_euler
+from gtm_gym.dynamics import frames
 from gtm_gym.envs.core import G
 
 APPLICATION_ID = "gtm_gym"
@@ -46,24 +46,23 @@ SURFACES = {
 
 
 # --------------------------------------------------------------------- geometry
+#: NED -> view coordinates: a half turn about north, q_x(pi) (scalar first).
+_Q_VIEW_FROM_NED = np.array([0.0, 1.0, 0.0, 0.0])
+
+
 def pose_from_g(g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(positions (N, 3), quaternions (N, 4) xyzw) in view coordinates from rows of ``G``."""
     pos = np.column_stack([g[:, G.NORTH], -g[:, G.EAST], g[:, G.ALT]])
-    w, x, y, z = np.moveaxis(quaternion_from_euler(g[:, G.PHI], g[:, G.THETA], g[:, G.PSI]), -1, 0)
-    # q_x(pi) * q with q_x(pi) = (w 0, x 1, y 0, z 0): (w, x, y, z) -> (-x, w, -z, y).
-    return pos, np.column_stack([w, -z, y, -x])
+    q_nb = frames.quaternion_from_euler(g[:, G.PHI], g[:, G.THETA], g[:, G.PSI])
+    q = frames.quaternion_multiply(_Q_VIEW_FROM_NED, q_nb)
+    return pos, q[:, [1, 2, 3, 0]]
 
 
 def velocity_from_g(g: np.ndarray) -> np.ndarray:
     """Velocity vectors (N, 3) in view coordinates (m/s) from rows of ``G``."""
     v, a, b = g[:, G.V], g[:, G.ALPHA], g[:, G.BETA]
     vb = np.column_stack([v * np.cos(a) * np.cos(b), v * np.sin(b), v * np.sin(a) * np.cos(b)])
-    f, t, p = g[:, G.PHI], g[:, G.THETA], g[:, G.PSI]
-    cf, sf, ct, st, cp, sp = np.cos(f), np.sin(f), np.cos(t), np.sin(t), np.cos(p), np.sin(p)
-    r = np.empty((len(g), 3, 3))  # body -> NED
-    r[:, 0] = np.column_stack([ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp])
-    r[:, 1] = np.column_stack([ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp])
-    r[:, 2] = np.column_stack([-st, sf * ct, cf * ct])
+    r = frames.dcm_from_euler(g[:, G.PHI], g[:, G.THETA], g[:, G.PSI])  # body -> NED
     ned = np.einsum("nij,nj->ni", r, vb)
     return ned * np.array([1.0, -1.0, -1.0])
 
