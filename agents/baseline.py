@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gtm_gym.envs.core import V_OFFSET, V_SCALE
+from gtm_gym.envs.layout import V_OFFSET, V_SCALE
 
 DEG = math.pi / 180.0
 

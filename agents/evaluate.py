@@ -29,7 +29,7 @@ import yaml
 
 import gtm_gym  # noqa: F401  (registers the environments)
 from gtm_gym import write_atomic
-from gtm_gym.envs.core import G
+from gtm_gym.envs.layout import G
 from gtm_gym.policies import (  # noqa: F401  (public here too, for the tools and users)
     ALGOS,
     ObsNormalizer,

@@ -57,7 +57,7 @@ import gtm_gym  # noqa: F401  (registers the environments)
 from gtm_gym.dynamics.kernels import FC, FS, LC, LS
 from gtm_gym.dynamics.parameters import P
 from gtm_gym.envs import core
-from gtm_gym.envs.core import CF, END
+from gtm_gym.envs.layout import CF, END
 
 FOUND, NONE_FOUND, INFEASIBLE = "found", "none_found", "infeasible_by_probe"
 OUTCOMES = (FOUND, NONE_FOUND, INFEASIBLE)

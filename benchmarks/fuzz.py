@@ -24,7 +24,7 @@ import numpy as np
 
 import gtm_gym  # noqa: F401  (registers the ids)
 from gtm_gym.envs import scenarios
-from gtm_gym.envs.core import END_NAMES
+from gtm_gym.envs.layout import END_NAMES
 
 IDS = {"full": "GTMStallRecovery-v0", "longitudinal": "GTMStallRecoveryLongitudinal-v0"}
 

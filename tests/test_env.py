@@ -18,7 +18,7 @@ from gtm_gym.dynamics import FullModel, Parameters
 from gtm_gym.dynamics.trim import trim_level
 from gtm_gym.envs import ConfigError
 from gtm_gym.envs import scenarios as scen
-from gtm_gym.envs.core import END_NAMES
+from gtm_gym.envs.layout import END_NAMES
 
 FULL_ID = "GTMStallRecovery-v0"
 LONG_ID = "GTMStallRecoveryLongitudinal-v0"

@@ -12,7 +12,7 @@ from gymnasium.vector import AutoresetMode
 import gtm_gym  # noqa: F401  (registers the ids)
 from gtm_gym.envs import ConfigError, GTMStallRecoveryLongitudinalVectorEnv
 from gtm_gym.envs import scenarios as scen
-from gtm_gym.envs.core import END_NAMES, G
+from gtm_gym.envs.layout import END_NAMES, G
 
 FULL_ID = "GTMStallRecovery-v0"
 LONG_ID = "GTMStallRecoveryLongitudinal-v0"

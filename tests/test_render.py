@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import gtm_gym  # noqa: F401
-from gtm_gym.envs.core import EP, G
+from gtm_gym.envs.layout import EP, G
 from gtm_gym.envs.render import HEIGHT, WIDTH, Renderer, draw_frame
 
 

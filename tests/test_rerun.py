@@ -14,7 +14,7 @@ from rerun.chunk import RrdReader  # noqa: E402
 
 import gtm_gym  # noqa: E402,F401
 from gtm_gym.cli import main  # noqa: E402
-from gtm_gym.envs.core import G  # noqa: E402
+from gtm_gym.envs.layout import G  # noqa: E402
 from gtm_gym.rerun import RerunRecorder, VectorRerunRecorder, pose_from_g  # noqa: E402
 from gtm_gym.rerun.recorder import velocity_from_g  # noqa: E402
 

@@ -14,7 +14,7 @@ import pytest
 
 pytest.importorskip("rerun")
 
-from gtm_gym.envs.core import TERM_NAMES, G
+from gtm_gym.envs.layout import TERM_NAMES, G
 from gtm_gym.rerun import recorder as R
 
 

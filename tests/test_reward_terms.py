@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import gtm_gym  # noqa: F401
-from gtm_gym.envs.core import G
+from gtm_gym.envs.layout import G
 
 W = {
     "alpha_excess": 1.3, "flight_path": 0.7, "attitude": 0.45, "altitude_loss": 1.9,

@@ -12,7 +12,7 @@ import pytest
 
 import gtm_gym  # noqa: F401
 from gtm_gym.dynamics import FC, LC, Parameters
-from gtm_gym.envs.core import G_NAMES, TERM_NAMES, G
+from gtm_gym.envs.layout import G_NAMES, TERM_NAMES, G
 
 
 def _single(env_id="GTMStallRecovery-v0", **kw):

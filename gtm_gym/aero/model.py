@@ -25,10 +25,16 @@ from gtm_gym.aero.table import (
 RATE_VARIABLES = ("phat", "qhat", "rhat")
 # (rate, coefficient) pairs of AeroModel.rate_derivative_kernel, in output order
 RATE_JACOBIAN_LAYOUT = (
-    ("qhat", "X"), ("qhat", "Z"), ("qhat", "m"),
-    ("phat", "Y"), ("phat", "l"), ("phat", "n"),
-    ("rhat", "Y"), ("rhat", "l"), ("rhat", "n"),
-)  # fmt: skip
+    ("qhat", "X"),
+    ("qhat", "Z"),
+    ("qhat", "m"),
+    ("phat", "Y"),
+    ("phat", "l"),
+    ("phat", "n"),
+    ("rhat", "Y"),
+    ("rhat", "l"),
+    ("rhat", "n"),
+)
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
 
 
@@ -166,9 +172,21 @@ class AeroModel(_PiecewiseModel):
         ):  # one state of Python floats: skip numpy broadcasting (about 2 us)
             out = np.empty(6)
             kernel.eval_scalars(
-                self.ints, self.vals, -1, self._alpha0, self.blend_width_rad, out,
-                alpha, beta, xi, eta, zeta, phat, qhat, rhat,
-            )  # fmt: skip
+                self.ints,
+                self.vals,
+                -1,
+                self._alpha0,
+                self.blend_width_rad,
+                out,
+                alpha,
+                beta,
+                xi,
+                eta,
+                zeta,
+                phat,
+                qhat,
+                rhat,
+            )
             return out
         return self._evaluate(-1, (alpha, beta, xi, eta, zeta, phat, qhat, rhat))
 
@@ -206,12 +224,12 @@ class AeroModel(_PiecewiseModel):
             piece=np.concatenate([d.piece[k] for d, k, _ in parts]),
             block=sum(
                 (tuple(b for b, kk in zip(d.block, k, strict=True) if kk) for d, k, _ in parts), ()
-            ),  # fmt: skip
+            ),
             exponents=np.concatenate([d.exponents[k] for d, k, _ in parts]),
             value=np.concatenate([d.value[k] for d, k, _ in parts]),
             source=sum(
                 (tuple(s for s, kk in zip(d.source, k, strict=True) if kk) for d, k, _ in parts), ()
-            ),  # fmt: skip
+            ),
         )
         # the coefficients' stride: the integrator reuses their power table at the same state
         return kernel.pack(table, stride=kernel.power_stride(self.ints))

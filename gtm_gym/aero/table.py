@@ -161,8 +161,10 @@ class CoefficientTable:
                 ]
             )
         body = buf.getvalue()
-        return (f"# alpha0_rad: {self.alpha0_rad!r}\n# terms: {self.n_terms}\n"
-                f"# sha256: {body_sha256(body.splitlines())}\n{body}")  # fmt: skip
+        return (
+            f"# alpha0_rad: {self.alpha0_rad!r}\n# terms: {self.n_terms}\n"
+            f"# sha256: {body_sha256(body.splitlines())}\n{body}"
+        )
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the table atomically (a temporary file renamed into place)."""

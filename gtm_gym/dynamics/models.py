@@ -108,8 +108,15 @@ class _Model:
     def _pack_args(self) -> None:
         a = self.aero
         self._aero_args = (self._par, a.ints, a.vals, a.alpha0, a.blend_width_rad)
-        self._step_consts = (self._par, a.ints, a.vals, self.dints, self.dvals, a.alpha0,
-                             a.blend_width_rad)  # fmt: skip
+        self._step_consts = (
+            self._par,
+            a.ints,
+            a.vals,
+            self.dints,
+            self.dvals,
+            a.alpha0,
+            a.blend_width_rad,
+        )
 
     @property
     def par(self) -> np.ndarray:
@@ -142,8 +149,14 @@ class _Model:
         out = OUT.reshape(lead + (self.n_out,))
         return {name: out[..., i] for i, name in enumerate(self.out_names)}
 
-    def step(self, state: np.ndarray, controls: np.ndarray, dt: float | None = None,
-             n_sub: int = 1, check: bool = False) -> np.ndarray:  # fmt: skip
+    def step(
+        self,
+        state: np.ndarray,
+        controls: np.ndarray,
+        dt: float | None = None,
+        n_sub: int = 1,
+        check: bool = False,
+    ) -> np.ndarray:
         """A new state after ``n_sub`` integrator steps of ``dt`` with controls held.
 
         With ``check=True`` a non-finite result raises :class:`NonFiniteStateError`.
@@ -257,11 +270,28 @@ class FullModel(_Model):
         if thrust_n is None:
             thrust_n = self.params.thrust_idle_n
         args = np.broadcast_arrays(
-            *(np.asarray(a, dtype=np.float64) for a in (
-                V, alpha, beta, phi, theta, psi, p, q, r, altitude, north, east, xi, eta, zeta,
-                thrust_n,
-            ))
-        )  # fmt: skip
+            *(
+                np.asarray(a, dtype=np.float64)
+                for a in (
+                    V,
+                    alpha,
+                    beta,
+                    phi,
+                    theta,
+                    psi,
+                    p,
+                    q,
+                    r,
+                    altitude,
+                    north,
+                    east,
+                    xi,
+                    eta,
+                    zeta,
+                    thrust_n,
+                )
+            )
+        )
         V, alpha, beta, phi, theta, psi, p, q, r, alt, north, east, xi, eta, zeta, T = args
         x = np.zeros(V.shape + (FS.N,))
         x[..., FS.NORTH] = north
@@ -333,10 +363,19 @@ class FullModel(_Model):
         theta_d = q * np.cos(phi) - r * np.sin(phi)
         psi_d = (q * np.sin(phi) + r * np.cos(phi)) / np.cos(theta)
         return {
-            "V": Vd, "alpha": alpha_d, "beta": beta_d, "gamma": gamma_d, "chi": chi_d,
-            "mu": mu_d, "phi": phi_d, "theta": theta_d, "psi": psi_d,
-            "p": omega_d[..., 0], "q": omega_d[..., 1], "r": omega_d[..., 2],
-        }  # fmt: skip
+            "V": Vd,
+            "alpha": alpha_d,
+            "beta": beta_d,
+            "gamma": gamma_d,
+            "chi": chi_d,
+            "mu": mu_d,
+            "phi": phi_d,
+            "theta": theta_d,
+            "psi": psi_d,
+            "p": omega_d[..., 0],
+            "q": omega_d[..., 1],
+            "r": omega_d[..., 2],
+        }
 
 
 class LongitudinalModel(_Model):
@@ -381,15 +420,18 @@ class LongitudinalModel(_Model):
         self._extra = (self.six_dof,)
         self._bind_kernels(K.long_rhs_batch, K.long_outputs_batch, K.long_step_batch, K.long_step)
 
-    def state(self, V, alpha, gamma=0.0, q=0.0, altitude=1000.0, x=0.0, eta=0.0,
-              thrust_n=None) -> np.ndarray:  # fmt: skip
+    def state(
+        self, V, alpha, gamma=0.0, q=0.0, altitude=1000.0, x=0.0, eta=0.0, thrust_n=None
+    ) -> np.ndarray:
         """A state (or broadcast batch); theta = alpha + gamma (eq. 105)."""
         if thrust_n is None:
             thrust_n = self.params.thrust_idle_n
         V, alpha, gamma, q, alt, xx, eta, T = np.broadcast_arrays(
-            *(np.asarray(a, dtype=np.float64) for a in (V, alpha, gamma, q, altitude, x, eta,
-                                                        thrust_n))
-        )  # fmt: skip
+            *(
+                np.asarray(a, dtype=np.float64)
+                for a in (V, alpha, gamma, q, altitude, x, eta, thrust_n)
+            )
+        )
         s = np.zeros(V.shape + (LS.N,))
         s[..., LS.V] = V
         s[..., LS.GAMMA] = gamma

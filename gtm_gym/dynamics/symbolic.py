@@ -74,8 +74,9 @@ def _powers(ints: np.ndarray, xs: list) -> list:
     return pw
 
 
-def table_expr(ints: np.ndarray, vals: np.ndarray, xs: list, alpha0: float,
-               blend_width: float, piece: int = -1) -> list:  # fmt: skip
+def table_expr(
+    ints: np.ndarray, vals: np.ndarray, xs: list, alpha0: float, blend_width: float, piece: int = -1
+) -> list:
     """Outputs of a packed table at symbolic inputs ``xs`` (``xs[0]`` is alpha).
 
     ``piece`` < 0: piecewise (pre for alpha <= alpha0, post above; the C1 blend inside
@@ -109,8 +110,13 @@ class SymbolicModel:
     Attributes ``n_state``, ``n_controls``; methods return lists or column vectors of SX.
     """
 
-    def __init__(self, model: FullModel | LongitudinalModel, *, rate_limit: bool = True,
-                 engine_clip: bool = True) -> None:  # fmt: skip
+    def __init__(
+        self,
+        model: FullModel | LongitudinalModel,
+        *,
+        rate_limit: bool = True,
+        engine_clip: bool = True,
+    ) -> None:
         self.model = model
         self.full = isinstance(model, FullModel)
         if not self.full and not isinstance(model, LongitudinalModel):
@@ -165,8 +171,13 @@ class SymbolicModel:
         a = self.aero
         if self.six_dof:
             zero = ca.SX(0.0)
-            C = table_expr(a.ints, a.vals, [alpha, zero, zero, eta, zero, zero, qhat, zero],
-                           a.alpha0, a.blend_width_rad)  # fmt: skip
+            C = table_expr(
+                a.ints,
+                a.vals,
+                [alpha, zero, zero, eta, zero, zero, qhat, zero],
+                a.alpha0,
+                a.blend_width_rad,
+            )
             CX, CZ, Cm = C[0], C[2], C[4]
             CL = CX * sal - CZ * cal
             CD = -CX * cal - CZ * sal
@@ -197,8 +208,16 @@ class SymbolicModel:
         else:
             T = self.engine_output(x[FS.ENG1], x[FS.ENG2])
         b, c = par(P.B), par(P.C)
-        x8 = [alpha, beta, xi, eta, zeta, b * x[FS.P] / (2.0 * V), c * x[FS.Q] / (2.0 * V),
-              b * x[FS.R] / (2.0 * V)]  # fmt: skip
+        x8 = [
+            alpha,
+            beta,
+            xi,
+            eta,
+            zeta,
+            b * x[FS.P] / (2.0 * V),
+            c * x[FS.Q] / (2.0 * V),
+            b * x[FS.R] / (2.0 * V),
+        ]
         C = aero_coefficients(self.aero, x8)
         qS = 0.5 * par(P.RHO) * V * V * par(P.S)
         FX, FY, FZ = qS * C[0], qS * C[1], qS * C[2]
@@ -227,9 +246,10 @@ class SymbolicModel:
         xd[LS.X] = V * ca.cos(gam)
         zero = ca.SX(0.0)
         xd[LS.ETA] = (
-            zero if self.surf_ideal else self._surface_rate(u[LC.ETA], x[LS.ETA], P.ETA_MIN,
-                                                            P.ETA_MAX)
-        )  # fmt: skip
+            zero
+            if self.surf_ideal
+            else self._surface_rate(u[LC.ETA], x[LS.ETA], P.ETA_MIN, P.ETA_MAX)
+        )
         if self.eng_ideal:
             xd[LS.ENG1] = xd[LS.ENG2] = zero
         else:
@@ -428,11 +448,23 @@ class SymbolicModel:
             qS = 0.5 * par(P.RHO) * x[LS.V] ** 2 * par(P.S)
             zero = ca.SX(0.0)
             return {
-                "V": x[LS.V], "alpha": alpha, "beta": zero, "gamma": x[LS.GAMMA],
-                "theta": x[LS.THETA], "phi": zero, "p": zero, "q": x[LS.Q], "r": zero,
-                "phat": zero, "qhat": qhat, "rhat": zero, "nz": -qS * CZ / (par(P.M) * par(P.G)),
-                "thrust_n": T, "altitude": x[LS.ALT], "eta": eta,
-            }  # fmt: skip
+                "V": x[LS.V],
+                "alpha": alpha,
+                "beta": zero,
+                "gamma": x[LS.GAMMA],
+                "theta": x[LS.THETA],
+                "phi": zero,
+                "p": zero,
+                "q": x[LS.Q],
+                "r": zero,
+                "phat": zero,
+                "qhat": qhat,
+                "rhat": zero,
+                "nz": -qS * CZ / (par(P.M) * par(P.G)),
+                "thrust_n": T,
+                "altitude": x[LS.ALT],
+                "eta": eta,
+            }
         FX, FY, FZ, L, M, N, T, V, alpha, beta, xi, eta, zeta, x8 = self._full_forces(x, u)
         q0, q1, q2, q3 = x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3]
         cal, sal, cb, sb = ca.cos(alpha), ca.sin(alpha), ca.cos(beta), ca.sin(beta)
@@ -441,12 +473,25 @@ class SymbolicModel:
         Xd = r20 * xa0 + r21 * xa1 + r22 * xa2
         fy, fx, st, _, _ = euler_terms.py_func(q0, q1, q2, q3)
         return {
-            "V": V, "alpha": alpha, "beta": beta, "gamma": -ca.asin(clip(Xd, -1.0, 1.0)),
-            "theta": ca.asin(clip(st, -1.0, 1.0)), "phi": ca.atan2(fy, fx),
-            "p": x[FS.P], "q": x[FS.Q], "r": x[FS.R], "phat": x8[5], "qhat": x8[6],
-            "rhat": x8[7], "nz": -FZ / (par(P.M) * par(P.G)), "thrust_n": T,
-            "altitude": x[FS.ALT], "xi": xi, "eta": eta, "zeta": zeta,
-        }  # fmt: skip
+            "V": V,
+            "alpha": alpha,
+            "beta": beta,
+            "gamma": -ca.asin(clip(Xd, -1.0, 1.0)),
+            "theta": ca.asin(clip(st, -1.0, 1.0)),
+            "phi": ca.atan2(fy, fx),
+            "p": x[FS.P],
+            "q": x[FS.Q],
+            "r": x[FS.R],
+            "phat": x8[5],
+            "qhat": x8[6],
+            "rhat": x8[7],
+            "nz": -FZ / (par(P.M) * par(P.G)),
+            "thrust_n": T,
+            "altitude": x[FS.ALT],
+            "xi": xi,
+            "eta": eta,
+            "zeta": zeta,
+        }
 
 
 def _inv3(a):
@@ -512,8 +557,22 @@ def functions(model: FullModel | LongitudinalModel, n_sub: int, **switches) -> d
     }
 
 
-OUTPUT_NAMES = ("V", "alpha", "beta", "gamma", "theta", "phi", "p", "q", "r", "phat", "qhat",
-                "rhat", "nz", "thrust_n", "altitude")  # fmt: skip
+OUTPUT_NAMES = (
+    "V",
+    "alpha",
+    "beta",
+    "gamma",
+    "theta",
+    "phi",
+    "p",
+    "q",
+    "r",
+    "phat",
+    "qhat",
+    "rhat",
+    "nz",
+    "thrust_n",
+    "altitude",
+)
 
-__all__ = ["OUTPUT_NAMES", "SymbolicModel", "aero_coefficients", "clip", "functions",
-           "table_expr"]  # fmt: skip
+__all__ = ["OUTPUT_NAMES", "SymbolicModel", "aero_coefficients", "clip", "functions", "table_expr"]

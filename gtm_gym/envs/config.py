@@ -19,25 +19,36 @@ import yaml
 from gtm_gym.aero.model import canonical_name
 from gtm_gym.envs import perturbation
 from gtm_gym.envs.errors import ConfigError, UnknownArgumentError
+from gtm_gym.envs.layout import TERM_NAMES
 
-REWARD_TERMS = (
-    "alpha_excess", "flight_path", "attitude", "altitude_loss", "load_factor",
-    "control_effort", "control_rate", "success", "failure",
-)  # fmt: skip
+#: The reward terms (one list: :data:`gtm_gym.envs.layout.TERM_NAMES`).
+REWARD_TERMS = TERM_NAMES
 
 REWARD_PRESETS: dict[str, dict[str, float]] = {
     # per-second weights for the shaping terms, per-event for success/failure
     "dense": {
-        "alpha_excess": 1.0, "flight_path": 1.0, "attitude": 0.5, "altitude_loss": 1.0,
-        "load_factor": 2.0, "control_effort": 0.05, "control_rate": 0.1,
-        "success": 10.0, "failure": 10.0,
+        "alpha_excess": 1.0,
+        "flight_path": 1.0,
+        "attitude": 0.5,
+        "altitude_loss": 1.0,
+        "load_factor": 2.0,
+        "control_effort": 0.05,
+        "control_rate": 0.1,
+        "success": 10.0,
+        "failure": 10.0,
     },
     "sparse": {
-        "alpha_excess": 0.0, "flight_path": 0.0, "attitude": 0.0, "altitude_loss": 0.0,
-        "load_factor": 0.0, "control_effort": 0.0, "control_rate": 0.0,
-        "success": 1.0, "failure": 1.0,
+        "alpha_excess": 0.0,
+        "flight_path": 0.0,
+        "attitude": 0.0,
+        "altitude_loss": 0.0,
+        "load_factor": 0.0,
+        "control_effort": 0.0,
+        "control_rate": 0.0,
+        "success": 1.0,
+        "failure": 1.0,
     },
-}  # fmt: skip
+}
 
 DEFAULTS: dict[str, Any] = {
     "aero": "cunis2018",

@@ -40,115 +40,24 @@ from gtm_gym.dynamics.kernels import (
     long_step,
 )
 from gtm_gym.dynamics.parameters import P
+from gtm_gym.envs.layout import (
+    ACTION_DELTA,
+    ALT_SCALE,
+    CF,
+    DIVERGED,
+    END,
+    EP,
+    FULL,
+    OBS_SENSOR,
+    TERM,
+    V_OFFSET,
+    V_SCALE,
+    VS_SCALE,
+    G,
+)
 
-FULL, LONGITUDINAL = 0, 1
-
-
-class G(IntEnum):
-    """Flight quantities shared by both models (SI units, rad)."""
-
-    V, ALPHA, BETA, GAMMA, PHI, THETA, P, Q, R = 0, 1, 2, 3, 4, 5, 6, 7, 8
-    PHAT, QHAT, RHAT, ALT, NZ, VS, XI, ETA, ZETA, THRUST = 9, 10, 11, 12, 13, 14, 15, 16, 17, 18
-    PSI, NORTH, EAST = 19, 20, 21
-    # the wind (steady + gusts + turbulence, body axes, m/s) and the inertial speed;
-    # V, alpha, beta and the hatted rates are relative to the air, gamma and VS inertial
-    WIND_U, WIND_V, WIND_W, GROUNDSPEED = 22, 23, 24, 25
-    N = 26
-
-
-#: Names (with units) of the :class:`G` slots, in order: the keys of ``info["flight"]``.
-G_NAMES = (
-    "V_mps", "alpha_rad", "beta_rad", "gamma_rad", "phi_rad", "theta_rad", "p_rad_s",
-    "q_rad_s", "r_rad_s", "phat", "qhat", "rhat", "altitude_m", "nz_g", "vertical_speed_mps",
-    "xi_rad", "eta_rad", "zeta_rad", "thrust_n", "psi_rad", "north_m", "east_m",
-    "wind_u_mps", "wind_v_mps", "wind_w_mps", "groundspeed_mps",
-)  # fmt: skip
-
-
-class EP(IntEnum):
-    """Episode accumulators."""
-
-    T, STEPS, ALT0, ALT_MIN, PEAK_ALPHA, NZ_MIN, NZ_MAX, HOLD, T_RECOVER, ACTIVITY = range(10)
-    N = 10
-
-
-class CF(IntEnum):
-    """Configuration slots."""
-
-    KIND, OBS_MODE, ACTION_MODE, MAX_STEPS = 0, 1, 2, 3
-    DT_AGENT = 4
-    # success
-    S_ALPHA, S_BANK, S_GAMMA, S_RATE, S_SPEED, S_HOLD = 5, 6, 7, 8, 9, 10
-    # failure
-    F_ALT_FLOOR, F_NZ_MIN, F_NZ_MAX, F_OVERSPEED = 11, 12, 13, 14
-    # envelope (alpha_min, alpha_max, beta_max, phat_max, qhat_max, rhat_max)
-    E_ALPHA_MIN, E_ALPHA_MAX, E_BETA, E_PHAT, E_QHAT, E_RHAT = 15, 16, 17, 18, 19, 20
-    # reward weights (order of TERM)
-    W0 = 21  # 9 entries
-    # action mapping: delta mode rates (rad/s for surfaces, fraction/s for throttle)
-    DELTA_SURFACE_RATE, DELTA_THROTTLE_RATE = 30, 31
-    S_PITCH = 32
-    N = 33
-
-
-class TERM(IntEnum):
-    """Reward terms (info["reward_terms"] keys in this order)."""
-
-    ALPHA, FLIGHT_PATH, ATTITUDE, ALTITUDE, LOAD, EFFORT, RATE, SUCCESS, FAILURE = range(9)
-    N = 9
-
-
-TERM_NAMES = (
-    "alpha_excess", "flight_path", "attitude", "altitude_loss", "load_factor",
-    "control_effort", "control_rate", "success", "failure",
-)  # fmt: skip
-
-
-class END(IntEnum):
-    """Step outcome codes (0: running)."""
-
-    RUNNING, SUCCESS, ALTITUDE_FLOOR, ENVELOPE_ALPHA, ENVELOPE_BETA = 0, 1, 2, 3, 4
-    ENVELOPE_PHAT, ENVELOPE_QHAT, ENVELOPE_RHAT, LOAD_FACTOR, OVERSPEED, NON_FINITE = (
-        5, 6, 7, 8, 9, 10,
-    )  # fmt: skip
-    TIME_LIMIT = 11
-    N = 12
-
-
-END_NAMES = (
-    "running", "success", "altitude_floor", "envelope_alpha", "envelope_beta",
-    "envelope_phat", "envelope_qhat", "envelope_rhat", "load_factor", "overspeed",
-    "non_finite", "time_limit",
-)  # fmt: skip
-
-OBS_FULL, OBS_SENSOR = 0, 1
+# The slot enums, their names and the observation layout: gtm_gym.envs.layout.
 OUT_SIZE = int(FO.N)  # scratch for model outputs (>= LO.N)
-ACTION_ABSOLUTE, ACTION_DELTA = 0, 1
-
-# Observation layouts: (name, unit, scale description); the kernel writes them in this order.
-OBS_LAYOUT = {
-    (FULL, OBS_FULL): (
-        "V", "alpha", "beta", "gamma", "sin_phi", "cos_phi", "sin_theta", "cos_theta",
-        "p", "q", "r", "altitude_change", "vertical_speed", "nz", "xi", "eta", "zeta", "thrust",
-    ),
-    (FULL, OBS_SENSOR): (
-        "V", "sin_phi", "cos_phi", "sin_theta", "cos_theta", "p", "q", "r",
-        "altitude_change", "vertical_speed", "nz", "xi", "eta", "zeta", "thrust",
-    ),
-    (LONGITUDINAL, OBS_FULL): (
-        "V", "alpha", "gamma", "sin_theta", "cos_theta", "q", "altitude_change",
-        "vertical_speed", "nz", "eta", "thrust",
-    ),
-    (LONGITUDINAL, OBS_SENSOR): (
-        "V", "sin_theta", "cos_theta", "q", "altitude_change", "vertical_speed", "nz", "eta",
-        "thrust",
-    ),
-}  # fmt: skip
-# Observation scaling: obs = (value - offset) / scale
-V_OFFSET, V_SCALE = 40.0, 20.0
-ALT_SCALE, VS_SCALE = 100.0, 20.0
-# |flight quantity| (SI) beyond which a state counts as non-finite (diverged)
-DIVERGED = 1e6
 
 
 @njit(cache=True, nogil=True, inline="always")

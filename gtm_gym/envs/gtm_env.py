@@ -20,9 +20,10 @@ from gtm_gym.dynamics import FullModel, LongitudinalModel, Parameters, frames, s
 from gtm_gym.dynamics.kernels import FC, FS, LC, LS
 from gtm_gym.dynamics.parameters import P
 from gtm_gym.envs import config as config_mod
-from gtm_gym.envs import core
+from gtm_gym.envs import core, layout
 from gtm_gym.envs import perturbation as pert
-from gtm_gym.envs.core import (
+from gtm_gym.envs.docs import ENV_DOC as _DOC
+from gtm_gym.envs.layout import (
     CF,
     END,
     END_NAMES,
@@ -39,7 +40,7 @@ from gtm_gym.envs.views import COMMAND_NAMES, EpisodeStatus, read_only
 
 STATE_KEYS = ("V", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "altitude", "xi",
               "eta", "zeta", "throttle")  # fmt: skip
-assert len(G_NAMES) == G.N and len(TERM_NAMES) == core.TERM.N
+assert len(G_NAMES) == G.N and len(TERM_NAMES) == layout.TERM.N
 _RUNNING, _TIME_LIMIT = int(END.RUNNING), int(END.TIME_LIMIT)
 # Redraws of an initial state before a reset gives up. The 2018 fit rejects about 93 % of spiral
 # draws (its pitch damping turns the turn's pitch rate into |nz| > 2.5 g), more under strong
@@ -139,7 +140,7 @@ class _Setup:
         self.max_steps = int(round(cfg["max_episode_seconds"] * cfg["agent_hz"]))
         self.stall_speed_mps = _stall_speed(names[0], self.params_name)
         self.n_act = 4 if self.kind == FULL else 2
-        obs_mode = core.OBS_FULL if cfg["observation"] == "full" else core.OBS_SENSOR
+        obs_mode = layout.OBS_FULL if cfg["observation"] == "full" else layout.OBS_SENSOR
         self.obs_names = OBS_LAYOUT[(self.kind, obs_mode)]
         self.n_state = FS.N if self.kind == FULL else LS.N
         self.n_ctrl = FC.N if self.kind == FULL else LC.N
@@ -262,7 +263,7 @@ class _Setup:
         a = np.zeros(CF.N)
         a[CF.KIND] = self.kind
         a[CF.OBS_MODE] = obs_mode
-        a[CF.ACTION_MODE] = core.ACTION_DELTA if cfg["action_mode"] == "delta" else 0
+        a[CF.ACTION_MODE] = layout.ACTION_DELTA if cfg["action_mode"] == "delta" else 0
         a[CF.MAX_STEPS] = self.max_steps
         a[CF.DT_AGENT] = self.dt_agent
         a[CF.S_ALPHA] = math.radians(s["alpha_max_deg"])
@@ -446,119 +447,6 @@ def _reset_mask(mask, n: int) -> np.ndarray | None:
     return mask
 
 
-_DOC = """Stall and upset recovery of NASA's Generic Transport Model (GTM T2, 5.5 % scale, 26 kg).
-
-    ## Description
-    The aircraft starts in an upset drawn from a named scenario (deep stall, stall, nose high,
-    nose low, high bank, steep spiral, or a mixture) and the agent must recover it to steady,
-    wings-level flight and hold it. The physics is the piecewise polynomial aerodynamic model
-    of Cunis, Burlion and Condomines (the 2018 report by default, ``aero="cunis2019"`` for
-    their corrected 2019 fit) with rigid-body equations of motion
-    (:mod:`gtm_gym.dynamics`), integrated with a semi-implicit ROS2 step at ``physics_hz``.
-
-    ## Action Space
-    ``Box(-1, 1, (4,), float32)`` (full): aileron, elevator, rudder, throttle;
-    ``Box(-1, 1, (2,), float32)`` (longitudinal): elevator, throttle. Surfaces map 0 -> 0 deg
-    and +-1 -> the limits (aileron +-20 deg, elevator -30..+20 deg, rudder +-30 deg; negative
-    elevator pitches nose up); throttle -1 -> idle (7.8 N), +1 -> full (136.3 N). With
-    ``action_mode="delta"`` actions are command rates (surfaces up to ``delta_surface_rate_dps``,
-    throttle ``delta_throttle_rate`` of the range per second). Commands pass through the
-    actuator model (5 Hz servos rate-limited at 300 deg/s, engine lag) unless switched off.
-    A non-finite action or a wrong shape raises ``ValueError``; finite actions outside the
-    box are clipped.
-
-    ## Observation Space
-    ``Box(-inf, inf, float32)``; ``observation="full"`` (default) or ``"sensor"`` (no alpha,
-    beta, gamma). Full 6-DoF order (18): V: (V - 40) / 20 m/s; alpha, beta, gamma (rad);
-    sin/cos phi, sin/cos theta; p, q, r (rad/s); altitude change since reset / 100 m;
-    vertical speed / 20 m/s; nz - 1 (g); actual aileron, elevator, rudder (the action scale)
-    and thrust (-1 idle .. 1 full). Sensor (15): the same without alpha, beta, gamma.
-    Longitudinal full (11): V, alpha, gamma, sin/cos theta, q, altitude change, vertical
-    speed, nz, elevator, thrust; sensor (9) without alpha and gamma.
-    ``info["flight"]`` holds the physical state in SI units (names with units).
-
-    ## Rewards
-    A sum of named terms, ``info["reward_terms"]`` each step; weights from ``reward``
-    (preset ``"dense"`` default, or ``"sparse"``: success/failure only) and
-    ``reward_weights``. Shaping terms are per second of flight (times the agent step):
-    ``alpha_excess`` -w (alpha - success alpha)+ / 10 deg; ``flight_path`` -w (success gamma -
-    gamma)+ / 30 deg; ``attitude`` -w |bank| / 180 deg; ``altitude_loss`` -w (new altitude
-    lost, m) / 100; ``load_factor`` -w by g beyond 0.5 g inside the failure limits;
-    ``control_effort`` -w mean(a^2); ``control_rate`` -w mean((a - a_prev)^2) (per step);
-    ``success`` +w once; ``failure`` -w once.
-
-    ## Starting State
-    Drawn by the scenario (``scenario``; YAML files in ``gtm_gym/envs/scenarios``) from the
-    environment's generator; redrawn until it lies inside the model's valid envelope and
-    the failure limits. ``reset(options={"scenario": name, "state": {...}, "curriculum": c})``
-    switches scenario, starts from an exact state (keys V, alpha, beta, phi, theta, psi, p,
-    q, r in SI/rad, altitude m, xi, eta, zeta rad, throttle 0..1) or scales severity (0..1).
-
-    ## Episode End
-    Terminated on success: alpha < 12 deg, |bank| < 10 deg, gamma > -5 deg, pitch < 25 deg (no
-    longer a nose-high upset), |p|, |q|, |r| < 15 deg/s and V >= 1.1 x the model's 1-g stall
-    speed (:func:`gtm_gym.dynamics.stall_speed`: 27.6 m/s on cunis2018, 28.1 m/s on
-    cunis2019), held for 3 s (``success``); or on failure:
-    altitude below ``failure.altitude_floor_m`` (300 m), leaving the aero data's envelope
-    (alpha -5..85 deg, |beta| 45 deg, |p_hat| 0.107, |q_hat| 0.0075, |r_hat| 0.112), load factor
-    outside [-1, 2.5] g, V above ``failure.overspeed_mps`` (75 m/s), or a non-finite state.
-    Truncated (not terminated) after ``max_episode_seconds`` (30 s).
-    ``info["termination_reason"]`` is always present ("running" until the end); the last step
-    carries ``info["episode_metrics"]``: recovered, time_to_recover_s, altitude_loss_m,
-    peak_alpha_deg, nz_min, nz_max, control_activity (mean |delta a| per second per channel),
-    duration_s, termination_reason.
-
-    ## Arguments
-    ``gym.make("GTMStallRecovery-v0", **kwargs)`` or ``config=`` (a YAML path or dict with the
-    same keys; keyword arguments win): ``aero`` ("cunis2018", the default, alias "seed": the
-    2018 report; "cunis2019": the authors' corrected fit; or a name imported with
-    ``gtm-gym import-gtmpw``), ``params`` (None: the set the aero model is meant for, "seed"
-    for cunis2018, "gtm_design" for cunis2019; or "seed" | "gtm_design"), ``scenario``,
-    ``curriculum``, ``reward``, ``reward_weights``, ``observation``, ``action_mode``,
-    ``agent_hz`` (20), ``physics_hz`` (None: 100 on cunis2019, 200 otherwise; an integer
-    multiple of agent_hz), ``integrator`` ("ros2" | "rk4"),
-    ``max_episode_seconds``, ``surface_lag``, ``engine_lag``, ``blend_width_deg`` (smooth
-    blend of the aero pieces), ``success`` and ``failure`` mappings (keys as above),
-    ``delta_surface_rate_dps``, ``delta_throttle_rate``, ``render_mode``, ``info`` ("full"
-    default; "minimal": ``info`` is empty except ``episode_metrics`` at an episode's end, for
-    speed under Gymnasium's Sync/AsyncVectorEnv; the vector env then returns only the
-    autoreset keys and ``episode_metrics``). Unknown keys, wrong types and out-of-range
-    values raise ``gtm_gym.envs.config.ConfigError`` naming the key (unknown keys also
-    ``TypeError``: :class:`~gtm_gym.envs.config.UnknownArgumentError`).
-
-    ## Current state (read-only)
-    ``env.unwrapped.flight`` (flight quantities, indexed by ``gtm_gym.envs.core.G``, names
-    ``flight_names``), ``commands`` (after the action map, names ``command_names``),
-    ``reward_terms`` (names ``reward_term_names``) are live read-only numpy views (one row,
-    or ``(num_envs, ...)`` for the vector env); ``episode`` gives ``time_s``, ``step``,
-    ``max_steps`` and ``initial_condition`` (:mod:`gtm_gym.envs.views`).
-
-    Robustness (``docs/robustness.md``; defaults give the nominal env bit for bit):
-    ``wind`` (steady wind, shear, 1-cosine gusts), ``turbulence`` ("light" | "moderate" |
-    "severe" | intensities and scales: Dryden), ``sensor_noise`` ("low" | "moderate" | "high"
-    | per-channel noise and bias), ``observation_delay_steps``, ``randomize`` ("mild" |
-    "strong" | parameter -> [low, high]) and ``aero`` as a list of models (one drawn per
-    episode). The reset's ``info["perturbation"]`` lists the episode's draws; in moving air
-    ``info["flight"]`` has ``V_mps``, alpha and beta relative to the air, gamma and
-    ``groundspeed_mps`` inertial and the wind in body axes (``wind_u_mps``, ...).
-
-    ## Vectorized environment
-    ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point",
-    autoreset_mode=...)`` gives :class:`GTMStallRecoveryVectorEnv`: all aircraft in one
-    compiled call. ``autoreset_mode`` NEXT_STEP (default, Gymnasium's: the step after an end
-    resets that env), SAME_STEP (the last observation in ``infos["final_obs"]``, its info in
-    ``infos["final_info"]``: ``episode_metrics``, ``flight`` (the single env's
-    ``info["flight"]`` as arrays) and ``commands`` (the commands of the last step, after the
-    action map); the returned observation starts the next episode) or DISABLED (reset with
-    ``options={"reset_mask": mask}``). Env i reset with seed s equals a single env reset with
-    seed s + i.
-    ``gtm_gym.envs.sb3.SB3VecEnv`` adapts it to Stable-Baselines3.
-
-    ## Version History
-    * v0: initial release.
-"""
-
-
 class _PackedState:
     """Per-aircraft arrays as views of one buffer (the compiled step's calling convention).
 
@@ -609,7 +497,7 @@ class _PackedState:
     # ------------------------------------------------------- public read-only views
     @property
     def flight(self) -> np.ndarray:
-        """The current flight quantities (SI units, rad), indexed by :class:`core.G`.
+        """The current flight quantities (SI units, rad), indexed by :class:`layout.G`.
 
         A live read-only view: ``(G.N,)`` for the single env, ``(num_envs, G.N)`` for
         the vector env; entry names in ``flight_names``.

@@ -26,8 +26,14 @@ _KT = 0.514444
 
 # MIL-F-8785C / MIL-HDBK-1797 low-altitude model: wind speed at 20 ft (15, 30, 45 knots)
 TURBULENCE_PRESETS: dict[str, float] = {"light": 15 * _KT, "moderate": 30 * _KT, "severe": 45 * _KT}
-TURBULENCE_KEYS = ("sigma_u_mps", "sigma_v_mps", "sigma_w_mps", "length_u_m", "length_v_m",
-                   "length_w_m")  # fmt: skip
+TURBULENCE_KEYS = (
+    "sigma_u_mps",
+    "sigma_v_mps",
+    "sigma_w_mps",
+    "length_u_m",
+    "length_v_m",
+    "length_w_m",
+)
 
 WIND_RANGES: dict[str, tuple[float, float]] = {
     "speed_mps": (0.0, 30.0),
@@ -48,36 +54,63 @@ GUST_RANGES: dict[str, tuple[float, float]] = {
 _D = math.radians
 SENSOR_PRESETS: dict[str, dict[str, tuple[float, float]]] = {
     "low": {
-        "airspeed_mps": (0.2, 0.2), "alpha_rad": (_D(0.1), _D(0.2)),
-        "beta_rad": (_D(0.1), _D(0.2)), "gamma_rad": (_D(0.1), _D(0.1)),
-        "phi_rad": (_D(0.1), _D(0.2)), "theta_rad": (_D(0.1), _D(0.2)),
-        "p_rad_s": (_D(0.2), _D(0.1)), "q_rad_s": (_D(0.2), _D(0.1)),
-        "r_rad_s": (_D(0.2), _D(0.1)), "altitude_m": (0.5, 1.0),
-        "vertical_speed_mps": (0.1, 0.1), "nz_g": (0.005, 0.005),
+        "airspeed_mps": (0.2, 0.2),
+        "alpha_rad": (_D(0.1), _D(0.2)),
+        "beta_rad": (_D(0.1), _D(0.2)),
+        "gamma_rad": (_D(0.1), _D(0.1)),
+        "phi_rad": (_D(0.1), _D(0.2)),
+        "theta_rad": (_D(0.1), _D(0.2)),
+        "p_rad_s": (_D(0.2), _D(0.1)),
+        "q_rad_s": (_D(0.2), _D(0.1)),
+        "r_rad_s": (_D(0.2), _D(0.1)),
+        "altitude_m": (0.5, 1.0),
+        "vertical_speed_mps": (0.1, 0.1),
+        "nz_g": (0.005, 0.005),
     },
     "moderate": {
-        "airspeed_mps": (0.5, 0.5), "alpha_rad": (_D(0.25), _D(0.5)),
-        "beta_rad": (_D(0.25), _D(0.5)), "gamma_rad": (_D(0.25), _D(0.25)),
-        "phi_rad": (_D(0.25), _D(0.5)), "theta_rad": (_D(0.25), _D(0.5)),
-        "p_rad_s": (_D(0.5), _D(0.3)), "q_rad_s": (_D(0.5), _D(0.3)),
-        "r_rad_s": (_D(0.5), _D(0.3)), "altitude_m": (1.0, 2.0),
-        "vertical_speed_mps": (0.25, 0.2), "nz_g": (0.01, 0.01),
+        "airspeed_mps": (0.5, 0.5),
+        "alpha_rad": (_D(0.25), _D(0.5)),
+        "beta_rad": (_D(0.25), _D(0.5)),
+        "gamma_rad": (_D(0.25), _D(0.25)),
+        "phi_rad": (_D(0.25), _D(0.5)),
+        "theta_rad": (_D(0.25), _D(0.5)),
+        "p_rad_s": (_D(0.5), _D(0.3)),
+        "q_rad_s": (_D(0.5), _D(0.3)),
+        "r_rad_s": (_D(0.5), _D(0.3)),
+        "altitude_m": (1.0, 2.0),
+        "vertical_speed_mps": (0.25, 0.2),
+        "nz_g": (0.01, 0.01),
     },
     "high": {
-        "airspeed_mps": (1.0, 1.0), "alpha_rad": (_D(0.5), _D(1.0)),
-        "beta_rad": (_D(0.5), _D(1.0)), "gamma_rad": (_D(0.5), _D(0.5)),
-        "phi_rad": (_D(0.5), _D(1.0)), "theta_rad": (_D(0.5), _D(1.0)),
-        "p_rad_s": (_D(1.0), _D(0.5)), "q_rad_s": (_D(1.0), _D(0.5)),
-        "r_rad_s": (_D(1.0), _D(0.5)), "altitude_m": (2.0, 5.0),
-        "vertical_speed_mps": (0.5, 0.5), "nz_g": (0.02, 0.02),
+        "airspeed_mps": (1.0, 1.0),
+        "alpha_rad": (_D(0.5), _D(1.0)),
+        "beta_rad": (_D(0.5), _D(1.0)),
+        "gamma_rad": (_D(0.5), _D(0.5)),
+        "phi_rad": (_D(0.5), _D(1.0)),
+        "theta_rad": (_D(0.5), _D(1.0)),
+        "p_rad_s": (_D(1.0), _D(0.5)),
+        "q_rad_s": (_D(1.0), _D(0.5)),
+        "r_rad_s": (_D(1.0), _D(0.5)),
+        "altitude_m": (2.0, 5.0),
+        "vertical_speed_mps": (0.5, 0.5),
+        "nz_g": (0.02, 0.02),
     },
-}  # fmt: skip
+}
 # upper bounds of explicit values (per channel, both noise and bias)
 SENSOR_MAX: dict[str, float] = {
-    "airspeed_mps": 10.0, "alpha_rad": 0.2, "beta_rad": 0.2, "gamma_rad": 0.2, "phi_rad": 0.2,
-    "theta_rad": 0.2, "p_rad_s": 0.5, "q_rad_s": 0.5, "r_rad_s": 0.5, "altitude_m": 50.0,
-    "vertical_speed_mps": 5.0, "nz_g": 0.5,
-}  # fmt: skip
+    "airspeed_mps": 10.0,
+    "alpha_rad": 0.2,
+    "beta_rad": 0.2,
+    "gamma_rad": 0.2,
+    "phi_rad": 0.2,
+    "theta_rad": 0.2,
+    "p_rad_s": 0.5,
+    "q_rad_s": 0.5,
+    "r_rad_s": 0.5,
+    "altitude_m": 50.0,
+    "vertical_speed_mps": 5.0,
+    "nz_g": 0.5,
+}
 MAX_DELAY_STEPS = 20
 
 AERO_OUTPUTS = ("X", "Y", "Z", "l", "m", "n")
@@ -102,10 +135,18 @@ RANDOMIZE_PARAMS: dict[str, tuple[str, tuple[float, float]]] = {
 
 def _preset(mass, cg_x, cg_z, inertia, rho, static, control, damping, servo, lag, thrust):
     d = {
-        "mass": mass, "cg_x_m": cg_x, "cg_z_m": cg_z, "inertia_x": inertia,
-        "inertia_y": inertia, "inertia_z": inertia, "air_density": rho, "servo_bandwidth": servo,
-        "servo_rate_limit": servo, "engine_lag": lag, "thrust_max": thrust,
-    }  # fmt: skip
+        "mass": mass,
+        "cg_x_m": cg_x,
+        "cg_z_m": cg_z,
+        "inertia_x": inertia,
+        "inertia_y": inertia,
+        "inertia_z": inertia,
+        "air_density": rho,
+        "servo_bandwidth": servo,
+        "servo_rate_limit": servo,
+        "engine_lag": lag,
+        "thrust_max": thrust,
+    }
     for o in AERO_OUTPUTS:
         d[f"aero_static_{o}"] = static
         d[f"aero_control_{o}"] = control
@@ -115,13 +156,33 @@ def _preset(mass, cg_x, cg_z, inertia, rho, static, control, damping, servo, lag
 
 # the reasons for each size: docs/robustness.md
 RANDOMIZE_PRESETS: dict[str, dict[str, tuple[float, float]]] = {
-    "mild": _preset((0.95, 1.05), (-0.01, 0.01), (-0.005, 0.005), (0.9, 1.1), (0.95, 1.05),
-                    (0.95, 1.05), (0.9, 1.1), (0.8, 1.2), (0.9, 1.1), (0.8, 1.25),
-                    (0.95, 1.05)),
-    "strong": _preset((0.9, 1.1), (-0.02, 0.02), (-0.01, 0.01), (0.8, 1.2), (0.9, 1.1),
-                      (0.9, 1.1), (0.7, 1.3), (0.5, 1.5), (0.7, 1.3), (0.67, 1.5),
-                      (0.85, 1.1)),
-}  # fmt: skip
+    "mild": _preset(
+        (0.95, 1.05),
+        (-0.01, 0.01),
+        (-0.005, 0.005),
+        (0.9, 1.1),
+        (0.95, 1.05),
+        (0.95, 1.05),
+        (0.9, 1.1),
+        (0.8, 1.2),
+        (0.9, 1.1),
+        (0.8, 1.25),
+        (0.95, 1.05),
+    ),
+    "strong": _preset(
+        (0.9, 1.1),
+        (-0.02, 0.02),
+        (-0.01, 0.01),
+        (0.8, 1.2),
+        (0.9, 1.1),
+        (0.9, 1.1),
+        (0.7, 1.3),
+        (0.5, 1.5),
+        (0.7, 1.3),
+        (0.67, 1.5),
+        (0.85, 1.1),
+    ),
+}
 _PKEY_TAG = 0x6774_6D31_3352  # separates the perturbation stream from the scenario stream
 
 
@@ -140,8 +201,9 @@ def _mapping(key: str, v: Any, allowed: Sequence[str]) -> Mapping:
         raise ConfigError(f"{key} must be a mapping with keys {tuple(allowed)}, got {v!r}")
     unknown = set(v) - set(allowed)
     if unknown:
-        raise ConfigError(f"{key}: unknown keys {sorted(map(str, unknown))}; allowed "
-                          f"{', '.join(allowed)}")  # fmt: skip
+        raise ConfigError(
+            f"{key}: unknown keys {sorted(map(str, unknown))}; allowed {', '.join(allowed)}"
+        )
     return v
 
 
@@ -228,8 +290,9 @@ def turbulence_spec(turb: Any) -> tuple[str, Any] | None:
     t = _mapping("turbulence", turb, ("w20_mps", *TURBULENCE_KEYS))
     if "w20_mps" in t:
         if len(t) != 1:
-            raise ConfigError("turbulence: give either w20_mps or all of " + ", ".join(
-                TURBULENCE_KEYS))  # fmt: skip
+            raise ConfigError(
+                "turbulence: give either w20_mps or all of " + ", ".join(TURBULENCE_KEYS)
+            )
         return ("w20", _number("turbulence.w20_mps", t["w20_mps"], 0.0, 50.0))
     missing = [k for k in TURBULENCE_KEYS if k not in t]
     if missing:
@@ -311,8 +374,9 @@ def generator(seed: int | None) -> np.random.Generator:
     return np.random.default_rng([int(seed), _PKEY_TAG])
 
 
-def draw_parameters(ranges: dict[str, tuple[float, float]] | None,
-                    rng: np.random.Generator) -> dict[str, float]:  # fmt: skip
+def draw_parameters(
+    ranges: dict[str, tuple[float, float]] | None, rng: np.random.Generator
+) -> dict[str, float]:
     """One value per parameter, uniform in its range, in the order of RANDOMIZE_PARAMS."""
     if not ranges:
         return {}
@@ -356,8 +420,9 @@ def monomial_classes(ints: np.ndarray, variables: Sequence[str]) -> np.ndarray:
     return np.where(rate.any(1), 2, np.where(ctrl.any(1), 1, 0))
 
 
-def scaled_tables(model, d: dict[str, float], classes: np.ndarray,
-                  outputs: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def scaled_tables(
+    model, d: dict[str, float], classes: np.ndarray, outputs: Sequence[str]
+) -> tuple[np.ndarray, np.ndarray]:
     """(vals, dvals) of a model with the aero scale factors of ``d`` applied per output and
     monomial class; the rate-derivative table takes the damping factors."""
     from gtm_gym.aero.model import RATE_JACOBIAN_LAYOUT
@@ -387,5 +452,4 @@ def stall_factor(d: dict[str, float]) -> float:
     """Change of the 1-g stall speed with mass, density and the static Z scale."""
     if not d:
         return 1.0
-    return math.sqrt(d.get("mass", 1.0) / (d.get("air_density", 1.0) * d.get("aero_static_Z",
-                                                                               1.0)))  # fmt: skip
+    return math.sqrt(d.get("mass", 1.0) / (d.get("air_density", 1.0) * d.get("aero_static_Z", 1.0)))

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from gtm_gym.envs.core import EP, G
+from gtm_gym.envs.layout import EP, G
 
 HEIGHT, WIDTH = 240, 480
 PANEL = 240

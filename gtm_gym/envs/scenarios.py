@@ -32,15 +32,42 @@ import yaml
 from gtm_gym.envs.config import ConfigError
 
 DRAW_KEYS = (
-    "V_mps", "alpha_deg", "beta_deg", "phi_deg", "bank_abs_deg", "bank_sign", "theta_deg",
-    "gamma_deg", "psi_deg", "p_dps", "q_dps", "r_dps", "xi_deg", "eta_deg", "zeta_deg",
-    "throttle", "altitude_m", "perturb_alpha_deg", "perturb_V_mps",
-)  # fmt: skip
+    "V_mps",
+    "alpha_deg",
+    "beta_deg",
+    "phi_deg",
+    "bank_abs_deg",
+    "bank_sign",
+    "theta_deg",
+    "gamma_deg",
+    "psi_deg",
+    "p_dps",
+    "q_dps",
+    "r_dps",
+    "xi_deg",
+    "eta_deg",
+    "zeta_deg",
+    "throttle",
+    "altitude_m",
+    "perturb_alpha_deg",
+    "perturb_V_mps",
+)
 DEFAULT_DRAW = {
-    "V_mps": 35.0, "alpha_deg": 5.0, "beta_deg": 0.0, "psi_deg": 0.0, "p_dps": 0.0,
-    "q_dps": 0.0, "r_dps": 0.0, "xi_deg": 0.0, "eta_deg": 0.0, "zeta_deg": 0.0,
-    "throttle": 0.3, "altitude_m": 1000.0, "perturb_alpha_deg": 0.0, "perturb_V_mps": 0.0,
-}  # fmt: skip
+    "V_mps": 35.0,
+    "alpha_deg": 5.0,
+    "beta_deg": 0.0,
+    "psi_deg": 0.0,
+    "p_dps": 0.0,
+    "q_dps": 0.0,
+    "r_dps": 0.0,
+    "xi_deg": 0.0,
+    "eta_deg": 0.0,
+    "zeta_deg": 0.0,
+    "throttle": 0.3,
+    "altitude_m": 1000.0,
+    "perturb_alpha_deg": 0.0,
+    "perturb_V_mps": 0.0,
+}
 
 
 class ScenarioError(ConfigError):
@@ -218,11 +245,22 @@ class Sampler:
             phi = rad(d["bank_abs_deg"]) * d.get("bank_sign", 1.0)
             phi = math.atan2(math.sin(phi), math.cos(phi))
         ic = InitialCondition(
-            V=V, alpha=alpha, beta=rad(d["beta_deg"]), phi=phi, theta=theta,
-            psi=rad(d["psi_deg"]), p=rad(d["p_dps"]), q=rad(d["q_dps"]), r=rad(d["r_dps"]),
-            altitude=d["altitude_m"], xi=rad(d["xi_deg"]), eta=rad(d["eta_deg"]),
-            zeta=rad(d["zeta_deg"]), throttle=d["throttle"], scenario=sc.name,
-        )  # fmt: skip
+            V=V,
+            alpha=alpha,
+            beta=rad(d["beta_deg"]),
+            phi=phi,
+            theta=theta,
+            psi=rad(d["psi_deg"]),
+            p=rad(d["p_dps"]),
+            q=rad(d["q_dps"]),
+            r=rad(d["r_dps"]),
+            altitude=d["altitude_m"],
+            xi=rad(d["xi_deg"]),
+            eta=rad(d["eta_deg"]),
+            zeta=rad(d["zeta_deg"]),
+            throttle=d["throttle"],
+            scenario=sc.name,
+        )
         if longitudinal:
             ic.beta = ic.phi = ic.psi = ic.p = ic.r = ic.xi = ic.zeta = 0.0
         return ic

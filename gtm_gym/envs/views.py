@@ -4,7 +4,7 @@ The envs expose (on ``env.unwrapped``) live, read-only numpy views of their stat
 a small frozen record of the episode counters, so that code outside :mod:`gtm_gym.envs`
 never needs a private attribute:
 
-- ``flight``: the flight quantities (SI units, rad), indexed by :class:`~gtm_gym.envs.core.G`
+- ``flight``: the flight quantities (SI units, rad), indexed by :class:`~gtm_gym.envs.layout.G`
   (names with units in ``flight_names``, the keys of ``info["flight"]``);
 - ``commands``: the commands after the action map (surfaces in rad, thrust in N), indexed by
   :class:`~gtm_gym.dynamics.FC` (6-DoF) or :class:`~gtm_gym.dynamics.LC` (longitudinal),
@@ -18,7 +18,7 @@ views: they always show the current values (``.copy()`` keeps a snapshot) and wr
 them raises ``ValueError``. Reading them costs nothing in ``step``.
 
 >>> import gymnasium as gym, gtm_gym
->>> from gtm_gym.envs.core import G
+>>> from gtm_gym.envs.layout import G
 >>> env = gym.make("GTMStallRecoveryLongitudinal-v0").unwrapped
 >>> _ = env.reset(seed=0)
 >>> float(env.flight[G.ALT]) == env.episode.initial_condition.altitude

@@ -43,7 +43,7 @@ import numpy as np
 import rerun as rr
 
 from gtm_gym._atomic import write_atomic
-from gtm_gym.envs.core import G_NAMES, TERM_NAMES, G
+from gtm_gym.envs.layout import G_NAMES, TERM_NAMES, G
 from gtm_gym.rerun.scene import (
     APPLICATION_ID,
     FLIGHT_SERIES,

@@ -21,7 +21,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from gtm_gym.dynamics import frames
-from gtm_gym.envs.core import G
+from gtm_gym.envs.layout import G
 
 APPLICATION_ID = "gtm_gym"
 TIMELINE = "sim_time"
