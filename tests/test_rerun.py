@@ -16,7 +16,7 @@ import gtm_gym  # noqa: E402,F401
 from gtm_gym.cli import main  # noqa: E402
 from gtm_gym.envs.layout import G  # noqa: E402
 from gtm_gym.rerun import RerunRecorder, VectorRerunRecorder, pose_from_g  # noqa: E402
-from gtm_gym.rerun.recorder import velocity_from_g  # noqa: E402
+from gtm_gym.rerun.scene import velocity_from_g  # noqa: E402
 
 
 def _run(env, seed=3, scenario="stall", steps=60):
