@@ -36,8 +36,9 @@ def main() -> None:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         rows = []
         for label in ("empty cache (first use)", "filled cache"):
-            out = subprocess.run([sys.executable, "-c", CHILD], env=env, check=True,
-                                 capture_output=True, text=True).stdout.split()  # fmt: skip
+            out = subprocess.run(
+                [sys.executable, "-c", CHILD], env=env, check=True, capture_output=True, text=True
+            ).stdout.split()
             rows.append((label, *map(float, out)))
     print(f"load {os.getloadavg()[0]:.2f}\n")
     print("| cache | import + FullModel.step (s) | + env step (s) | + vector env step (s) |")

@@ -22,9 +22,12 @@ import gtm_gym  # noqa: F401  (registers the ids)
 
 # every robustness argument on (docs/robustness.md)
 ALL_ON = {
-    "turbulence": "moderate", "randomize": "strong", "sensor_noise": "moderate",
-    "observation_delay_steps": 1, "wind": {"speed_mps": 5.0, "direction_deg": 30.0},
-}  # fmt: skip
+    "turbulence": "moderate",
+    "randomize": "strong",
+    "sensor_noise": "moderate",
+    "observation_delay_steps": 1,
+    "wind": {"speed_mps": 5.0, "direction_deg": 30.0},
+}
 
 
 def _single_rate(env, seconds: float, seed: int) -> tuple[float, float]:
@@ -88,39 +91,75 @@ def main() -> None:
     robust = [
         ("turbulence moderate", {"turbulence": "moderate"}),
         ("randomize strong", {"randomize": "strong"}),
-        ("sensor noise moderate + 1-step delay",
-         {"sensor_noise": "moderate", "observation_delay_steps": 1}),
+        (
+            "sensor noise moderate + 1-step delay",
+            {"sensor_noise": "moderate", "observation_delay_steps": 1},
+        ),
         ("all on", ALL_ON),
-    ]  # fmt: skip
+    ]
 
     rows = [
-        ("`gym.make('GTMStallRecovery-v0')`", "steps/s",
-         best(_single_rate, lambda: gym.make("GTMStallRecovery-v0"), s, r)),
-        ("`gym.make('GTMStallRecoveryLongitudinal-v0')`", "steps/s",
-         best(_single_rate, lambda: gym.make("GTMStallRecoveryLongitudinal-v0"), s, r)),
-        ("`GTMStallRecovery-v0` unwrapped", "steps/s",
-         best(_single_rate, lambda: gym.make("GTMStallRecovery-v0").unwrapped, s, r)),
-        (f"`GTMStallRecovery-v0` vector env, {n} aircraft", "env-steps/s",
-         best(_vector_rate, vec("GTMStallRecovery-v0"), s, r)),
-        (f"`GTMStallRecoveryLongitudinal-v0` vector env, {n} aircraft", "env-steps/s",
-         best(_vector_rate, vec("GTMStallRecoveryLongitudinal-v0"), s, r)),
-        (f"`GTMStallRecovery-v0` vector env, {n} aircraft, aero=cunis2019", "env-steps/s",
-         best(_vector_rate, vec("GTMStallRecovery-v0", aero="cunis2019"), s, r)),
-        (f"`GTMStallRecoveryLongitudinal-v0` vector env, {n} aircraft, aero=cunis2019",
-         "env-steps/s",
-         best(_vector_rate, vec("GTMStallRecoveryLongitudinal-v0", aero="cunis2019"), s, r)),
-        *[(f"`GTMStallRecovery-v0` vector env, {n} aircraft, {name}", "env-steps/s",
-           best(_vector_rate, vec(full, **kw), s, r)) for name, kw in robust],
-        ("`gym.make('GTMStallRecovery-v0')`, all on", "steps/s",
-         best(_single_rate, lambda: gym.make(full, **ALL_ON), s, r)),
-        ("`gym.make('Pendulum-v1')` (reference)", "steps/s",
-         best(_single_rate, lambda: gym.make("Pendulum-v1"), s, r)),
-    ]  # fmt: skip
+        (
+            "`gym.make('GTMStallRecovery-v0')`",
+            "steps/s",
+            best(_single_rate, lambda: gym.make("GTMStallRecovery-v0"), s, r),
+        ),
+        (
+            "`gym.make('GTMStallRecoveryLongitudinal-v0')`",
+            "steps/s",
+            best(_single_rate, lambda: gym.make("GTMStallRecoveryLongitudinal-v0"), s, r),
+        ),
+        (
+            "`GTMStallRecovery-v0` unwrapped",
+            "steps/s",
+            best(_single_rate, lambda: gym.make("GTMStallRecovery-v0").unwrapped, s, r),
+        ),
+        (
+            f"`GTMStallRecovery-v0` vector env, {n} aircraft",
+            "env-steps/s",
+            best(_vector_rate, vec("GTMStallRecovery-v0"), s, r),
+        ),
+        (
+            f"`GTMStallRecoveryLongitudinal-v0` vector env, {n} aircraft",
+            "env-steps/s",
+            best(_vector_rate, vec("GTMStallRecoveryLongitudinal-v0"), s, r),
+        ),
+        (
+            f"`GTMStallRecovery-v0` vector env, {n} aircraft, aero=cunis2019",
+            "env-steps/s",
+            best(_vector_rate, vec("GTMStallRecovery-v0", aero="cunis2019"), s, r),
+        ),
+        (
+            f"`GTMStallRecoveryLongitudinal-v0` vector env, {n} aircraft, aero=cunis2019",
+            "env-steps/s",
+            best(_vector_rate, vec("GTMStallRecoveryLongitudinal-v0", aero="cunis2019"), s, r),
+        ),
+        *[
+            (
+                f"`GTMStallRecovery-v0` vector env, {n} aircraft, {name}",
+                "env-steps/s",
+                best(_vector_rate, vec(full, **kw), s, r),
+            )
+            for name, kw in robust
+        ],
+        (
+            "`gym.make('GTMStallRecovery-v0')`, all on",
+            "steps/s",
+            best(_single_rate, lambda: gym.make(full, **ALL_ON), s, r),
+        ),
+        (
+            "`gym.make('Pendulum-v1')` (reference)",
+            "steps/s",
+            best(_single_rate, lambda: gym.make("Pendulum-v1"), s, r),
+        ),
+    ]
     load1 = os.getloadavg()
     pw, pc = rows[-1][2]
-    print(f"best of {r} runs of {s:g} s, random actions, resets included; load average "
-          f"(1/5/15 min) before {load0[0]:.2f}/{load0[1]:.2f}/{load0[2]:.2f}, after "
-          f"{load1[0]:.2f}/{load1[1]:.2f}/{load1[2]:.2f}; {os.cpu_count()} CPUs")  # fmt: skip
+    print(
+        f"best of {r} runs of {s:g} s, random actions, resets included; load average "
+        f"(1/5/15 min) before {load0[0]:.2f}/{load0[1]:.2f}/{load0[2]:.2f}, after "
+        f"{load1[0]:.2f}/{load1[1]:.2f}/{load1[2]:.2f}; {os.cpu_count()} CPUs"
+    )
     print("(per CPU second: robust to other load; the vector env's counts both threads;")
     print(" the ratios divide by Pendulum-v1 measured in this run, the same way)\n")
     print(
@@ -136,8 +175,10 @@ def main() -> None:
             name.endswith(r) for r, _ in robust
         ):
             continue
-        print(f"\n{name.split(', ')[-1]}: {cpu / nominal:.1%} of the nominal vector env "
-              "(per CPU second, same run)")  # fmt: skip
+        print(
+            f"\n{name.split(', ')[-1]}: {cpu / nominal:.1%} of the nominal vector env "
+            "(per CPU second, same run)"
+        )
 
 
 if __name__ == "__main__":

@@ -75,8 +75,23 @@ def main() -> None:
 
     def physics():
         x[:] = x0
-        K.full_step(x, u0, m.par, a.ints, a.vals, m.dints, m.dvals, a.alpha0,
-                    a.blend_width_rad, si, ei, m.dt, s.n_sub, m.method_id, st)  # fmt: skip
+        K.full_step(
+            x,
+            u0,
+            m.par,
+            a.ints,
+            a.vals,
+            m.dints,
+            m.dvals,
+            a.alpha0,
+            a.blend_width_rad,
+            si,
+            ei,
+            m.dt,
+            s.n_sub,
+            m.method_id,
+            st,
+        )
 
     arrays = [np.zeros(4) for _ in range(17)]
     rows = [
@@ -88,8 +103,10 @@ def main() -> None:
         ("empty compiled call, 17 array arguments", best_us(lambda: _nothing(*arrays), 50000)),
         ("empty compiled call, 5 array arguments", best_us(lambda: _nothing(*arrays[:5]), 50000)),
     ]
-    print(f"GTMStallRecovery-v0 unwrapped, defaults; best of {REPEATS}; load "
-          f"{os.getloadavg()[0]:.2f}\n")  # fmt: skip
+    print(
+        f"GTMStallRecovery-v0 unwrapped, defaults; best of {REPEATS}; load "
+        f"{os.getloadavg()[0]:.2f}\n"
+    )
     print("| what | us per call |")
     print("|---|---:|")
     for name, us in rows:

@@ -29,18 +29,29 @@ from gtm_gym.envs.layout import END_NAMES
 IDS = {"full": "GTMStallRecovery-v0", "longitudinal": "GTMStallRecoveryLongitudinal-v0"}
 
 
-def run(env_id: str, variant: str, scenario: str, kind: str, episodes: int, num_envs: int,
-        seed: int) -> dict:  # fmt: skip
+def run(
+    env_id: str, variant: str, scenario: str, kind: str, episodes: int, num_envs: int, seed: int
+) -> dict:
     """Endings and extremes of at least ``episodes`` episodes."""
-    venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
-                        scenario=scenario, parallel=False)  # fmt: skip
+    venv = gym.make_vec(
+        env_id,
+        num_envs=num_envs,
+        vectorization_mode="vector_entry_point",
+        scenario=scenario,
+        parallel=False,
+    )
     rng = np.random.default_rng(seed)
     venv.reset(seed=seed)
     shape = venv.action_space.shape
     held = rng.uniform(-1.0, 1.0, shape)
     reasons: collections.Counter = collections.Counter()
-    peaks = {"nz_min": math.inf, "nz_max": -math.inf, "peak_alpha_deg": -math.inf,
-             "final_obs_abs": 0.0, "reward_min": math.inf}  # fmt: skip
+    peaks = {
+        "nz_min": math.inf,
+        "nz_max": -math.inf,
+        "peak_alpha_deg": -math.inf,
+        "final_obs_abs": 0.0,
+        "reward_min": math.inf,
+    }
     n = 0
     while n < episodes:
         if kind == "uniform":
@@ -80,8 +91,10 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     t0 = time.perf_counter()
-    print("| id | scenario | actions | episodes | non_finite | endings (share) "
-          "| nz min | nz max | peak alpha deg | max abs final obs | min reward |")  # fmt: skip
+    print(
+        "| id | scenario | actions | episodes | non_finite | endings (share) "
+        "| nz min | nz max | peak alpha deg | max abs final obs | min reward |"
+    )
     print("|---|---|---|---:|---:|---|---:|---:|---:|---:|---:|")
     total = collections.Counter()
     n_total = 0
@@ -92,8 +105,7 @@ def main() -> None:
             if variant not in scenarios.load(name).variants:
                 continue
             for kind in args.actions.split(","):
-                r = run(IDS[variant], variant, name, kind, args.episodes, args.num_envs,
-                        args.seed)  # fmt: skip
+                r = run(IDS[variant], variant, name, kind, args.episodes, args.num_envs, args.seed)
                 n = r["episodes"]
                 n_total += n
                 total.update(r["reasons"])
@@ -101,14 +113,18 @@ def main() -> None:
                     f"{k} {v / n:.1%}" for k, v in r["reasons"].most_common() if k != "non_finite"
                 )
                 nf = r["reasons"].get("non_finite", 0)
-                print(f"| {variant} | {name} | {kind} | {n} | {nf} ({nf / n:.2%}) | {ends} "
-                      f"| {r['nz_min']:.3g} | {r['nz_max']:.3g} | {r['peak_alpha_deg']:.3g} "
-                      f"| {r['final_obs_abs']:.3g} | {r['reward_min']:.3g} |",
-                      flush=True)  # fmt: skip
+                print(
+                    f"| {variant} | {name} | {kind} | {n} | {nf} ({nf / n:.2%}) | {ends} "
+                    f"| {r['nz_min']:.3g} | {r['nz_max']:.3g} | {r['peak_alpha_deg']:.3g} "
+                    f"| {r['final_obs_abs']:.3g} | {r['reward_min']:.3g} |",
+                    flush=True,
+                )
     nf = total.get("non_finite", 0)
-    print(f"\n{n_total} episodes in {time.perf_counter() - t0:.0f} s; non_finite {nf} "
-          f"({nf / max(n_total, 1):.3%}); by reason: "
-          + ", ".join(f"{k} {v}" for k, v in total.most_common()))  # fmt: skip
+    print(
+        f"\n{n_total} episodes in {time.perf_counter() - t0:.0f} s; non_finite {nf} "
+        f"({nf / max(n_total, 1):.3%}); by reason: "
+        + ", ".join(f"{k} {v}" for k, v in total.most_common())
+    )
     assert set(total) <= set(END_NAMES)
 
 

@@ -73,21 +73,39 @@ class Case:
 THRUST = 30.0
 ETA = -3.0
 CASES = (
-    Case("deep stall", dict(V=20.0, alpha=40.0, theta=10.0, eta=-30.0, thrust_n=7.8),
-         dict(eta=-30.0, thrust_n=7.8)),
-    Case("nose high", dict(V=25.0, alpha=8.0, theta=50.0, eta=ETA, thrust_n=THRUST),
-         dict(eta=ETA, thrust_n=THRUST)),
-    Case("nose low", dict(V=45.0, alpha=3.0, theta=-50.0, eta=ETA, thrust_n=THRUST),
-         dict(eta=ETA, thrust_n=THRUST)),
-    Case("high bank", dict(V=35.0, alpha=5.0, phi=120.0, theta=0.0, eta=ETA, thrust_n=THRUST),
-         dict(eta=ETA, thrust_n=THRUST)),
-    Case("steep spiral", dict(V=40.0, alpha=6.0, phi=60.0, theta=-40.0, p=0.5, q=0.9, r=0.5,
-                              eta=ETA, thrust_n=THRUST),
-         dict(eta=ETA, thrust_n=THRUST)),
-    Case("high rates", dict(V=35.0, alpha=6.0, theta=6.0, p=2.0, q=1.0, r=1.0, eta=ETA,
-                            thrust_n=THRUST),
-         dict(eta=ETA, thrust_n=THRUST)),
-)  # fmt: skip
+    Case(
+        "deep stall",
+        dict(V=20.0, alpha=40.0, theta=10.0, eta=-30.0, thrust_n=7.8),
+        dict(eta=-30.0, thrust_n=7.8),
+    ),
+    Case(
+        "nose high",
+        dict(V=25.0, alpha=8.0, theta=50.0, eta=ETA, thrust_n=THRUST),
+        dict(eta=ETA, thrust_n=THRUST),
+    ),
+    Case(
+        "nose low",
+        dict(V=45.0, alpha=3.0, theta=-50.0, eta=ETA, thrust_n=THRUST),
+        dict(eta=ETA, thrust_n=THRUST),
+    ),
+    Case(
+        "high bank",
+        dict(V=35.0, alpha=5.0, phi=120.0, theta=0.0, eta=ETA, thrust_n=THRUST),
+        dict(eta=ETA, thrust_n=THRUST),
+    ),
+    Case(
+        "steep spiral",
+        dict(
+            V=40.0, alpha=6.0, phi=60.0, theta=-40.0, p=0.5, q=0.9, r=0.5, eta=ETA, thrust_n=THRUST
+        ),
+        dict(eta=ETA, thrust_n=THRUST),
+    ),
+    Case(
+        "high rates",
+        dict(V=35.0, alpha=6.0, theta=6.0, p=2.0, q=1.0, r=1.0, eta=ETA, thrust_n=THRUST),
+        dict(eta=ETA, thrust_n=THRUST),
+    ),
+)
 ANGLES = ("alpha", "beta", "phi", "theta", "psi", "xi", "eta", "zeta")
 
 
@@ -118,8 +136,9 @@ class Runner:
         m = self.model
         out = np.empty((X.shape[0], FO.N))
         a = m.aero
-        K.full_outputs_batch(X, U, m.par, a.ints, a.vals, a.alpha0, a.blend_width_rad,
-                             *self.flags, out)  # fmt: skip
+        K.full_outputs_batch(
+            X, U, m.par, a.ints, a.vals, a.alpha0, a.blend_width_rad, *self.flags, out
+        )
         return out
 
     def run(self, method: int, dt_us: int, record_us: int = RECORD_US):
@@ -290,8 +309,13 @@ def study(model: FullModel, title: str) -> list[str]:
         div = diverged_at(states, outs)[:, i]
         t_div = first_time(div)
         in_window = div[: n_win[i]].any()
-        e = errors(states[:, i : i + 1], outs[:, i : i + 1], ref_states[:, i : i + 1],
-                   ref_outs[:, i : i + 1], n_win[i : i + 1])  # fmt: skip
+        e = errors(
+            states[:, i : i + 1],
+            outs[:, i : i + 1],
+            ref_states[:, i : i + 1],
+            ref_outs[:, i : i + 1],
+            n_win[i : i + 1],
+        )
         keys = ("V", "alpha", "theta", "phi", "alt", "att")
         vals = [math.nan if in_window else float(e[k][0]) for k in keys]
         lines.append(

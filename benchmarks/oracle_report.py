@@ -30,8 +30,9 @@ except ImportError:  # a checkout run with PYTHONPATH=.
     from agents.evaluate import atomic_write, resolve_policy
 
 
-def policy_trajectory(predict, normalizer, env_id: str, scenario: str, seed: int,
-                      env_kwargs: dict) -> dict:  # fmt: skip
+def policy_trajectory(
+    predict, normalizer, env_id: str, scenario: str, seed: int, env_kwargs: dict
+) -> dict:
     """One deterministic episode of a policy: metrics and per-step flight quantities."""
     env = gym.make(env_id, scenario=scenario, **env_kwargs)
     obs, info = env.reset(seed=seed)
@@ -40,8 +41,17 @@ def policy_trajectory(predict, normalizer, env_id: str, scenario: str, seed: int
     tr = {k: [] for k in keys}
 
     def rec(t, f):
-        for k, v in zip(keys, (t, f["altitude_m"], math.degrees(f["alpha_rad"]), f["nz_g"],
-                               math.degrees(f["eta_rad"])), strict=True):  # fmt: skip
+        for k, v in zip(
+            keys,
+            (
+                t,
+                f["altitude_m"],
+                math.degrees(f["alpha_rad"]),
+                f["nz_g"],
+                math.degrees(f["eta_rad"]),
+            ),
+            strict=True,
+        ):
             tr[k].append(v)
 
     rec(0.0, f)
@@ -55,8 +65,10 @@ def policy_trajectory(predict, normalizer, env_id: str, scenario: str, seed: int
         if term or trunc:
             break
     env.close()
-    return {"metrics": info["episode_metrics"], "trajectory": {k: np.array(v) for k, v in
-                                                               tr.items()}}  # fmt: skip
+    return {
+        "metrics": info["episode_metrics"],
+        "trajectory": {k: np.array(v) for k, v in tr.items()},
+    }
 
 
 def plot(path: Path, title: str, runs: dict[str, dict]) -> None:
@@ -72,8 +84,11 @@ def plot(path: Path, title: str, runs: dict[str, dict]) -> None:
         lab = f"{label}: {end}, loss {m['altitude_loss_m']:.1f} m"
         for ax, key in zip(axes, ("altitude_m", "alpha_deg", "nz", "eta_deg"), strict=True):
             ax.plot(tr["t"], tr[key], style, lw=1.2, label=lab if ax is axes[0] else None)
-    for ax, lab in zip(axes, ("altitude (m)", "alpha (deg)", "load factor (g)",
-                              "elevator (deg, - nose up)"), strict=True):  # fmt: skip
+    for ax, lab in zip(
+        axes,
+        ("altitude (m)", "alpha (deg)", "load factor (g)", "elevator (deg, - nose up)"),
+        strict=True,
+    ):
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
     axes[2].axhline(2.5, color="k", lw=0.6)
@@ -113,19 +128,26 @@ def main(argv=None) -> int:
         if r["found"]:
             rp = oracle.replay(env_id, sc, seed, np.array(r["actions"]), kw)
             same = rp["metrics"]["altitude_loss_m"] == r["replay_altitude_loss_m"]
-            print(f"{sc} seed {seed}: stored replay loss {r['replay_altitude_loss_m']:.4f} m, "
-                  f"re-replayed {rp['metrics']['altitude_loss_m']:.4f} m "
-                  f"({'identical' if same else 'DIFFERENT'}); policy "
-                  f"{pol['metrics']['altitude_loss_m']:.1f} m "
-                  f"({pol['metrics']['termination_reason']}), baseline "
-                  f"{base['metrics']['altitude_loss_m']:.1f} m "
-                  f"({base['metrics']['termination_reason']})")  # fmt: skip
+            print(
+                f"{sc} seed {seed}: stored replay loss {r['replay_altitude_loss_m']:.4f} m, "
+                f"re-replayed {rp['metrics']['altitude_loss_m']:.4f} m "
+                f"({'identical' if same else 'DIFFERENT'}); policy "
+                f"{pol['metrics']['altitude_loss_m']:.1f} m "
+                f"({pol['metrics']['termination_reason']}), baseline "
+                f"{base['metrics']['altitude_loss_m']:.1f} m "
+                f"({base['metrics']['termination_reason']})"
+            )
             if n_plots.get(sc, 0) < args.plots:
                 n_plots[sc] = n_plots.get(sc, 0) + 1
-                plot(folder / f"oracle_vs_policy_{sc}_seed{seed}.png",
-                     f"{env_id} {sc} seed {seed}",
-                     {"oracle": {"trajectory": rp["trajectory"], "metrics": rp["metrics"]},
-                      "shipped policy": pol, "baseline": base})  # fmt: skip
+                plot(
+                    folder / f"oracle_vs_policy_{sc}_seed{seed}.png",
+                    f"{env_id} {sc} seed {seed}",
+                    {
+                        "oracle": {"trajectory": rp["trajectory"], "metrics": rp["metrics"]},
+                        "shipped policy": pol,
+                        "baseline": base,
+                    },
+                )
     for label, eps in (("policy " + desc, policy_eps), ("baseline", base_eps)):
         print(f"\n{label}")
         print(oracle.comparison_markdown(oracle.compare(rows, eps)))

@@ -57,8 +57,10 @@ def main() -> None:
         last = rss_mib()
     n = args.episodes - first[0]
     per_k = (last - first[1]) / n * 1000 if n else float("nan")
-    print(f"\ngrowth after episode {first[0]}: {last - first[1]:+.1f} MiB over {n} episodes "
-          f"({per_k:+.2f} MiB per 1000 episodes); {time.perf_counter() - t0:.0f} s")  # fmt: skip
+    print(
+        f"\ngrowth after episode {first[0]}: {last - first[1]:+.1f} MiB over {n} episodes "
+        f"({per_k:+.2f} MiB per 1000 episodes); {time.perf_counter() - t0:.0f} s"
+    )
 
 
 if __name__ == "__main__":

@@ -18,8 +18,9 @@ import ray
 from ray.rllib.algorithms.ppo import PPOConfig
 
 
-def rate(env: str, env_config: dict, vectorize: str, runners: int, num_envs: int,
-         steps: int) -> float:  # fmt: skip
+def rate(
+    env: str, env_config: dict, vectorize: str, runners: int, num_envs: int, steps: int
+) -> float:
     algo = (
         PPOConfig()
         .environment(env, env_config=env_config)
@@ -27,14 +28,15 @@ def rate(env: str, env_config: dict, vectorize: str, runners: int, num_envs: int
             num_env_runners=runners,
             num_envs_per_env_runner=num_envs,
             gym_env_vectorize_mode=vectorize,
-        )  # fmt: skip
+        )
         .build_algo()
     )
     group = algo.env_runner_group
 
     def sample(n):
-        return group.foreach_env_runner(lambda r: sum(len(e) for e in r.sample(num_timesteps=n)),
-                                        local_env_runner=False)  # fmt: skip
+        return group.foreach_env_runner(
+            lambda r: sum(len(e) for e in r.sample(num_timesteps=n)), local_env_runner=False
+        )
 
     sample(200)  # warm-up: kernels loaded, module built
     t0 = time.perf_counter()
@@ -57,13 +59,21 @@ def main() -> None:
     for runners in (1, 2):
         pend = rate("Pendulum-v1", {}, "sync", runners, args.num_envs, args.steps)
         for info in ("full", "minimal"):
-            r = rate(f"gtm_gym:{args.env_id}", {"info": info}, "vector_entry_point", runners,
-                     args.num_envs, args.steps)  # fmt: skip
+            r = rate(
+                f"gtm_gym:{args.env_id}",
+                {"info": info},
+                "vector_entry_point",
+                runners,
+                args.num_envs,
+                args.steps,
+            )
             rows.append((runners, info, r, pend))
     load1 = os.getloadavg()
-    print(f"{args.env_id}, {args.num_envs} envs per runner, {args.steps} steps per runner; "
-          f"load before {load0[0]:.2f}/{load0[1]:.2f}/{load0[2]:.2f}, after "
-          f"{load1[0]:.2f}/{load1[1]:.2f}/{load1[2]:.2f}; {os.cpu_count()} CPUs\n")  # fmt: skip
+    print(
+        f"{args.env_id}, {args.num_envs} envs per runner, {args.steps} steps per runner; "
+        f"load before {load0[0]:.2f}/{load0[1]:.2f}/{load0[2]:.2f}, after "
+        f"{load1[0]:.2f}/{load1[1]:.2f}/{load1[2]:.2f}; {os.cpu_count()} CPUs\n"
+    )
     print("| env runners | info | GTM env-steps/s | Pendulum-v1 env-steps/s | ratio |")
     print("|---:|---|---:|---:|---:|")
     for runners, info, r, pend in rows:

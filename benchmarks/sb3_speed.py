@@ -42,8 +42,10 @@ def main() -> None:
     rows.append(("Pendulum-v1 (DummyVecEnv)", rate(pend, args.timesteps)))
     ref = rows[-1][1]
     la = os.getloadavg()
-    print(f"PPO, {args.n_envs} envs, {args.timesteps} timesteps; load average (1/5/15 min) "
-          f"{la[0]:.2f}/{la[1]:.2f}/{la[2]:.2f} at the end; {os.cpu_count()} CPUs\n")  # fmt: skip
+    print(
+        f"PPO, {args.n_envs} envs, {args.timesteps} timesteps; load average (1/5/15 min) "
+        f"{la[0]:.2f}/{la[1]:.2f}/{la[2]:.2f} at the end; {os.cpu_count()} CPUs\n"
+    )
     print("| environment | steps/s | vs Pendulum-v1 |")
     print("|---|---:|---:|")
     for name, r in rows:

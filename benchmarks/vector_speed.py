@@ -82,9 +82,11 @@ def main() -> None:
     pend = {m: best[(m, "pendulum")] for m in ("single", "sync", "async")}
     rows = [(m, i, best[(m, i)]) for i in ("full", "minimal") for m in ("single", "sync", "async")]
     load1 = os.getloadavg()
-    print(f"{eid}, {n} envs, {s:g} s each; load average (1/5/15 min) before "
-          f"{load0[0]:.2f}/{load0[1]:.2f}/{load0[2]:.2f}, after "
-          f"{load1[0]:.2f}/{load1[1]:.2f}/{load1[2]:.2f}; {os.cpu_count()} CPUs\n")  # fmt: skip
+    print(
+        f"{eid}, {n} envs, {s:g} s each; load average (1/5/15 min) before "
+        f"{load0[0]:.2f}/{load0[1]:.2f}/{load0[2]:.2f}, after "
+        f"{load1[0]:.2f}/{load1[1]:.2f}/{load1[2]:.2f}; {os.cpu_count()} CPUs\n"
+    )
     print("| vectorisation | info | GTM env-steps/s | Pendulum-v1 env-steps/s | ratio |")
     print("|---|---|---:|---:|---:|")
     for mode, info, r in rows:

@@ -68,8 +68,9 @@ class Agent(nn.Module):
             last = nn.Linear(64, n_out)
             nn.init.orthogonal_(last.weight, std)
             nn.init.zeros_(last.bias)
-            return nn.Sequential(nn.Linear(n_obs, 64), nn.Tanh(), nn.Linear(64, 64), nn.Tanh(),
-                                 last)  # fmt: skip
+            return nn.Sequential(
+                nn.Linear(n_obs, 64), nn.Tanh(), nn.Linear(64, 64), nn.Tanh(), last
+            )
 
         self.critic = mlp(1, 1.0)
         self.actor_mean = mlp(n_act, 0.01)
@@ -87,8 +88,9 @@ class Agent(nn.Module):
 
 
 def make_env(args: Args):
-    venv = gym.make_vec(args.env_id, num_envs=args.num_envs,
-                        vectorization_mode="vector_entry_point", info="minimal")  # fmt: skip
+    venv = gym.make_vec(
+        args.env_id, num_envs=args.num_envs, vectorization_mode="vector_entry_point", info="minimal"
+    )
     assert venv.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
     return NormalizeObservation(venv)
 
@@ -161,8 +163,9 @@ def train(args: Args) -> dict:
                 ratio = (logp - b_logp[i]).exp()
                 a = b_adv[i]
                 a = (a - a.mean()) / (a.std() + 1e-8) if a.numel() > 1 else a
-                pg = torch.max(-a * ratio, -a * ratio.clamp(1 - args.clip_coef,
-                                                            1 + args.clip_coef)).mean()  # fmt: skip
+                pg = torch.max(
+                    -a * ratio, -a * ratio.clamp(1 - args.clip_coef, 1 + args.clip_coef)
+                ).mean()
                 v_loss = 0.5 * ((v - b_ret[i]) ** 2).mean()
                 loss = pg - args.ent_coef * ent.mean() + args.vf_coef * v_loss
                 optimizer.zero_grad()
@@ -170,17 +173,31 @@ def train(args: Args) -> dict:
                 nn.utils.clip_grad_norm_(agent.parameters(), args.max_grad_norm)
                 optimizer.step()
         returns.append(float(rew_buf.sum() / max(1, episodes)))
-        print(f"update {update + 1}/{n_updates}: {(update + 1) * batch} steps, "
-              f"{episodes} episodes, {(update + 1) * batch / (time.perf_counter() - t0):.0f} "
-              f"steps/s, v_loss {v_loss.item():.3f}")  # fmt: skip
+        print(
+            f"update {update + 1}/{n_updates}: {(update + 1) * batch} steps, "
+            f"{episodes} episodes, {(update + 1) * batch / (time.perf_counter() - t0):.0f} "
+            f"steps/s, v_loss {v_loss.item():.3f}"
+        )
     rms = envs.obs_rms
-    result = {"agent": agent, "obs_mean": np.array(rms.mean), "obs_var": np.array(rms.var),
-              "epsilon": envs.epsilon, "episodes": episodes, "masked_steps": masked,
-              "steps": n_updates * batch}  # fmt: skip
+    result = {
+        "agent": agent,
+        "obs_mean": np.array(rms.mean),
+        "obs_var": np.array(rms.var),
+        "epsilon": envs.epsilon,
+        "episodes": episodes,
+        "masked_steps": masked,
+        "steps": n_updates * batch,
+    }
     if args.out:
-        saved = {"state_dict": agent.state_dict(), "n_obs": n_obs, "n_act": n_act,
-                 "obs_mean": result["obs_mean"], "obs_var": result["obs_var"],
-                 "epsilon": envs.epsilon, "args": dataclasses.asdict(args)}  # fmt: skip
+        saved = {
+            "state_dict": agent.state_dict(),
+            "n_obs": n_obs,
+            "n_act": n_act,
+            "obs_mean": result["obs_mean"],
+            "obs_var": result["obs_var"],
+            "epsilon": envs.epsilon,
+            "args": dataclasses.asdict(args),
+        }
         torch.save(saved, args.out)
     envs.close()
     return result
@@ -197,8 +214,11 @@ def act(result: dict, obs: np.ndarray) -> np.ndarray:
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     for f in dataclasses.fields(Args):
-        ap.add_argument("--" + f.name.replace("_", "-"), type=type(f.default)
-                        if f.default is not None else str, default=f.default)  # fmt: skip
+        ap.add_argument(
+            "--" + f.name.replace("_", "-"),
+            type=type(f.default) if f.default is not None else str,
+            default=f.default,
+        )
     train(Args(**vars(ap.parse_args(argv))))
 
 

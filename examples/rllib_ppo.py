@@ -26,14 +26,14 @@ def build(env_id: str, num_env_runners: int, num_envs: int, seed: int):
             num_env_runners=num_env_runners,
             num_envs_per_env_runner=num_envs,
             gym_env_vectorize_mode="vector_entry_point",
-        )  # fmt: skip
+        )
         .training(
             train_batch_size_per_learner=256 * num_envs * max(1, num_env_runners),
             minibatch_size=1024,
             num_epochs=5,
             lr=3e-4,
             gamma=0.99,
-        )  # fmt: skip
+        )
         .rl_module(model_config=DefaultModelConfig(fcnet_hiddens=[64, 64]))
         .debugging(seed=seed)
         .build_algo()
@@ -53,8 +53,10 @@ def main(argv=None) -> None:
     for i in range(args.iterations):
         r = algo.train()
         ret = r["env_runners"].get("episode_return_mean", float("nan"))
-        print(f"iteration {i + 1}: {r['num_env_steps_sampled_lifetime']} steps, "
-              f"episode return {ret:.2f}")  # fmt: skip
+        print(
+            f"iteration {i + 1}: {r['num_env_steps_sampled_lifetime']} steps, "
+            f"episode return {ret:.2f}"
+        )
     algo.stop()
 
 

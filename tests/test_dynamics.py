@@ -136,11 +136,15 @@ def _air_data(x):
     gamma = np.arcsin(sin_gamma)
     mu = np.arctan2(cg_smu, cg_cmu)
     # velocity in NED: R(q) v_body, chi = its heading
-    ve = np.einsum("ij...,j...->i...", _rot(np.moveaxis(x[..., FS.Q0 : FS.Q3 + 1], -1, 0)),
-                   np.moveaxis(x[..., FS.U : FS.W + 1], -1, 0))  # fmt: skip
+    ve = np.einsum(
+        "ij...,j...->i...",
+        _rot(np.moveaxis(x[..., FS.Q0 : FS.Q3 + 1], -1, 0)),
+        np.moveaxis(x[..., FS.U : FS.W + 1], -1, 0),
+    )
     chi = np.arctan2(ve[1], ve[0])
-    return dict(V=V, alpha=alpha, beta=beta, phi=phi, theta=theta, psi=psi, gamma=gamma, mu=mu,
-                chi=chi)  # fmt: skip
+    return dict(
+        V=V, alpha=alpha, beta=beta, phi=phi, theta=theta, psi=psi, gamma=gamma, mu=mu, chi=chi
+    )
 
 
 def _report_rates(par: Parameters, model: AeroModel, x, ctrl):
@@ -192,8 +196,19 @@ def _report_rates(par: Parameters, model: AeroModel, x, ctrl):
     phi_dot = p + q * np.sin(phi) * np.tan(th) + r * np.cos(phi) * np.tan(th)
     theta_dot = q * np.cos(phi) - r * np.sin(phi)
     psi_dot = q * np.sin(phi) / np.cos(th) + r * np.cos(phi) / np.cos(th)
-    return dict(V=V_dot, alpha=alpha_dot, beta=beta_dot, gamma=gamma_dot, chi=chi_dot,
-                phi=phi_dot, theta=theta_dot, psi=psi_dot, p=p_dot, q=q_dot, r=r_dot)  # fmt: skip
+    return dict(
+        V=V_dot,
+        alpha=alpha_dot,
+        beta=beta_dot,
+        gamma=gamma_dot,
+        chi=chi_dot,
+        phi=phi_dot,
+        theta=theta_dot,
+        psi=psi_dot,
+        p=p_dot,
+        q=q_dot,
+        r=r_dot,
+    )
 
 
 def _random_flight(n: int, seed: int = 20180607):
@@ -305,15 +320,19 @@ def test_mu_dot_matches_central_difference(seed_aero):
     mu0 = mu_at(0.0)
     fd = _wrap(mu_at(h) - mu_at(-h)) / (2 * h)
     third = (
-        _wrap(mu_at(2 * H) - mu0) - 2 * _wrap(mu_at(H) - mu0) + 2 * _wrap(mu_at(-H) - mu0)
+        _wrap(mu_at(2 * H) - mu0)
+        - 2 * _wrap(mu_at(H) - mu0)
+        + 2 * _wrap(mu_at(-H) - mu0)
         - _wrap(mu_at(-2 * H) - mu0)
-    ) / (2 * H**3)  # fmt: skip
+    ) / (2 * H**3)
     # factor 2 on the truncation estimate for its own O(H^2) error; the 1e-9 rad/s floor
     # is 20x the rounding of mu (~1e-15 rad) divided by 2h.
     bound = 2 * h * h / 6 * np.abs(third) + 1e-9
     err = np.abs(fd - mu_dot)
-    print(f"mu-dot vs FD: max |err| {err.max():.1e} rad/s, max err/bound {np.max(err / bound):.2f},"
-          f" max relative {_max_rel(fd, mu_dot, 1.0):.1e}")  # fmt: skip
+    print(
+        f"mu-dot vs FD: max |err| {err.max():.1e} rad/s, max err/bound {np.max(err / bound):.2f},"
+        f" max relative {_max_rel(fd, mu_dot, 1.0):.1e}"
+    )
     assert np.all(err <= bound)
 
 
@@ -341,8 +360,10 @@ def test_mu_dot_matches_difference_along_integrated_trajectory(seed_aero):
     # rounding of mu (~1e-15 rad) over 2h
     bound = 2 * np.abs(d2 - d1) / 3 + 1e-8
     err = np.abs(d1 - mu_dot)
-    print(f"mu-dot vs trajectory FD: max |err| {err.max():.1e} rad/s, max err/bound "
-          f"{np.max(err / bound):.2f}, max relative {_max_rel(d1, mu_dot, 1.0):.1e}")  # fmt: skip
+    print(
+        f"mu-dot vs trajectory FD: max |err| {err.max():.1e} rad/s, max err/bound "
+        f"{np.max(err / bound):.2f}, max relative {_max_rel(d1, mu_dot, 1.0):.1e}"
+    )
     assert np.all(err <= bound)
 
 
@@ -381,8 +402,11 @@ def test_quaternion_kinematics_match_euler_rates(seed_aero):
     # q . q' = 0: the kinematics preserve the norm (rounding only)
     qdotq = np.abs(q0 * d0 + q1 * d1 + q2 * d2 + q3 * d3)
     assert qdotq.max() < 1e-14
-    print("Euler rates from q' vs eqs. 93-95, max relative:", {k: f"{e:.1e}" for k, e in
-          worst.items()}, f"max |q.q'| {qdotq.max():.1e}")  # fmt: skip
+    print(
+        "Euler rates from q' vs eqs. 93-95, max relative:",
+        {k: f"{e:.1e}" for k, e in worst.items()},
+        f"max |q.q'| {qdotq.max():.1e}",
+    )
 
 
 # ----------------------------------------------------- 3. free fall, torque-free
@@ -414,8 +438,10 @@ def test_free_fall_is_ballistic(zero_aero, method):
         worst_pos = max(worst_pos, np.max(np.abs(pos - pos_exact)) / np.linalg.norm(pos_exact))
         assert np.all(x[FS.P : FS.R + 1] == 0.0)
     # 1000 steps of rounding ~1e-16 each: 1e-11 relative is a 100x margin
-    print(f"free fall ({method}): max relative error position {worst_pos:.1e}, "
-          f"velocity {worst_vel:.1e}")  # fmt: skip
+    print(
+        f"free fall ({method}): max relative error position {worst_pos:.1e}, "
+        f"velocity {worst_vel:.1e}"
+    )
     assert worst_pos < 1e-11 and worst_vel < 1e-11
     assert np.allclose(x[FS.Q0 : FS.Q3 + 1], x0[FS.Q0 : FS.Q3 + 1], rtol=0, atol=1e-15)
 
@@ -453,8 +479,10 @@ def test_torque_free_body_conserves_momentum_and_energy(zero_aero, products, met
     eH, eE, eq = _torque_free_errors(model, x0, J, dts)
     oH = np.log2(eH[:-1] / eH[1:])
     oE = np.log2(eE[:-1] / eE[1:])
-    print(f"torque-free {method} {list(products) or ['I_zx']}: |dH|/|H| {eH}, orders {oH}; "
-          f"|dE|/E {eE}, orders {oE}; max |norm(q)-1| {eq.max():.1e}")  # fmt: skip
+    print(
+        f"torque-free {method} {list(products) or ['I_zx']}: |dH|/|H| {eH}, orders {oH}; "
+        f"|dE|/E {eE}, orders {oE}; max |norm(q)-1| {eq.max():.1e}"
+    )
     # order of the momentum error: RK4 4 (measured 4.00), ROS2 2 (measured 2.00-2.01)
     assert np.all((oH > order - 0.5) & (oH < order + 0.5)), oH
     # energy: RK4 4 (measured 3.8-4.0 at these steps); ROS2 at least its order 2 (it
@@ -506,11 +534,24 @@ def test_symmetric_flight_stays_symmetric(seed_aero, V, alpha_deg, eta_deg, thru
         x = model.step(x, u, n_sub=n_chunk, check=True)
         o = model.outputs(x, u)
         alpha_max = max(alpha_max, float(o["alpha"]))
-        lateral = [o["beta"], o["p"], o["r"], o["phi"], o["psi"], x[FS.V], x[FS.Q1], x[FS.Q3],
-                   x[FS.EAST], x[FS.XI], x[FS.ZETA]]  # fmt: skip
+        lateral = [
+            o["beta"],
+            o["p"],
+            o["r"],
+            o["phi"],
+            o["psi"],
+            x[FS.V],
+            x[FS.Q1],
+            x[FS.Q3],
+            x[FS.EAST],
+            x[FS.XI],
+            x[FS.ZETA],
+        ]
         worst = max(worst, float(np.max(np.abs(lateral))))
-    print(f"symmetric flight V={V} eta={eta_deg}: alpha max {alpha_max / DEG:.1f} deg, "
-          f"max |lateral| {worst:.1e}")  # fmt: skip
+    print(
+        f"symmetric flight V={V} eta={eta_deg}: alpha max {alpha_max / DEG:.1f} deg, "
+        f"max |lateral| {worst:.1e}"
+    )
     assert alpha_max > 20 * DEG  # through the stall (alpha_0 = 16.1 deg)
     assert worst <= 1e-12
 
@@ -562,8 +603,9 @@ def test_longitudinal_derivatives_equal_full_in_symmetric_flight(seed_aero):
         # (the C_L, C_D <-> C_X, C_Z rotation, the inverse inertia): rounding ~1e-15.
         assert np.all(np.abs(a - b) <= 1e-10 * np.abs(b) + 1e-12), k
         worst[k] = _max_rel(a, b, 1e-2)
-    print("longitudinal vs full derivatives, max relative:", {k: f"{e:.1e}" for k, e in
-          worst.items()})  # fmt: skip
+    print(
+        "longitudinal vs full derivatives, max relative:", {k: f"{e:.1e}" for k, e in worst.items()}
+    )
 
 
 def _long_vs_full(seed_aero, method, dt, V, alpha, gamma, q, eta, thrust, duration=10.0):
@@ -607,9 +649,12 @@ def test_longitudinal_trajectory_equals_full(seed_aero, method, min_ratio, case)
     """
     d1, alpha_max = _long_vs_full(seed_aero, method, 0.005, *case)
     d2, _ = _long_vs_full(seed_aero, method, 0.0025, *case)
-    print(f"longitudinal vs full, {method}, alpha max {alpha_max / DEG:.1f} deg: dt 5 ms",
-          {k: f"{v:.1e}" for k, v in d1.items()}, "ratio 5/2.5 ms",
-          {k: f"{d1[k] / d2[k]:.1f}" for k in d1})  # fmt: skip
+    print(
+        f"longitudinal vs full, {method}, alpha max {alpha_max / DEG:.1f} deg: dt 5 ms",
+        {k: f"{v:.1e}" for k, v in d1.items()},
+        "ratio 5/2.5 ms",
+        {k: f"{d1[k] / d2[k]:.1f}" for k in d1},
+    )
     for k, tol in _LONG_TOL.items():
         assert d1[k] < tol, (k, d1[k])
         assert d1[k] / d2[k] > min_ratio, (k, d1[k], d2[k])
@@ -720,9 +765,11 @@ def test_engine_lag(actuator_models):
     err = np.max(np.abs(thrust - _engine_step(T0, T1, t)))
     frac = (thrust - T0) / (T1 - T0)
     t10, t90 = t[np.argmax(frac >= 0.1)], t[np.argmax(frac >= 0.9)]
-    print(f"engine: max |T - analytic| {err:.1e} N, dip {frac.min() * 100:.2f} % at "
-          f"{t[frac.argmin()]:.2f} s, 10 % at {t10:.2f} s, 90 % at {t90:.2f} s, "
-          f"final {thrust[-1]:.9f} N")  # fmt: skip
+    print(
+        f"engine: max |T - analytic| {err:.1e} N, dip {frac.min() * 100:.2f} % at "
+        f"{t[frac.argmin()]:.2f} s, 10 % at {t10:.2f} s, 90 % at {t90:.2f} s, "
+        f"final {thrust[-1]:.9f} N"
+    )
     # RK4, dt = 10 ms on poles of modulus 0.86 1/s: (0.0086)^4 per unit time, ~1e-8 N on a
     # 60-N step (measured 2e-9)
     assert err < 1e-7
@@ -807,8 +854,10 @@ def test_nan_in_controls_gives_nan(seed_aero, lag, j):
 
 @pytest.mark.parametrize("lag", [True, False], ids=["lags", "ideal"])
 def test_nan_longitudinal(seed_aero, lag):
-    for model in (LongitudinalModel(seed_aero, surface_lag=lag, engine_lag=lag),
-                  LongitudinalModel(surface_lag=lag, engine_lag=lag)):  # fmt: skip
+    for model in (
+        LongitudinalModel(seed_aero, surface_lag=lag, engine_lag=lag),
+        LongitudinalModel(surface_lag=lag, engine_lag=lag),
+    ):
         x = model.state(30.0, 0.1, thrust_n=30.0)
         u = model.controls(-0.05, 30.0)
         for slot in (LS.V, LS.GAMMA, LS.Q, LS.THETA):

@@ -199,8 +199,12 @@ def test_reset_mask_is_checked_and_resets_only_the_masked_envs():
     obs2, _ = venv.reset(seed=[None, 7, None], options={"reset_mask": np.array([0, 1, 0], bool)})
     np.testing.assert_array_equal(obs2[[0, 2]], obs[[0, 2]])
     np.testing.assert_array_equal(obs2[1], gym.make(LONG_ID).reset(seed=7)[0])
-    for bad, err in [([True, False, True], TypeError), (np.zeros(3, bool), ValueError),
-                     (np.ones(2, bool), ValueError), (np.ones(3, int), TypeError)]:  # fmt: skip
+    for bad, err in [
+        ([True, False, True], TypeError),
+        (np.zeros(3, bool), ValueError),
+        (np.ones(2, bool), ValueError),
+        (np.ones(3, int), TypeError),
+    ]:
         with pytest.raises(err, match="reset_mask"):
             venv.reset(options={"reset_mask": bad})
 
@@ -350,8 +354,9 @@ def test_vector_pickle_round_trip():
         r0, r1 = env.step(a), clone.step(a)
         for x, y in zip(r0[:4], r1[:4], strict=True):
             np.testing.assert_array_equal(x, y)
-        np.testing.assert_array_equal(r0[4]["reward_terms"]["attitude"],
-                                      r1[4]["reward_terms"]["attitude"])  # fmt: skip
+        np.testing.assert_array_equal(
+            r0[4]["reward_terms"]["attitude"], r1[4]["reward_terms"]["attitude"]
+        )
         ends += int(np.sum(r0[2] | r0[3]))
     assert ends > 0  # autoresets happened in both
 

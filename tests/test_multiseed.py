@@ -17,9 +17,16 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _fake_group(tmp_path: Path, finals: list[float]) -> Path:
     for s, f in enumerate(finals):
-        rows = [{"timesteps": t, "success_rate": f * t / 300, "mean_reward": -1.0,
-                 "mean_altitude_loss": 40.0 - 10 * f, "wall_s": 1.0}
-                for t in (100, 200, 300)]  # fmt: skip
+        rows = [
+            {
+                "timesteps": t,
+                "success_rate": f * t / 300,
+                "mean_reward": -1.0,
+                "mean_altitude_loss": 40.0 - 10 * f,
+                "wall_s": 1.0,
+            }
+            for t in (100, 200, 300)
+        ]
         if s == 0:
             rows.append(dict(rows[-1]))  # gtm-train's final row repeats the last step
         (tmp_path / f"seed_{s}").mkdir()
@@ -50,8 +57,19 @@ def test_gtm_train_seeds_end_to_end(tmp_path):
     pytest.importorskip("stable_baselines3", reason="needs gtm-gym[train]")
     from agents import train
 
-    argv = ["--config", str(ROOT / "configs" / "smoke.yaml"), "--seeds", "0", "1", "--jobs",
-            "2", "--out", str(tmp_path), "--set", "hyperparams.n_steps=64"]  # fmt: skip
+    argv = [
+        "--config",
+        str(ROOT / "configs" / "smoke.yaml"),
+        "--seeds",
+        "0",
+        "1",
+        "--jobs",
+        "2",
+        "--out",
+        str(tmp_path),
+        "--set",
+        "hyperparams.n_steps=64",
+    ]
     assert train.main(argv) == 0
     (group,) = tmp_path.iterdir()
     assert sorted(d.name for d in group.iterdir() if d.is_dir()) == ["seed_0", "seed_1"]

@@ -95,9 +95,17 @@ def test_symbolic_outputs_equal_the_env_flight_quantities():
     the env's ``info["flight"]`` at the same state (1e-12 relative)."""
     env = gym.make(LONG, scenario="nose_low").unwrapped
     f = symbolic.functions(env._setup.model, 10)["outputs"]
-    names = {"V": "V_mps", "alpha": "alpha_rad", "gamma": "gamma_rad", "theta": "theta_rad",
-             "q": "q_rad_s", "qhat": "qhat", "nz": "nz_g", "thrust_n": "thrust_n",
-             "altitude": "altitude_m"}  # fmt: skip
+    names = {
+        "V": "V_mps",
+        "alpha": "alpha_rad",
+        "gamma": "gamma_rad",
+        "theta": "theta_rad",
+        "q": "q_rad_s",
+        "qhat": "qhat",
+        "nz": "nz_g",
+        "thrust_n": "thrust_n",
+        "altitude": "altitude_m",
+    }
     rng = np.random.default_rng(0)
     _, info = env.reset(seed=0)
     for _ in range(40):
@@ -118,8 +126,13 @@ SLOW = pytest.mark.skipif(
 )
 
 # a mild upset: 10 deg nose-down flight path at 36 m/s, recovered in about a second
-MILD = {"V": 36.0, "alpha": math.radians(4.0), "theta": math.radians(-6.0), "altitude": 1000.0,
-        "throttle": 0.3}  # fmt: skip
+MILD = {
+    "V": 36.0,
+    "alpha": math.radians(4.0),
+    "theta": math.radians(-6.0),
+    "altitude": 1000.0,
+    "throttle": 0.3,
+}
 
 
 def _check_replay(r: oracle.OracleResult) -> None:
@@ -147,8 +160,13 @@ def test_oracle_recovers_a_mild_upset_and_the_env_agrees():
 def test_oracle_diving_at_the_floor_is_infeasible_with_a_reason():
     """Diving 60 deg nose down at 50 m/s, 25 m above the altitude floor: no pull-out within
     2.5 g can stop the descent in 25 m (it takes about 100 m at this speed)."""
-    dive = {"V": 50.0, "alpha": math.radians(2.0), "theta": math.radians(-60.0),
-            "altitude": 325.0, "throttle": 0.3}  # fmt: skip
+    dive = {
+        "V": 50.0,
+        "alpha": math.radians(2.0),
+        "theta": math.radians(-60.0),
+        "altitude": 325.0,
+        "throttle": 0.3,
+    }
     r = oracle.solve(LONG, "custom", 0, time_limit_s=5.0, state=dive, max_iter=200)
     assert not r.found and r.outcome in (oracle.INFEASIBLE, oracle.NONE_FOUND)
     assert r.status and r.reason
@@ -170,17 +188,36 @@ def test_oracle_suite_start_replays_to_a_recovery(scenario):
 
 def test_compare_columns():
     rows = [
-        {"scenario": "a", "seed": 0, "found": True, "outcome": "found",
-         "replay_altitude_loss_m": 50.0},
-        {"scenario": "a", "seed": 1, "found": False, "outcome": "infeasible_by_probe",
-         "replay_altitude_loss_m": float("nan")},
-        {"scenario": "a", "seed": 2, "found": True, "outcome": "found",
-         "replay_altitude_loss_m": 0.2},
-    ]  # fmt: skip
-    pol = {"a": [{"seed": 0, "recovered": True, "altitude_loss_m": 75.0},
-                 {"seed": 1, "recovered": True, "altitude_loss_m": 10.0},
-                 {"seed": 2, "recovered": False, "altitude_loss_m": 90.0},
-                 {"seed": 3, "recovered": True, "altitude_loss_m": 1.0}]}  # fmt: skip
+        {
+            "scenario": "a",
+            "seed": 0,
+            "found": True,
+            "outcome": "found",
+            "replay_altitude_loss_m": 50.0,
+        },
+        {
+            "scenario": "a",
+            "seed": 1,
+            "found": False,
+            "outcome": "infeasible_by_probe",
+            "replay_altitude_loss_m": float("nan"),
+        },
+        {
+            "scenario": "a",
+            "seed": 2,
+            "found": True,
+            "outcome": "found",
+            "replay_altitude_loss_m": 0.2,
+        },
+    ]
+    pol = {
+        "a": [
+            {"seed": 0, "recovered": True, "altitude_loss_m": 75.0},
+            {"seed": 1, "recovered": True, "altitude_loss_m": 10.0},
+            {"seed": 2, "recovered": False, "altitude_loss_m": 90.0},
+            {"seed": 3, "recovered": True, "altitude_loss_m": 1.0},
+        ]
+    }
     c = oracle.compare(rows, pol)["a"]
     assert c["starts"] == 3 and c["oracle_recovered"] == 2
     assert c["oracle_success"] == pytest.approx(2 / 3)
@@ -190,9 +227,31 @@ def test_compare_columns():
 
 
 def test_gtm_oracle_cli_rejects_bad_arguments(tmp_path, capsys):
-    assert oracle.main(["--suite", "configs/benchmarks/longitudinal.yaml", "--out",
-                        str(tmp_path), "--workers", "0"]) == 2  # fmt: skip
+    assert (
+        oracle.main(
+            [
+                "--suite",
+                "configs/benchmarks/longitudinal.yaml",
+                "--out",
+                str(tmp_path),
+                "--workers",
+                "0",
+            ]
+        )
+        == 2
+    )
     assert "--workers must be >= 1" in capsys.readouterr().err
-    assert oracle.main(["--suite", "configs/benchmarks/longitudinal.yaml", "--out",
-                        str(tmp_path), "--scenarios", "spin"]) == 2  # fmt: skip
+    assert (
+        oracle.main(
+            [
+                "--suite",
+                "configs/benchmarks/longitudinal.yaml",
+                "--out",
+                str(tmp_path),
+                "--scenarios",
+                "spin",
+            ]
+        )
+        == 2
+    )
     assert "not in the suite" in capsys.readouterr().err

@@ -17,8 +17,9 @@ INERTIAS = dict(I_x=1.65545, I_y=6.31133, I_z=7.57495, I_zx=0.371494)
 # report nomenclature (Section "NOMENCLATURE") and MODEL_NOTES §4 exact values
 REPORT = dict(b=2.088, c_A=0.280, S=0.550, m=26.190, rho=1.200, g=9.810, l_t=0.100)
 REPORT_CG = dict(x_cg=(-1.450, 0.0, -0.300), x_cg_ref=(-1.460, 0.0, -0.290))
-EXACT = dict(b=2.087514, c_A=0.278983, S=0.548295, m=26.194954, rho=1.196584, g=9.80665,
-             l_t=0.101681)  # fmt: skip
+EXACT = dict(
+    b=2.087514, c_A=0.278983, S=0.548295, m=26.194954, rho=1.196584, g=9.80665, l_t=0.101681
+)
 EXACT_CG = dict(x_cg=(-1.447030, 0.0, -0.297515), x_cg_ref=(-1.455428, 0.0, -0.286542))
 
 
@@ -60,16 +61,38 @@ def test_gtm_design_is_model_notes_table():
 
 def test_limits_and_actuators_are_model_notes_section5():
     for par in (Parameters.seed(), Parameters.gtm_design()):
-        deg = {k: math.degrees(getattr(par, k)) for k in (
-            "xi_min_rad", "xi_max_rad", "eta_min_rad", "eta_max_rad", "zeta_min_rad",
-            "zeta_max_rad", "servo_rate_max_rad_s")}  # fmt: skip
-        assert deg == pytest.approx(dict(xi_min_rad=-20, xi_max_rad=20, eta_min_rad=-30,
-                                         eta_max_rad=20, zeta_min_rad=-30, zeta_max_rad=30,
-                                         servo_rate_max_rad_s=300), abs=1e-12)  # fmt: skip
+        deg = {
+            k: math.degrees(getattr(par, k))
+            for k in (
+                "xi_min_rad",
+                "xi_max_rad",
+                "eta_min_rad",
+                "eta_max_rad",
+                "zeta_min_rad",
+                "zeta_max_rad",
+                "servo_rate_max_rad_s",
+            )
+        }
+        assert deg == pytest.approx(
+            dict(
+                xi_min_rad=-20,
+                xi_max_rad=20,
+                eta_min_rad=-30,
+                eta_max_rad=20,
+                zeta_min_rad=-30,
+                zeta_max_rad=30,
+                servo_rate_max_rad_s=300,
+            ),
+            abs=1e-12,
+        )
         assert par.servo_omega_rad_s == pytest.approx(2 * math.pi * 5.0, rel=1e-15)
         assert (par.thrust_idle_n, par.thrust_max_n) == (7.8, 136.3)
         assert (par.engine_a1, par.engine_a0, par.engine_b1, par.engine_b0) == (
-            1.336, 0.7314, -0.1474, 0.7314)  # fmt: skip
+            1.336,
+            0.7314,
+            -0.1474,
+            0.7314,
+        )
 
 
 def test_as_array_layout():
@@ -77,7 +100,14 @@ def test_as_array_layout():
     a = par.as_array()
     assert a.shape == (P.N,)
     assert (a[P.M], a[P.G], a[P.RHO], a[P.S], a[P.B], a[P.C], a[P.LT]) == (
-        par.m, par.g, par.rho, par.S, par.b, par.c_A, par.l_t)  # fmt: skip
+        par.m,
+        par.g,
+        par.rho,
+        par.S,
+        par.b,
+        par.c_A,
+        par.l_t,
+    )
     J = a[P.J : P.J + 9].reshape(3, 3)
     assert np.array_equal(J, par.inertia_tensor)
     assert np.array_equal(J, J.T)

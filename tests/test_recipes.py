@@ -48,8 +48,7 @@ def test_cleanrl_ppo_on_the_native_vector_env(tmp_path):
     )
     mod = _load("cleanrl_ppo")
     out = tmp_path / "agent.pt"
-    args = mod.Args(total_timesteps=2048, num_envs=4, num_steps=256, update_epochs=2,
-                    out=str(out))  # fmt: skip
+    args = mod.Args(total_timesteps=2048, num_envs=4, num_steps=256, update_epochs=2, out=str(out))
     res = mod.train(args)
     assert res["steps"] == 2048 and res["episodes"] > 0
     # NEXT_STEP: every end but those at the very last step is followed by a masked reset step

@@ -253,9 +253,12 @@ def test_vector_recording_equals_single(tmp_path, mode):
     """Env i of a vector env reset with seed s records the same files as a single env, s + i."""
     n, seed, n_steps, kwargs = 3, 10, 150, {"max_episode_seconds": 3.0}
     venv = gym.make_vec(
-        "GTMStallRecovery-v0", num_envs=n, vectorization_mode="vector_entry_point",
-        autoreset_mode=mode, **kwargs
-    )  # fmt: skip
+        "GTMStallRecovery-v0",
+        num_envs=n,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=mode,
+        **kwargs,
+    )
     vdir = tmp_path / "vec"
     venv = VectorRerunRecorder(venv, vdir, indices=[0, 2], strict=True)
     venv.reset(seed=seed)

@@ -22,13 +22,27 @@ import gtm_gym  # noqa: F401
 from gtm_gym.envs.layout import G
 
 W = {
-    "alpha_excess": 1.3, "flight_path": 0.7, "attitude": 0.45, "altitude_loss": 1.9,
-    "load_factor": 2.2, "control_effort": 0.35, "control_rate": 0.6, "success": 11.0,
+    "alpha_excess": 1.3,
+    "flight_path": 0.7,
+    "attitude": 0.45,
+    "altitude_loss": 1.9,
+    "load_factor": 2.2,
+    "control_effort": 0.35,
+    "control_rate": 0.6,
+    "success": 11.0,
     "failure": 13.0,
-}  # fmt: skip
+}
 DT = 0.05  # 20 Hz agent step
-FAILURES = {"altitude_floor", "envelope_alpha", "envelope_beta", "envelope_phat",
-            "envelope_qhat", "envelope_rhat", "load_factor", "overspeed"}  # fmt: skip
+FAILURES = {
+    "altitude_floor",
+    "envelope_alpha",
+    "envelope_beta",
+    "envelope_phat",
+    "envelope_qhat",
+    "envelope_rhat",
+    "load_factor",
+    "overspeed",
+}
 
 
 def expected(g, a, a_prev, alt_min_before, reason):
@@ -36,19 +50,24 @@ def expected(g, a, a_prev, alt_min_before, reason):
     a, a_prev = np.clip(a, -1, 1), np.asarray(a_prev)
     excess = max(0.0, g[G.NZ] - (2.5 - 0.5)) + max(0.0, (-1.0 + 0.5) - g[G.NZ])
     return {
-        "alpha_excess": -W["alpha_excess"] * DT * max(0.0, g[G.ALPHA] - math.radians(12.0))
+        "alpha_excess": -W["alpha_excess"]
+        * DT
+        * max(0.0, g[G.ALPHA] - math.radians(12.0))
         / math.radians(10.0),
-        "flight_path": -W["flight_path"] * DT * max(0.0, math.radians(-5.0) - g[G.GAMMA])
+        "flight_path": -W["flight_path"]
+        * DT
+        * max(0.0, math.radians(-5.0) - g[G.GAMMA])
         / math.radians(30.0),
         "attitude": -W["attitude"] * DT * abs(g[G.PHI]) / math.pi,
         "altitude_loss": -W["altitude_loss"]
-        * min(max(0.0, alt_min_before - g[G.ALT]), 100.0) / 100.0,
+        * min(max(0.0, alt_min_before - g[G.ALT]), 100.0)
+        / 100.0,
         "load_factor": -W["load_factor"] * DT * min(excess, 5.0),
         "control_effort": -W["control_effort"] * DT * float(np.mean(a**2)),
         "control_rate": -W["control_rate"] * float(np.mean((a - a_prev) ** 2)),
         "success": W["success"] if reason == "success" else 0.0,
         "failure": -W["failure"] if reason in FAILURES else 0.0,
-    }  # fmt: skip
+    }
 
 
 def fly(env_id, state, actions):
@@ -76,24 +95,46 @@ def fly(env_id, state, actions):
     return seen, "running"
 
 
-LEVEL = {"V": 40.0, "alpha": math.radians(3.0), "theta": math.radians(3.0), "altitude": 1000.0,
-         "throttle": 0.5}  # fmt: skip
+LEVEL = {
+    "V": 40.0,
+    "alpha": math.radians(3.0),
+    "theta": math.radians(3.0),
+    "altitude": 1000.0,
+    "throttle": 0.5,
+}
 
 
 def test_terms_of_a_banked_stalled_descent():
     """alpha 20 deg, gamma -15 deg, bank 40 deg, surfaces moving: every shaping term."""
-    state = {"V": 32.0, "alpha": math.radians(20.0), "theta": math.radians(5.0),
-             "phi": math.radians(40.0), "altitude": 1000.0, "throttle": 0.5}  # fmt: skip
+    state = {
+        "V": 32.0,
+        "alpha": math.radians(20.0),
+        "theta": math.radians(5.0),
+        "phi": math.radians(40.0),
+        "altitude": 1000.0,
+        "throttle": 0.5,
+    }
     acts = [[0.4, 0.6, -0.3, 0.9], [-0.8, 0.2, 0.5, 0.1], [1.7, -2.0, 0.0, -1.0]]  # last: clipped
     seen, _ = fly("GTMStallRecovery-v0", state, acts * 4)
-    want = {"alpha_excess", "flight_path", "attitude", "altitude_loss", "control_effort",
-            "control_rate"}  # fmt: skip
+    want = {
+        "alpha_excess",
+        "flight_path",
+        "attitude",
+        "altitude_loss",
+        "control_effort",
+        "control_rate",
+    }
     assert want <= seen
 
 
 def test_load_factor_term_in_a_hard_pull():
-    state = {"V": 60.0, "alpha": math.radians(2.0), "theta": math.radians(2.0),
-             "altitude": 1000.0, "throttle": 0.5}  # fmt: skip
+    state = {
+        "V": 60.0,
+        "alpha": math.radians(2.0),
+        "theta": math.radians(2.0),
+        "altitude": 1000.0,
+        "throttle": 0.5,
+    }
     seen, _ = fly("GTMStallRecoveryLongitudinal-v0", state, [[-1.0, 0.0]])
     assert "load_factor" in seen
 

@@ -29,12 +29,12 @@ def _episodes(mode: str):
         PPOConfig()
         .environment(
             f"gtm_gym:{LONG}", env_config={"max_episode_seconds": 1.0, "autoreset_mode": mode}
-        )  # fmt: skip
+        )
         .env_runners(
             num_env_runners=0,
             num_envs_per_env_runner=3,
             gym_env_vectorize_mode="vector_entry_point",
-        )  # fmt: skip
+        )
     )
     runner = SingleAgentEnvRunner(config=cfg)
     eps = [e for e in runner.sample(num_timesteps=200, random_actions=True) if e.is_done]
@@ -68,16 +68,39 @@ def test_gtm_train_engine_rllib_then_gtm_eval(tmp_path):
     from agents import evaluate as ev
     from agents import train
 
-    cfg = {"env_id": LONG, "env_kwargs": {"scenario": "mixed", "info": "minimal"}, "algo": "ppo",
-           "n_envs": 2, "n_timesteps": 1024, "seed": 0,
-           "eval": {"freq": 512, "n_episodes": 2, "scenarios": ["deep_stall"], "seed": 10000},
-           "hyperparams": {"n_steps": 128, "batch_size": 256, "n_epochs": 2,
-                           "policy_kwargs": {"net_arch": [32, 32]}}}  # fmt: skip
+    cfg = {
+        "env_id": LONG,
+        "env_kwargs": {"scenario": "mixed", "info": "minimal"},
+        "algo": "ppo",
+        "n_envs": 2,
+        "n_timesteps": 1024,
+        "seed": 0,
+        "eval": {"freq": 512, "n_episodes": 2, "scenarios": ["deep_stall"], "seed": 10000},
+        "hyperparams": {
+            "n_steps": 128,
+            "batch_size": 256,
+            "n_epochs": 2,
+            "policy_kwargs": {"net_arch": [32, 32]},
+        },
+    }
     path = tmp_path / "rl.yaml"
     path.write_text(yaml.safe_dump(cfg))
     out = tmp_path / "runs"
-    assert train.main(["--engine", "rllib", "--config", str(path), "--out", str(out),
-                       "--num-env-runners", "2"]) == 0  # fmt: skip
+    assert (
+        train.main(
+            [
+                "--engine",
+                "rllib",
+                "--config",
+                str(path),
+                "--out",
+                str(out),
+                "--num-env-runners",
+                "2",
+            ]
+        )
+        == 0
+    )
     (run,) = out.iterdir()
     header = (run / "metrics.csv").read_text().splitlines()[0]
     assert header == ",".join(train.METRICS_FIELDS)

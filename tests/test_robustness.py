@@ -22,9 +22,20 @@ IDS = (FULL_ID, LONG_ID)
 # the quantities relative to the air mass (and the vertical motion), the same in a uniform
 # horizontal wind; gamma and the ground track are not
 AIR_KEYS = (
-    "V_mps", "alpha_rad", "beta_rad", "phi_rad", "theta_rad", "p_rad_s", "q_rad_s", "r_rad_s",
-    "altitude_m", "nz_g", "vertical_speed_mps", "eta_rad", "thrust_n",
-)  # fmt: skip
+    "V_mps",
+    "alpha_rad",
+    "beta_rad",
+    "phi_rad",
+    "theta_rad",
+    "p_rad_s",
+    "q_rad_s",
+    "r_rad_s",
+    "altitude_m",
+    "nz_g",
+    "vertical_speed_mps",
+    "eta_rad",
+    "thrust_n",
+)
 
 
 def _trim(V: float = 40.0):
@@ -65,8 +76,11 @@ def test_uniform_wind_leaves_the_motion_relative_to_the_air_unchanged(env_id):
     actions = rng.uniform(-0.3, 0.3, (40, n_act)).astype(np.float32)
     still = _flights(gym.make(env_id, integrator="rk4"), state, actions)
     # a 10 m/s wind from the north: a headwind (the aircraft heads north)
-    windy = _flights(gym.make(env_id, integrator="rk4", wind={"speed_mps": 10.0,
-                              "direction_deg": 0.0}), state, actions)  # fmt: skip
+    windy = _flights(
+        gym.make(env_id, integrator="rk4", wind={"speed_mps": 10.0, "direction_deg": 0.0}),
+        state,
+        actions,
+    )
     for a, b in zip(still, windy, strict=True):
         for k in AIR_KEYS:
             assert b[k] == pytest.approx(a[k], rel=1e-6, abs=1e-8), k
@@ -187,7 +201,8 @@ def test_dryden_scales_follow_the_handbook():
 
 def test_zero_turbulence_is_exactly_still_air():
     zero = dict.fromkeys(pert.TURBULENCE_KEYS[:3], 0.0) | dict.fromkeys(
-        pert.TURBULENCE_KEYS[3:], 100.0)  # fmt: skip
+        pert.TURBULENCE_KEYS[3:], 100.0
+    )
     env = gym.make(FULL_ID, turbulence=zero)
     ref = gym.make(FULL_ID)
     acts = np.random.default_rng(2).uniform(-1, 1, (30, 4)).astype(np.float32)
@@ -433,8 +448,9 @@ def _scaled_csv(tmp_path, name, eta_factor):
 def test_aero_list_identical_models_reproduce_nominal(tmp_path):
     copy = _scaled_csv(tmp_path, "copy", 1.0)
     kw = {"scenario": "stall"}
-    venv = gym.make_vec(FULL_ID, num_envs=6, vectorization_mode="vector_entry_point",
-                        aero=["seed", copy], **kw)  # fmt: skip
+    venv = gym.make_vec(
+        FULL_ID, num_envs=6, vectorization_mode="vector_entry_point", aero=["seed", copy], **kw
+    )
     ref = gym.make_vec(FULL_ID, num_envs=6, vectorization_mode="vector_entry_point", **kw)
     o1, info = venv.reset(seed=1)
     o0, _ = ref.reset(seed=1)
@@ -449,8 +465,9 @@ def test_aero_list_identical_models_reproduce_nominal(tmp_path):
 def test_aero_list_each_aircraft_flies_its_model(tmp_path):
     weak = _scaled_csv(tmp_path, "weak", 0.5)
     kw = {"scenario": "stall"}
-    venv = gym.make_vec(FULL_ID, num_envs=6, vectorization_mode="vector_entry_point",
-                        aero=["seed", weak], **kw)  # fmt: skip
+    venv = gym.make_vec(
+        FULL_ID, num_envs=6, vectorization_mode="vector_entry_point", aero=["seed", weak], **kw
+    )
     _, info = venv.reset(seed=30)
     names = info["perturbation"]["aero"].tolist()
     assert set(names) == {"seed", weak}
@@ -477,10 +494,16 @@ def test_bad_aero_lists_refused():
 
 # --------------------------------------------------------------------------- plumbing
 ALL_ON = {
-    "turbulence": "moderate", "randomize": "strong", "sensor_noise": "moderate",
-    "observation_delay_steps": 1, "wind": {"speed_mps": 5.0, "direction_deg": 30.0,
-    "gusts": [{"start_s": 1.0, "length_m": 30.0, "w_mps": -2.0}]},
-}  # fmt: skip
+    "turbulence": "moderate",
+    "randomize": "strong",
+    "sensor_noise": "moderate",
+    "observation_delay_steps": 1,
+    "wind": {
+        "speed_mps": 5.0,
+        "direction_deg": 30.0,
+        "gusts": [{"start_s": 1.0, "length_m": 30.0, "w_mps": -2.0}],
+    },
+}
 
 
 def test_config_file_with_every_robustness_argument(tmp_path):
@@ -503,8 +526,9 @@ def test_config_file_with_every_robustness_argument(tmp_path):
 
 @pytest.mark.parametrize("mode", ["same_step", "next_step"])
 def test_vector_env_all_on_pickles_and_autoresets(mode):
-    venv = gym.make_vec(FULL_ID, num_envs=4, vectorization_mode="vector_entry_point",
-                        autoreset_mode=mode, **ALL_ON)  # fmt: skip
+    venv = gym.make_vec(
+        FULL_ID, num_envs=4, vectorization_mode="vector_entry_point", autoreset_mode=mode, **ALL_ON
+    )
     venv.reset(seed=0)
     acts = np.random.default_rng(0).uniform(-1, 1, (80, 4, 4)).astype(np.float32)
     for a in acts[:10]:
@@ -547,8 +571,13 @@ def test_aero_list_both_fits():
     if "cunis2019" not in aero.available():
         pytest.skip("the built-in cunis2019 model is not in this checkout")
     kw = {"scenario": "stall", "physics_hz": 200.0}
-    venv = gym.make_vec(FULL_ID, num_envs=6, vectorization_mode="vector_entry_point",
-                        aero=["cunis2018", "cunis2019"], **kw)  # fmt: skip
+    venv = gym.make_vec(
+        FULL_ID,
+        num_envs=6,
+        vectorization_mode="vector_entry_point",
+        aero=["cunis2018", "cunis2019"],
+        **kw,
+    )
     _, info = venv.reset(seed=50)
     names = info["perturbation"]["aero"].tolist()
     assert set(names) == {"cunis2018", "cunis2019"}

@@ -13,9 +13,21 @@ FULL_ID = "GTMStallRecovery-v0"
 # A benign-looking state (found by a fuzz) whose seed-aero roll/yaw moments run away within
 # one 5 ms physics step (p -3 -> 5e4 rad/s) after the agent step's second substep has
 # already left the envelope (|phat| 0.31 > 0.107).
-RUNAWAY_STATE = {"V": 36.5444, "alpha": 0.0209, "beta": -0.0884, "phi": -1.8985,
-                 "theta": 0.1129, "p": 0.1975, "q": 0.0871, "r": -0.285, "altitude": 1083.0,
-                 "xi": 0.1551, "eta": -0.1862, "zeta": 0.3958, "throttle": 0.476}  # fmt: skip
+RUNAWAY_STATE = {
+    "V": 36.5444,
+    "alpha": 0.0209,
+    "beta": -0.0884,
+    "phi": -1.8985,
+    "theta": 0.1129,
+    "p": 0.1975,
+    "q": 0.0871,
+    "r": -0.285,
+    "altitude": 1083.0,
+    "xi": 0.1551,
+    "eta": -0.1862,
+    "zeta": 0.3958,
+    "throttle": 0.476,
+}
 RUNAWAY_ACTION = np.array([-0.31048033, 0.64582151, 0.48216369, -0.67975139])
 
 
@@ -37,8 +49,23 @@ def test_integrator_rejects_a_runaway_step_and_stops_before_it():
     st = np.empty(K.STEP_SCRATCH)
     m = env._setup.model
     a = m.aero
-    flag = K.full_step(x, u, m.par, a.ints, a.vals, m.dints, m.dvals, a.alpha0,
-                       a.blend_width_rad, False, False, m.dt, 10, m.method_id, st)  # fmt: skip
+    flag = K.full_step(
+        x,
+        u,
+        m.par,
+        a.ints,
+        a.vals,
+        m.dints,
+        m.dvals,
+        a.alpha0,
+        a.blend_width_rad,
+        False,
+        False,
+        m.dt,
+        10,
+        m.method_id,
+        st,
+    )
     assert flag == K.STOPPED
     assert np.isfinite(x).all()
     assert np.abs(x[K.FS.P : K.FS.R + 1]).max() < K.RATE_BAIL_RAD_S
@@ -54,8 +81,18 @@ def test_integrator_unchanged_when_nothing_runs_away():
     x1, u = env._X[0].copy(), env._U[0].copy()
     x2 = x1.copy()
     st = np.empty(K.STEP_SCRATCH)
-    args = (m.par, a.ints, a.vals, m.dints, m.dvals, a.alpha0, a.blend_width_rad, False, False,
-            m.dt)  # fmt: skip
+    args = (
+        m.par,
+        a.ints,
+        a.vals,
+        m.dints,
+        m.dvals,
+        a.alpha0,
+        a.blend_width_rad,
+        False,
+        False,
+        m.dt,
+    )
     assert K.full_step(x1, u, *args, 10, m.method_id, st) == 0
     for _ in range(10):
         assert K.full_step(x2, u, *args, 1, m.method_id, st) == 0

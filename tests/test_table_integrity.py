@@ -40,8 +40,9 @@ def test_table_cut_at_a_line_boundary_is_refused(stored):
 def test_header_only_table_is_refused(stored):
     _, path = stored
     head = [ln for ln in path.read_text().splitlines(keepends=True) if ln.startswith("#")]
-    header_row = next(ln for ln in path.read_text().splitlines(keepends=True)
-                      if ln.startswith("output,"))  # fmt: skip
+    header_row = next(
+        ln for ln in path.read_text().splitlines(keepends=True) if ln.startswith("output,")
+    )
     path.write_text("".join(head) + header_row)
     with pytest.raises(TableFormatError) as e:
         aero_model.load("copy")
@@ -64,8 +65,13 @@ def test_altered_value_and_missing_checksum_are_refused(stored):
     path.write_text("".join(rows))
     with pytest.raises(TableFormatError, match="checksum"):
         aero_model.load("copy")
-    path.write_text("".join(ln for ln in text.splitlines(keepends=True)
-                            if not ln.startswith(("# terms", "# sha256"))))  # fmt: skip
+    path.write_text(
+        "".join(
+            ln
+            for ln in text.splitlines(keepends=True)
+            if not ln.startswith(("# terms", "# sha256"))
+        )
+    )
     with pytest.raises(TableFormatError, match="import it again"):
         aero_model.load("copy")
 

@@ -33,8 +33,14 @@ def test_gym_env_probes_frameskip_and_builds():
 def test_gym_wrapper_reads_the_native_vector_env(mode):
     from torchrl.envs import GymWrapper
 
-    venv = gym.make_vec(LONG, 3, vectorization_mode="vector_entry_point", info="minimal",
-                        max_episode_seconds=1.0, autoreset_mode=mode)  # fmt: skip
+    venv = gym.make_vec(
+        LONG,
+        3,
+        vectorization_mode="vector_entry_point",
+        info="minimal",
+        max_episode_seconds=1.0,
+        autoreset_mode=mode,
+    )
     import torch
 
     torch.manual_seed(0)  # random actions and upsets seeded: an early failure changes the count

@@ -95,8 +95,9 @@ def test_vector_views():
         assert ep.initial_condition[i].as_dict() == info["initial_condition"]
     _, _, _, _, infos = venv.step(np.zeros((n, 2)))
     for name in TERM_NAMES:
-        np.testing.assert_array_equal(venv.reward_terms[:, TERM_NAMES.index(name)],
-                                      infos["reward_terms"][name])  # fmt: skip
+        np.testing.assert_array_equal(
+            venv.reward_terms[:, TERM_NAMES.index(name)], infos["reward_terms"][name]
+        )
     assert venv.episode.step.tolist() == [1] * n
     assert venv.episode.time_s.tolist() == [0.05] * n
     with pytest.raises(ValueError, match="read-only"):

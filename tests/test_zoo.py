@@ -42,8 +42,9 @@ def test_zoo_export_layout_and_statistics(tmp_path):
     zoo = pytest.importorskip("rl_zoo3.utils", reason="the Zoo check needs gtm-gym[zoo]")
     hyper, stats_path = zoo.get_saved_hyperparams(str(log / LONG), test_mode=True)
     assert hyper["normalize_kwargs"] == {"norm_obs": True, "norm_reward": False}
-    env = zoo.create_test_env(LONG, n_envs=1, stats_path=stats_path, seed=0,
-                              should_render=False, hyperparams=hyper)  # fmt: skip
+    env = zoo.create_test_env(
+        LONG, n_envs=1, stats_path=stats_path, seed=0, should_render=False, hyperparams=hyper
+    )
     _, norm, _ = ev.resolve_policy(str(ROOT / "agents" / "pretrained" / "longitudinal"), LONG)
     np.testing.assert_allclose(env.obs_rms.mean, norm.mean)  # the Zoo applies the statistics
     assert env.training is False
@@ -52,10 +53,31 @@ def test_zoo_export_layout_and_statistics(tmp_path):
 @pytest.mark.recipe
 def test_rl_zoo_trains_from_the_zoo_config(tmp_path):
     pytest.importorskip("rl_zoo3", reason="needs the RL Zoo: pip install 'gtm-gym[zoo]'")
-    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", LONG,
-           "-conf", str(ROOT / "configs" / "zoo" / "ppo.yml"), "--gym-packages", "gtm_gym",
-           "-n", "2048", "-f", str(tmp_path), "--seed", "0", "--eval-freq", "-1",
-           "--hyperparams", "n_envs:4", "n_steps:256", "batch_size:256"]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "rl_zoo3.train",
+        "--algo",
+        "ppo",
+        "--env",
+        LONG,
+        "-conf",
+        str(ROOT / "configs" / "zoo" / "ppo.yml"),
+        "--gym-packages",
+        "gtm_gym",
+        "-n",
+        "2048",
+        "-f",
+        str(tmp_path),
+        "--seed",
+        "0",
+        "--eval-freq",
+        "-1",
+        "--hyperparams",
+        "n_envs:4",
+        "n_steps:256",
+        "batch_size:256",
+    ]
     subprocess.run(cmd, check=True, timeout=1200, capture_output=True, cwd=ROOT)
     (log,) = (tmp_path / "ppo").iterdir()
     assert (log / LONG / "vecnormalize.pkl").is_file()
