@@ -13,6 +13,7 @@ import math
 import os
 import tempfile
 import uuid
+from typing import Any
 
 import numpy as np
 import rerun as rr
@@ -167,7 +168,12 @@ def _cleanup_recordings() -> None:
 
 
 def encode(
-    ep: Episode, variant: str, reason: str, metrics, strict: bool, embed_blueprint: bool = True
+    ep: Episode,
+    variant: str,
+    reason: str,
+    metrics: dict | None,
+    strict: bool,
+    embed_blueprint: bool = True,
 ) -> bytes:
     """The complete ``.rrd`` file of one episode (blueprint, static data, columns, footer)."""
     bp_chunks, static_chunks = templates(variant)
@@ -275,7 +281,8 @@ def _log_episode(rec: rr.RecordingStream, ep: Episode, variant: str, reason, met
     )
 
 
-def jsonable(x):
+def jsonable(x: Any) -> Any:
+    """``x`` with numpy scalars as Python numbers and non-finite floats as strings (JSON)."""
     if isinstance(x, dict):
         return {k: jsonable(v) for k, v in x.items()}
     if isinstance(x, float) and not math.isfinite(x):

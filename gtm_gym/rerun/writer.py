@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 from gtm_gym._atomic import write_atomic
 from gtm_gym.rerun.encode import Episode, encode, templates
@@ -16,19 +18,21 @@ BLUEPRINT_MODES = ("embed", "directory", None)
 
 
 # --------------------------------------------------------------------- writing
-def check_views(uw, who: str, what: str) -> None:
+def check_views(uw: Any, who: str, what: str) -> None:
     """The env must offer the read-only views of :mod:`gtm_gym.envs.views`."""
     for attr in ("flight", "commands", "reward_terms", "episode", "command_names"):
         if not hasattr(uw, attr):
             raise TypeError(f"{who} needs a GTMStallRecovery {what}, got {type(uw)!r}")
 
 
-def check_full_info(uw, who: str) -> None:
+def check_full_info(uw: Any, who: str) -> None:
+    """The recorders read the per-step info: refuse an env made with ``info="minimal"``."""
     if getattr(uw, "config", {}).get("info", "full") != "full":
         raise ValueError(f"{who} reads the per-step info: make the env with info='full'")
 
 
 def check_writable(directory: Path, who: str) -> None:
+    """Create ``directory`` and probe that a file can be written there (clear error if not)."""
     try:
         directory.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=".gtm_gym_probe_", dir=directory)
@@ -93,7 +97,10 @@ class Writer:
         self.wait()
 
 
-def episode_set(episodes, single_file: bool, path: Path, who: str):
+def episode_set(
+    episodes: str | Iterable[int], single_file: bool, path: Path, who: str
+) -> set[int] | None:
+    """The chosen episode indices (``None``: all), checked against a single-file target."""
     if episodes == "all":
         return None if not single_file else {0}
     if isinstance(episodes, str):
