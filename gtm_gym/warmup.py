@@ -13,7 +13,12 @@ import importlib
 import time
 from dataclasses import dataclass
 
-KERNEL_MODULES = ("gtm_gym.aero.kernel", "gtm_gym.dynamics.kernels", "gtm_gym.envs.core")
+KERNEL_MODULES = (
+    "gtm_gym.aero.kernel",
+    "gtm_gym.dynamics.frames",
+    "gtm_gym.dynamics.kernels",
+    "gtm_gym.envs.core",
+)
 IDS = ("GTMStallRecovery-v0", "GTMStallRecoveryLongitudinal-v0")
 
 
