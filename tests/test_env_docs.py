@@ -24,7 +24,7 @@ def test_envs_carry_the_generated_page():
 
 
 def test_page_states_the_default_limits_and_weights():
-    doc = docs.ENV_DOC
+    doc = " ".join(docs.ENV_DOC.split())  # line breaks fall anywhere
     s, f = config.DEFAULTS["success"], config.DEFAULTS["failure"]
     assert f"alpha < {s['alpha_max_deg']:g} deg" in doc
     assert f"|bank| < {s['bank_max_deg']:g} deg" in doc
@@ -39,7 +39,7 @@ def test_page_states_the_default_limits_and_weights():
     for t in TERM_NAMES:
         assert f"``{t}`` {dense[t]:g}" in doc
     for layout in OBS_LAYOUT.values():
-        assert ", ".join(layout) in " ".join(doc.split())
+        assert ", ".join(layout) in doc
     for name, description in OBS_DESCRIPTION.items():
         assert f"``{name}``" in doc and description in doc
 
@@ -53,6 +53,7 @@ def test_page_follows_changed_defaults():
     p = Parameters.seed().replace(thrust_max_n=140.0, xi_max_rad=math.radians(25.0))
     e = Envelope(alpha_max_rad=math.radians(80.0))
     doc = docs.env_docstring(defaults=d, params=p, envelope=e, physics_hz_by_model={"x": 50.0})
+    doc = " ".join(doc.split())
     assert "alpha < 13.5 deg" in doc and "(81 m/s)" in doc and "``agent_hz`` (25)" in doc
     assert "(140 N)" in doc and "aileron -20..+25 deg" in doc and "-5..80 deg" in doc
     assert "50 on x, 200 otherwise" in doc
