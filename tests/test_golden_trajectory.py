@@ -24,8 +24,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: benchmarks/trajectory_hash.py on main c6b061c (issue 11's refactors keep it).
-EXPECTED = "cb3038a838213a004f9a6c973d1c6e2a9050621169304a7cce19bb3f479411c7"
+#: benchmarks/trajectory_hash.py on main e3347cc (the redo to the crossing; issue 11 keeps it).
+EXPECTED = "edaa9d7c7c5ea5c92b2175bfe3cdb2eeb7e9317dafff59dff912b1619631c5f4"
 
 
 def _load_script():
