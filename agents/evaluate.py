@@ -19,6 +19,7 @@ import json
 import math
 import os
 import sys
+import tempfile
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -121,11 +122,13 @@ def check_env(env_id: object, env_kwargs: dict | None, scenarios: Iterable[str] 
 
 
 # --------------------------------------------------------------------------- policies
-def resolve_policy(policy, env_id: str, env_kwargs: dict | None = None):
+def resolve_policy(policy, env_id: str, env_kwargs: dict | None = None, normalize: bool = True):
     """``(predict, normalizer, description)`` for a run dir, a model.zip, "baseline" or a model.
 
     ``predict(obs_batch) -> actions`` is deterministic; trained models are loaded by
-    :func:`gtm_gym.policies.load_policy` (with the normalisation saved beside them).
+    :func:`gtm_gym.policies.load_policy` (with the normalisation saved beside them, which
+    is required unless ``normalize`` is false) and checked against the env's observation
+    and action shapes (a policy of the other variant is a :class:`PolicyLoadError`).
     """
     if isinstance(policy, str) and policy == "baseline":
         from .baseline import BaselinePolicy
@@ -143,7 +146,11 @@ def resolve_policy(policy, env_id: str, env_kwargs: dict | None = None):
         from .rllib_policy import load_checkpoint_policy
 
         return load_checkpoint_policy(path / "checkpoint"), None, str(path)
-    loaded = load_policy(policy)
+    env = gym.make(env_id, **(env_kwargs or {}))
+    obs_shape, act_shape = env.observation_space.shape, env.action_space.shape
+    env.close()
+    loaded = load_policy(policy, normalize=normalize, observation_shape=obs_shape,
+                         action_shape=act_shape)  # fmt: skip
     return loaded.predict, loaded.normalizer, loaded.description
 
 
@@ -451,11 +458,25 @@ def plot_map(alphas, qs, success, loss, path: Path) -> None:
 
 
 # --------------------------------------------------------------------------- suite
+def _is_count(v: Any) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+
+
 def load_suite(path: str | os.PathLike) -> dict:
-    with open(path, encoding="utf-8") as f:
-        suite = yaml.safe_load(f)
+    """A benchmark suite: ``env_id``, optional ``env_kwargs`` and ``scenarios`` (each with
+    ``seeds: [...]`` or ``seed_start`` and ``n_episodes``); raises ``ValueError`` with one
+    line naming the bad field."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            suite = yaml.safe_load(f)
+    except UnicodeDecodeError as e:
+        raise ValueError(f"suite {path} is not UTF-8 text") from e
     if not isinstance(suite, dict) or "env_id" not in suite or "scenarios" not in suite:
         raise ValueError(f"suite {path}: needs env_id and scenarios")
+    if not isinstance(suite["scenarios"], dict) or not suite["scenarios"]:
+        raise ValueError(f"suite {path}: scenarios must be a non-empty mapping")
+    if not isinstance(suite.get("env_kwargs") or {}, dict):
+        raise ValueError(f"suite {path}: env_kwargs must be a mapping")
     out = {}
     for name, spec in suite["scenarios"].items():
         spec = spec or {}
@@ -464,22 +485,34 @@ def load_suite(path: str | os.PathLike) -> dict:
                 f"suite {path}: scenarios.{name} must be a mapping with 'seeds: [...]' or "
                 f"'seed_start' and 'n_episodes', got {spec!r}"
             )
+        where = f"suite {path}: scenarios.{name}"
         if "seeds" in spec:
-            seeds = [int(s) for s in spec["seeds"]]
+            seeds = spec["seeds"]
+            if not isinstance(seeds, list) or not seeds:
+                raise ValueError(f"{where}.seeds must be a non-empty list, got {seeds!r}")
         else:
-            start = int(spec.get("seed_start", 0))
-            seeds = list(range(start, start + int(spec.get("n_episodes", 50))))
-        out[name] = seeds
+            start, n = spec.get("seed_start", 0), spec.get("n_episodes", 50)
+            if not _is_count(n) or n <= 0:
+                raise ValueError(f"{where}.n_episodes must be an integer >= 1, got {n!r}")
+            if not _is_count(start) or start < 0:
+                raise ValueError(f"{where}.seed_start must be an integer >= 0, got {start!r}")
+            seeds = list(range(start, start + n))
+        bad = [sd for sd in seeds if not _is_count(sd) or sd < 0]
+        if bad:
+            raise ValueError(f"{where}.seeds must be integers >= 0, got {bad[0]!r}")
+        out[name] = [int(sd) for sd in seeds]
     suite["scenarios"] = out
     return suite
 
 
 def run_suite(policy, suite: dict, out: Path | None, plots: bool = True,
-              map_grid: int = 8, n_traj: int = 3, n_rerun: int = 0) -> dict:  # fmt: skip
+              map_grid: int = 8, n_traj: int = 3, n_rerun: int = 0, normalize: bool = True,
+              resolved: tuple | None = None) -> dict:  # fmt: skip
     """Evaluate every scenario of a suite; with ``out`` write results (and ``n_rerun``
-    rerun recordings per scenario in ``out/recordings``)."""
+    rerun recordings per scenario in ``out/recordings``). ``resolved``: the
+    :func:`resolve_policy` triple of ``policy`` if already loaded."""
     env_id, env_kwargs = suite["env_id"], dict(suite.get("env_kwargs") or {})
-    predict, norm, desc = resolve_policy(policy, env_id, env_kwargs)
+    predict, norm, desc = resolved or resolve_policy(policy, env_id, env_kwargs, normalize)
     summaries, all_results, traj_runs = {}, {}, {}
     rerun_dir = out / "recordings" if (out is not None and n_rerun > 0) else None
     for name, seeds in suite["scenarios"].items():
@@ -537,32 +570,61 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--record", type=int, default=1, metavar="N",
                     help="rerun recordings of the first N episodes per scenario in "
                          "OUT/recordings (needs --out and gtm-gym[rerun]; 0: off)")  # fmt: skip
+    ap.add_argument("--no-normalize", action="store_true",
+                    help="evaluate a model that has no vecnormalize.pkl beside it on raw "
+                         "observations (otherwise refused)")  # fmt: skip
     args = ap.parse_args(argv)
+    # every argument, file and shape is checked here, before any episode runs (exit 2)
     if args.record < 0:
-        print(f"gtm-eval: error: --record must be >= 0, got {args.record}", file=sys.stderr)
-        return 2
+        return _usage_error(f"--record must be >= 0, got {args.record}")
+    if args.map_grid < 0 or args.map_grid == 1:
+        return _usage_error(f"--map-grid must be 0 (off) or >= 2, got {args.map_grid}")
     if args.record and args.out:
         try:
             import rerun  # noqa: F401
         except ImportError:
-            print("gtm-eval: error: --record needs rerun-sdk: pip install 'gtm-gym[rerun]' "
-                  "(or pass --record 0)", file=sys.stderr)  # fmt: skip
-            return 2
+            return _usage_error("--record needs rerun-sdk: pip install 'gtm-gym[rerun]' "
+                                "(or pass --record 0)")  # fmt: skip
     try:
         suite = load_suite(args.suite)
         suite["env_kwargs"] = merge_env_kwargs(suite.get("env_kwargs"),
                                                parse_env_kwargs(args.env_kwargs))  # fmt: skip
         check_env(suite["env_id"], suite["env_kwargs"], suite["scenarios"])
     except (OSError, ValueError, yaml.YAMLError) as e:
-        print(f"gtm-eval: error: {' '.join(str(e).split())}", file=sys.stderr)
-        return 2
+        return _usage_error(str(e))
     try:
-        run_suite(args.policy, suite, Path(args.out) if args.out else None,
-                  plots=not args.no_plots, map_grid=args.map_grid, n_rerun=args.record)  # fmt: skip
+        resolved = resolve_policy(args.policy, suite["env_id"], suite["env_kwargs"],
+                                  normalize=not args.no_normalize)  # fmt: skip
     except PolicyLoadError as e:
-        print(f"gtm-eval: error: {e}", file=sys.stderr)
+        print(f"gtm-eval: error: {' '.join(str(e).split())}", file=sys.stderr)
         return EXIT_BAD_MODEL
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        try:
+            check_writable(out)
+        except OSError as e:
+            return _usage_error(str(e))
+    run_suite(args.policy, suite, out, plots=not args.no_plots, map_grid=args.map_grid,
+              n_rerun=args.record, resolved=resolved)  # fmt: skip
     return 0
+
+
+def _usage_error(message: str) -> int:
+    print(f"gtm-eval: error: {' '.join(str(message).split())}", file=sys.stderr)
+    return 2
+
+
+def check_writable(folder: Path) -> None:
+    """Create ``folder`` and a file in it now (then remove the file), so that an ``--out``
+    that cannot be written is found before the episodes run, not after them; raises
+    ``OSError`` naming the folder."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".write-test-")
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as e:
+        raise OSError(f"--out {folder} cannot be written: {e.strerror or e}") from e
 
 
 if __name__ == "__main__":

@@ -9,7 +9,8 @@ nothing here imports them until a file is loaded, and a missing extra raises an
 Accepted locations (:func:`load_policy`): a training run directory (``best_model.zip`` and
 ``best_vecnormalize.pkl``, else ``model.zip`` and ``vecnormalize.pkl``), a shipped policy
 directory such as ``agents/pretrained/longitudinal`` (``model.zip`` + ``vecnormalize.pkl``),
-or a ``model.zip`` path (its ``vecnormalize.pkl`` neighbour is used if present).
+or a ``model.zip`` path (with its ``vecnormalize.pkl`` neighbour). The normalisation file is
+required unless ``normalize=False`` or the run's ``config.yaml`` says ``normalize: false``.
 """
 
 from __future__ import annotations
@@ -84,6 +85,31 @@ def load_vecnormalize(path: str | os.PathLike) -> Any:
     return vn
 
 
+def run_config(model: str | os.PathLike) -> dict:
+    """The training ``config.yaml`` beside a model file (``{}`` if there is none).
+
+    A file that is not UTF-8 YAML holding a mapping, or whose ``algo`` is not one of
+    :data:`ALGOS`, raises :class:`PolicyLoadError` naming it."""
+    cfg = Path(model).parent / "config.yaml"
+    if not cfg.is_file():
+        return {}
+    try:
+        data = yaml.safe_load(cfg.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
+        first = " ".join(str(e).split())
+        raise PolicyLoadError(f"config {cfg} beside the model cannot be read: {first}") from e
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise PolicyLoadError(
+            f"config {cfg} beside the model must hold a mapping, got {type(data).__name__}"
+        )
+    algo = data.get("algo")
+    if algo is not None and algo not in ALGOS:
+        raise PolicyLoadError(f"config {cfg}: algo must be one of {ALGOS}, got {algo!r}")
+    return data
+
+
 def load_model(path: str | os.PathLike, algo: str | None = None) -> Any:
     """An SB3 model from a zip (the algorithm from the run's config.yaml or tried in turn)."""
     path = Path(path)
@@ -92,9 +118,7 @@ def load_model(path: str | os.PathLike, algo: str | None = None) -> Any:
     if not zipfile.is_zipfile(path):
         raise PolicyLoadError(f"model file {path} is corrupt (not a zip archive)")
     if algo is None:
-        cfg = path.parent / "config.yaml"
-        if cfg.is_file():
-            algo = (yaml.safe_load(cfg.read_text()) or {}).get("algo")
+        algo = run_config(path).get("algo")
     names = [algo] if algo else list(ALGOS)
     errors = []
     for name in names:
@@ -135,16 +159,56 @@ def model_path(policy: str | os.PathLike) -> Path:
     return path
 
 
-def load_policy(policy: str | os.PathLike) -> LoadedPolicy:
-    """The model and normalisation of a run directory, a policy directory or a model.zip."""
+def load_policy(
+    policy: str | os.PathLike,
+    *,
+    normalize: bool = True,
+    observation_shape: tuple[int, ...] | None = None,
+    action_shape: tuple[int, ...] | None = None,
+) -> LoadedPolicy:
+    """The model and normalisation of a run directory, a policy directory or a model.zip.
+
+    With ``normalize`` (the default) the normalisation file saved beside the model is
+    required: a model trained on normalised observations that saw raw ones would fly
+    blind. Without it (``normalize=False``, ``gtm-eval --no-normalize``), or when the run's
+    config.yaml says ``normalize: false``, the model gets raw observations. Given the
+    env's ``observation_shape`` and ``action_shape``, a model or a normalisation of other
+    shapes (a policy of the other variant) is refused. Every refusal is a
+    :class:`PolicyLoadError` naming the file.
+    """
     path = model_path(policy)
-    model = load_model(path)
+    cfg = run_config(path)
     candidates = (
         [path.parent / "best_vecnormalize.pkl", path.parent / "vecnormalize.pkl"]
         if path.name == "best_model.zip"
         else [path.parent / "vecnormalize.pkl"]
     )
-    norm = next((ObsNormalizer(load_vecnormalize(p)) for p in candidates if p.is_file()), None)
+    vn_path = next((p for p in candidates if p.is_file()), None) if normalize else None
+    if normalize and vn_path is None and cfg.get("normalize", True) is not False:
+        raise PolicyLoadError(
+            f"no {candidates[-1].name} beside {path}: the policy would see raw observations "
+            "(to evaluate it without normalisation anyway: --no-normalize)"
+        )
+    model = load_model(path, cfg.get("algo"))
+    trained_on = f" (trained on {cfg['env_id']})" if isinstance(cfg.get("env_id"), str) else ""
+    m_obs = getattr(model.observation_space, "shape", None)
+    m_act = getattr(model.action_space, "shape", None)
+    if (observation_shape is not None and m_obs != tuple(observation_shape)) or (
+        action_shape is not None and m_act != tuple(action_shape)
+    ):
+        raise PolicyLoadError(
+            f"model {path} takes observations of shape {m_obs} and gives actions of shape "
+            f"{m_act}{trained_on}, but the env has observations {tuple(observation_shape or ())} "
+            f"and actions {tuple(action_shape or ())}"
+        )
+    norm = ObsNormalizer(load_vecnormalize(vn_path)) if vn_path is not None else None
+    if norm is not None:
+        shape = m_obs if observation_shape is None else tuple(observation_shape)
+        if shape is not None and norm.mean.shape != tuple(shape):
+            raise PolicyLoadError(
+                f"normalisation file {vn_path} is for observations of shape "
+                f"{norm.mean.shape}, but the model and env take {tuple(shape)}"
+            )
     return LoadedPolicy(model, norm, str(path))
 
 
