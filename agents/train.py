@@ -13,9 +13,14 @@ value is parsed as YAML); ``--env-kwargs KEY=VALUE ...`` overrides ``env_kwargs`
 
 The run directory ``runs/<name>-<YYYYmmdd-HHMMSS>/`` gets: config.yaml (resolved),
 command.txt, TensorBoard logs, model.zip, vecnormalize.pkl, best_model.zip (+
-best_vecnormalize.pkl), metrics.csv (the evaluation curve), each written atomically.
+best_vecnormalize.pkl), metrics.csv (the evaluation curve), each written atomically;
+model.zip and vecnormalize.pkl are also written at each validation, a checkpoint that
+``--resume`` continues from even after a SIGKILL. ``RUN_DIR/.lock`` keeps a second trainer
+off the folder. Every config value is checked, and the env and model are built, before the
+run folder is created: a bad one is a one-line error (exit 2) that leaves nothing behind.
 Ctrl-C saves the model and statistics and exits with status 130 (during training it stops
-at the next env step, after a validation already running; a second Ctrl-C stops at once).
+at the next env step, after a validation already running; a second Ctrl-C stops at once);
+before training starts it exits 130 with nothing to save.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import argparse
 import copy
 import csv
 import io
+import math
 import os
 import pickle
 import shlex
@@ -31,6 +37,7 @@ import shutil
 import signal
 import sys
 import time
+import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
@@ -38,16 +45,8 @@ from typing import Any, NoReturn
 import numpy as np
 import yaml
 
-from .evaluate import (
-    ObsNormalizer,
-    atomic_write,
-    atomic_write_text,
-    check_env,
-    merge_env_kwargs,
-    parse_env_kwargs,
-    run_episodes,
-    summarize,
-)
+# gtm_gym (its compiled kernels), gymnasium, Stable-Baselines3 and torch are imported inside
+# the functions: main() installs its Ctrl-C handler before those seconds of imports
 
 DEFAULTS: dict[str, Any] = {
     "name": None,  # run name (default: the config file's stem)
@@ -66,9 +65,8 @@ DEFAULTS: dict[str, Any] = {
 METRICS_FIELDS = ("timesteps", "success_rate", "mean_reward", "mean_altitude_loss", "wall_s")
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu", "silu")
 EXIT_INTERRUPTED = 130
-
-
 EXIT_USAGE = 2
+LOCK_NAME = ".lock"
 
 
 def fail(message: str) -> NoReturn:
@@ -100,7 +98,10 @@ def apply_set(cfg: dict, assignments: Sequence[str]) -> dict:
             if not isinstance(node.get(p), dict):
                 node[p] = {}
             node = node[p]
-        node[parts[-1]] = yaml.safe_load(raw)
+        try:
+            node[parts[-1]] = yaml.safe_load(raw)
+        except yaml.YAMLError as e:
+            fail(f"--set {item!r}: the value is not YAML ({str(e).splitlines()[0]})")
     return cfg
 
 
@@ -124,7 +125,10 @@ def parse_hyperparams(hp: dict, algo: str, n_actions: int) -> dict:
         if isinstance(v, str):
             if not v.startswith("lin_"):
                 raise ValueError(f"hyperparams.{key}: only 'lin_<float>' strings, got {v!r}")
-            hp[key] = linear_schedule(float(v[4:]))
+            try:
+                hp[key] = linear_schedule(float(v[4:]))
+            except ValueError:
+                raise ValueError(f"hyperparams.{key}: {v!r} is not lin_<float>") from None
     pk = hp.get("policy_kwargs")
     if pk is not None:
         if not isinstance(pk, dict):
@@ -146,6 +150,8 @@ def parse_hyperparams(hp: dict, algo: str, n_actions: int) -> dict:
 
 # --------------------------------------------------------------------------- io
 def save_model(model, path: Path) -> None:
+    from .evaluate import atomic_write
+
     def write(f):
         buf = io.BytesIO()
         model.save(buf)
@@ -155,11 +161,15 @@ def save_model(model, path: Path) -> None:
 
 
 def save_vecnormalize(vn, path: Path) -> None:
+    from .evaluate import atomic_write
+
     if vn is not None:
         atomic_write(path, lambda f: pickle.dump(vn, f), "wb")
 
 
 def write_metrics(path: Path, rows: list[dict]) -> None:
+    from .evaluate import atomic_write
+
     def write(f):
         w = csv.DictWriter(f, fieldnames=METRICS_FIELDS)
         w.writeheader()
@@ -198,6 +208,8 @@ def make_eval_callback(cfg: dict, run_dir: Path, vecnorm, rows: list[dict], t0: 
                        stop: _StopRequest | None = None):  # fmt: skip
     from stable_baselines3.common.callbacks import BaseCallback
 
+    from .evaluate import ObsNormalizer, run_episodes, summarize
+
     ev = cfg["eval"]
     scenarios = ev.get("scenarios") or [cfg["env_kwargs"].get("scenario", "mixed")]
     if ev.get("seeds"):
@@ -215,19 +227,29 @@ def make_eval_callback(cfg: dict, run_dir: Path, vecnorm, rows: list[dict], t0: 
             n_record = 0
 
     class EvalCallback(BaseCallback):
-        """Every ``eval.freq`` steps: the fixed validation upsets; keep the best model."""
+        """At each multiple of ``eval.freq`` steps: the fixed validation upsets, then a
+        checkpoint (``vecnormalize.pkl``, then ``model.zip``, each atomic; a run killed even
+        with SIGKILL resumes from it); keep the best model."""
 
         def __init__(self):
             super().__init__()
-            self.next_eval = int(ev["freq"])
+            self.freq = int(ev["freq"])
+            self.next_eval = self.freq
             self.best = max((float(r["success_rate"]) for r in rows), default=-1.0)
+
+        def _on_training_start(self) -> None:
+            # the next multiple of freq after the current count: a resumed run does not
+            # re-run the validations it missed (they would all come at once)
+            self.next_eval = (self.num_timesteps // self.freq + 1) * self.freq
 
         def _on_step(self) -> bool:
             if stop is not None and stop.requested:
                 return False  # Ctrl-C: learn() returns, main() saves and exits 130
             if self.num_timesteps >= self.next_eval:
-                self.next_eval += int(ev["freq"])
+                self.next_eval = (self.num_timesteps // self.freq + 1) * self.freq
                 self.evaluate()
+                save_vecnormalize(vecnorm, run_dir / "vecnormalize.pkl")
+                save_model(self.model, run_dir / "model.zip")
             return True
 
         def evaluate(self):
@@ -332,6 +354,152 @@ def _main_seeds(args) -> int:
     return 0
 
 
+def _read_yaml(path: Path, what: str) -> dict:
+    """A YAML mapping from ``path`` ({} if empty); anything else is a one-line error."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = yaml.safe_load(f)
+    except FileNotFoundError:
+        fail(f"{what} {path} does not exist")
+    except IsADirectoryError:
+        fail(f"{what} {path} is a folder, not a YAML file")
+    except UnicodeDecodeError:
+        fail(f"{what} {path} is not UTF-8 text")
+    except OSError as e:
+        fail(f"{what} {path} cannot be read: {e.strerror or e}")
+    except yaml.YAMLError as e:
+        fail(f"{what} {path} is not valid YAML: {e}")
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        fail(f"{what} {path} must hold a mapping, got {type(data).__name__}")
+    return data
+
+
+def _whole(v: Any, lo: int) -> bool:
+    """An integer (or an integral float such as YAML's 3.0e6) >= ``lo``, not a bool."""
+    ok = isinstance(v, (int, float)) and not isinstance(v, bool)
+    return ok and math.isfinite(v) and float(v).is_integer() and v >= lo
+
+
+def check_config(cfg: dict) -> None:
+    """The keys and values of a resolved config (before any env, model or run folder);
+    one-line errors naming the key."""
+    from .evaluate import ALGOS
+
+    unknown = sorted(set(cfg) - set(DEFAULTS))
+    if unknown:
+        fail(f"unknown config keys {unknown}; allowed: {', '.join(sorted(DEFAULTS))}")
+    name = cfg.get("name")
+    if name is not None and (not isinstance(name, str) or not name or "/" in name
+                             or "\\" in name or name in (".", "..")):  # fmt: skip
+        fail(f"name must be a folder name (no '/'), got {name!r}")
+    if cfg["algo"] not in ALGOS:
+        fail(f"algo must be one of {ALGOS}, got {cfg['algo']!r}")
+    for key, lo in (("n_envs", 1), ("n_timesteps", 0), ("seed", 0)):
+        if not _whole(cfg[key], lo):
+            fail(f"{key} must be a whole number >= {lo}, got {cfg[key]!r}")
+    for key in ("normalize", "progress_bar"):
+        if not isinstance(cfg[key], bool):
+            fail(f"{key} must be true or false, got {cfg[key]!r}")
+    _check_eval(cfg["eval"])
+    if not isinstance(cfg["hyperparams"], dict):
+        fail(f"hyperparams must be a mapping, got {cfg['hyperparams']!r}")
+    if not isinstance(cfg["env_kwargs"], dict):
+        fail(f"env_kwargs must be a mapping, got {cfg['env_kwargs']!r}")
+
+
+def _check_eval(ev: Any) -> None:
+    if not isinstance(ev, dict):
+        fail(f"eval must be a mapping, got {ev!r}")
+    for key, lo in (("freq", 1), ("n_episodes", 1), ("seed", 0), ("record", 0)):
+        if key in ev and not _whole(ev[key], lo):
+            fail(f"eval.{key} must be a whole number >= {lo}, got {ev[key]!r}")
+    seeds = ev.get("seeds")
+    if seeds is not None and (not isinstance(seeds, list)
+                              or not all(_whole(x, 0) for x in seeds)):  # fmt: skip
+        fail(f"eval.seeds must be a list of whole numbers >= 0, got {seeds!r}")
+    sc = ev.get("scenarios")
+    if sc is not None and (not isinstance(sc, list) or not all(isinstance(x, str) for x in sc)):
+        fail(f"eval.scenarios must be a list of scenario names, got {sc!r}")
+
+
+class RunLock:
+    """``RUN_DIR/.lock``: one trainer per run folder.
+
+    The lock is an ``flock`` on that file (the kernel releases it when its process dies,
+    even by SIGKILL), and the file holds the trainer's pid for the message. Where
+    ``fcntl`` is missing, the file's existence is the lock and a pid that is no longer
+    alive marks it stale. A stale lock is taken over.
+    """
+
+    def __init__(self, run_dir: Path) -> None:
+        self.path = Path(run_dir) / LOCK_NAME
+        self.fd: int | None = None
+
+    def _holder(self) -> str:
+        try:
+            return self.path.read_text().strip() or "?"
+        except OSError:
+            return "?"
+
+    def _refuse(self) -> NoReturn:
+        fail(f"run folder {self.path.parent} is in use by another gtm-train (pid "
+             f"{self._holder()}); wait for it or stop it")  # fmt: skip
+
+    def acquire(self) -> None:
+        if self.fd is not None:
+            return
+        try:
+            import fcntl
+        except ImportError:  # not POSIX
+            return self._acquire_by_pid()
+        try:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as e:
+            fail(f"cannot lock run folder {self.path.parent}: {e.strerror or e}")
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            self._refuse()
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        self.fd = fd
+
+    def _acquire_by_pid(self) -> None:
+        for _ in range(2):
+            try:
+                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            except FileExistsError:
+                holder = self._holder()
+                pid = int(holder) if holder.isdigit() else 0
+                if pid and pid != os.getpid() and _alive(pid):
+                    self._refuse()
+                self.path.unlink(missing_ok=True)  # stale: its trainer is gone
+                continue
+            os.write(fd, f"{os.getpid()}\n".encode())
+            self.fd = fd
+            return
+        fail(f"cannot lock run folder {self.path.parent}")
+
+    def release(self) -> None:
+        if self.fd is not None:
+            self.path.unlink(missing_ok=True)
+            os.close(self.fd)  # closing the file releases the flock
+            self.fd = None
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     if args.seeds:
@@ -340,66 +508,141 @@ def main(argv: Sequence[str] | None = None) -> int:
     stop = _StopRequest()  # per run: an interrupted earlier main() in this process is forgotten
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
+    try:
+        return _main(args, argv, stop)
+    except KeyboardInterrupt:  # before training started (imports, env, model): nothing to save
+        print("gtm-train: interrupted before training started; nothing saved", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _main(args, argv, stop: _StopRequest) -> int:
+    # 1. configuration: everything is checked before a run folder exists -----------
+    from .evaluate import check_env, merge_env_kwargs, parse_env_kwargs
+
+    if args.resume:
+        run_dir = Path(args.resume)
+        if not run_dir.is_dir():
+            fail(f"--resume {run_dir}: no such run folder")
+        cfg = _read_yaml(run_dir / "config.yaml", "run config")
+        if args.engine == "sb3" and not (run_dir / "model.zip").is_file():
+            fail(f"--resume {run_dir}: no model.zip (the run was stopped before its first "
+                 "validation wrote a checkpoint)")  # fmt: skip
+        cfg = apply_set(deep_merge(DEFAULTS, cfg), args.set)
+    else:
+        user = _read_yaml(Path(args.config), "config")
+        cfg = apply_set(deep_merge(DEFAULTS, user), args.set)
+        cfg["name"] = cfg.get("name") or Path(args.config).stem
+        run_dir = Path(args.out) / f"{cfg['name']}-{time.strftime('%Y%m%d-%H%M%S')}"
+    check_config(cfg)
+    try:
+        cfg["env_kwargs"] = merge_env_kwargs(cfg.get("env_kwargs"),
+                                             parse_env_kwargs(args.env_kwargs))  # fmt: skip
+        check_env(cfg["env_id"], cfg["env_kwargs"], cfg["eval"].get("scenarios") or ())
+    except ValueError as e:
+        fail(str(e))
+    if args.engine == "rllib" and args.resume:
+        fail("--resume is not supported with --engine rllib")
+
+    lock = None
+    if args.resume:  # refused before the model is loaded if another trainer holds it
+        lock = RunLock(run_dir)
+        lock.acquire()
+    try:
+        built = None if args.engine == "rllib" else _build(cfg, run_dir, args.resume)
+        created = not args.resume
+        if created:
+            try:
+                run_dir.mkdir(parents=True, exist_ok=False)
+            except OSError as e:
+                if built is not None:
+                    built[0].close()
+                fail(f"--out {args.out}: cannot create the run folder {run_dir}: "
+                     f"{e.strerror or e}")  # fmt: skip
+            lock = RunLock(run_dir)
+        try:
+            lock.acquire()  # (held already on resume: acquire is then a no-op)
+            return _train(args, argv, stop, cfg, run_dir, built)
+        except BaseException:
+            if created and not _has_checkpoint(run_dir):
+                lock.release()
+                shutil.rmtree(run_dir, ignore_errors=True)  # no orphan run folder
+            raise
+    finally:
+        if lock is not None:
+            lock.release()
+
+
+def _has_checkpoint(run_dir: Path) -> bool:
+    return (run_dir / "model.zip").is_file() or (run_dir / "checkpoint").is_dir()
+
+
+def _build(cfg: dict, run_dir: Path, resume: bool):
+    """``(venv, vecnorm, model)``; a model the config's hyperparameters cannot build is a
+    one-line error (no run folder yet for a new run)."""
+    import inspect
+
     import stable_baselines3 as sb3
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from .evaluate import ALGOS
-
     torch.set_num_threads(1)  # small MLPs: one thread is fastest, and leaves a core for physics
-
-    # 1. configuration ----------------------------------------------------------
-    if args.resume:
-        run_dir = Path(args.resume)
-        cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
-        cfg = apply_set(cfg, args.set)
-    else:
-        with open(args.config, encoding="utf-8") as f:
-            user = yaml.safe_load(f) or {}
-        cfg = apply_set(deep_merge(DEFAULTS, user), args.set)
-        cfg["name"] = cfg.get("name") or Path(args.config).stem
-        run_dir = Path(args.out) / f"{cfg['name']}-{time.strftime('%Y%m%d-%H%M%S')}"
-    if cfg["algo"] not in ALGOS:
-        fail(f"algo must be one of {ALGOS}, got {cfg['algo']!r}")
+    algo_cls = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[cfg["algo"]]
+    allowed = set(inspect.signature(algo_cls.__init__).parameters) - {"self", "env"}
+    allowed.add("action_noise_std")
+    unknown = sorted(set(cfg["hyperparams"]) - allowed)
+    if unknown:
+        fail(f"hyperparams {unknown} are not arguments of {algo_cls.__name__}")
     try:
-        cfg["env_kwargs"] = merge_env_kwargs(cfg.get("env_kwargs"),
-                                             parse_env_kwargs(args.env_kwargs))  # fmt: skip
-        check_env(cfg["env_id"], cfg["env_kwargs"], (cfg.get("eval") or {}).get("scenarios") or ())
-    except ValueError as e:
+        hp = parse_hyperparams(cfg["hyperparams"], cfg["algo"], 1)
+    except (ValueError, TypeError) as e:
         fail(str(e))
-    if not args.resume:
-        run_dir.mkdir(parents=True, exist_ok=False)
+    venv, vecnorm = build_env(cfg)
+    try:
+        if resume:
+            if vecnorm is not None:
+                vn_path = run_dir / "vecnormalize.pkl"
+                if not vn_path.is_file():
+                    fail(f"--resume {run_dir}: model.zip has no vecnormalize.pkl beside it")
+                venv = vecnorm = VecNormalize.load(str(vn_path), venv.venv)
+                vecnorm.training = True
+            model = algo_cls.load(str(run_dir / "model.zip"), env=venv, device=cfg["device"],
+                                  tensorboard_log=str(run_dir))  # fmt: skip
+        else:
+            hp = parse_hyperparams(cfg["hyperparams"], cfg["algo"], venv.action_space.shape[0])
+            policy = hp.pop("policy", "MlpPolicy")
+            model = algo_cls(policy, venv, seed=int(cfg["seed"]), device=cfg["device"],
+                             tensorboard_log=str(run_dir), verbose=0, **hp)  # fmt: skip
+    except (ValueError, TypeError, AssertionError, KeyError, EOFError, OSError,
+            zipfile.BadZipFile, pickle.UnpicklingError) as e:  # fmt: skip
+        venv.close()
+        what = f"resume from {run_dir / 'model.zip'}" if resume else f"build {algo_cls.__name__}"
+        fail(f"cannot {what} with this config: {type(e).__name__}: {e}")
+    except BaseException:
+        venv.close()
+        raise
+    return venv, vecnorm, model
+
+
+def _train(args, argv, stop: _StopRequest, cfg: dict, run_dir: Path, built) -> int:
+    from .evaluate import atomic_write_text
+
     atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(cfg, sort_keys=False))
     cmd = shlex.join(["gtm-train", *(sys.argv[1:] if argv is None else argv)])
     atomic_write_text(run_dir / "command.txt", cmd + "\n")
 
     if args.engine == "rllib":
-        if args.resume:
-            raise SystemExit("gtm-train: error: --resume is not supported with --engine rllib")
         from . import rllib_train
 
         return rllib_train.main(cfg, run_dir, args.num_env_runners, write_metrics)
 
-    # 2. environment, seeded ----------------------------------------------------
-    venv, vecnorm = build_env(cfg)
-    if args.resume and (run_dir / "vecnormalize.pkl").is_file() and vecnorm is not None:
-        venv = vecnorm = VecNormalize.load(str(run_dir / "vecnormalize.pkl"), venv.venv)
-        vecnorm.training = True
-
-    # 3. the algorithm -----------------------------------------------------------
-    algo_cls = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[cfg["algo"]]
-    hp = parse_hyperparams(cfg["hyperparams"], cfg["algo"], venv.action_space.shape[0])
-    policy = hp.pop("policy", "MlpPolicy")
-    if args.resume:
-        model = algo_cls.load(str(run_dir / "model.zip"), env=venv, device=cfg["device"],
-                              tensorboard_log=str(run_dir))  # fmt: skip
-    else:
-        model = algo_cls(policy, venv, seed=int(cfg["seed"]), device=cfg["device"],
-                         tensorboard_log=str(run_dir), verbose=0, **hp)  # fmt: skip
+    # 2.-3. the seeded environment and the algorithm, built by _build ---------------
+    venv, vecnorm, model = built
     remaining = int(cfg["n_timesteps"]) - (model.num_timesteps if args.resume else 0)
 
     # 4. learn, evaluating on the fixed validation upsets ------------------------
     rows = read_metrics(run_dir / "metrics.csv") if args.resume else []
+    # rows after the checkpoint (a kill between a validation and its checkpoint) are redone
+    rows = [r for r in rows if int(float(r["timesteps"])) <= model.num_timesteps]
     t0 = time.time()
     callback = make_eval_callback(cfg, run_dir, vecnorm, rows, t0, stop)
     status = 0
@@ -415,16 +658,17 @@ def main(argv: Sequence[str] | None = None) -> int:
                 stop.learning = False
         if stop.requested:
             raise KeyboardInterrupt
-        callback.evaluate()  # the final point of the curve
+        if not rows or int(float(rows[-1]["timesteps"])) != model.num_timesteps:
+            callback.evaluate()  # the final point of the curve (unless a validation just was)
     except KeyboardInterrupt:
         print("\ngtm-train: interrupted, saving model and statistics", file=sys.stderr)
         status = EXIT_INTERRUPTED
     finally:
-        save_model(model, run_dir / "model.zip")
         save_vecnormalize(vecnorm, run_dir / "vecnormalize.pkl")
+        save_model(model, run_dir / "model.zip")
         if not (run_dir / "best_model.zip").is_file():
-            save_model(model, run_dir / "best_model.zip")
             save_vecnormalize(vecnorm, run_dir / "best_vecnormalize.pkl")
+            save_model(model, run_dir / "best_model.zip")
         venv.close()
     wall = time.time() - t0
     steps = model.num_timesteps - start_steps

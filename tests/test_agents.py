@@ -229,29 +229,49 @@ def test_baseline_interface_and_requires_full_observation():
 
 
 def test_ctrl_c_saves_and_exits_130(tmp_path):
+    """Ctrl-C while learning stops at the next env step, saves model and statistics, exits
+    130. The signal is sent once learning has started (its TensorBoard folder exists), with
+    deadlines generous enough for a loaded 2-core machine, output to files (a pipe nobody
+    reads could fill and block the child)."""
     import signal
     import time
 
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "agents.train", "--config", str(SMOKE), "--out", str(tmp_path),
-         "--set", "n_timesteps=10000000", "--set", "eval.freq=100000000"],
-        cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
-    try:
-        deadline = time.time() + 60
-        while time.time() < deadline and not any(p.name == "tb_1" for p in tmp_path.rglob("*")):
-            time.sleep(0.2)
-        time.sleep(2.0)
-        proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 130, err
-    (run,) = tmp_path.glob("smoke-*")
+    n_timesteps = 10_000_000
+    log_path = tmp_path / "child.log"
+    out = tmp_path / "runs"
+    with open(log_path, "w") as log:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "agents.train", "--config", str(SMOKE), "--out", str(out),
+             "--set", f"n_timesteps={n_timesteps}", "--set", "eval.freq=100000000"],
+            cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
+            stdout=log, stderr=subprocess.STDOUT,
+        )  # fmt: skip
+        try:
+            deadline = time.time() + 600
+            started = False
+            while time.time() < deadline and proc.poll() is None:
+                # the TensorBoard folder is created inside learn(), after the handler knows
+                # it is learning: from then on Ctrl-C is a stop request, not an interrupt
+                if any(p.name == "tb_1" for p in out.rglob("*")):
+                    started = True
+                    break
+                time.sleep(0.2)
+            assert started, log_path.read_text()[-3000:]
+            proc.send_signal(signal.SIGINT)
+            proc.wait(timeout=600)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    err = log_path.read_text()
+    assert proc.returncode == 130, err[-3000:]
+    assert "interrupted, saving model and statistics" in err
+    assert "Traceback" not in err, err[-3000:]
+    (run,) = out.glob("smoke-*")
     assert (run / "model.zip").is_file() and (run / "vecnormalize.pkl").is_file()
-    ev.load_model(run / "model.zip")
+    steps = ev.load_model(run / "model.zip").num_timesteps
+    assert 0 < steps < n_timesteps  # the model of the interrupted run, not a fresh one
+    assert not (run / ".lock").exists()
 
 
 def test_policy_directory_with_model_and_vecnormalize(runs, tmp_path):

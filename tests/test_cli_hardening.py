@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -216,3 +217,228 @@ def test_gtm_eval_refuses_an_invalid_config_beside_the_model(long_policy, tmp_pa
     assert ev.main(args) == 2
     _one_line_error(capsys, "config.yaml", needle)
     assert not no_episodes
+
+
+# --------------------------------------------------------------------------- gtm-train
+def _train_exit(args) -> int:
+    """gtm-train's exit status for a user error (``fail`` raises SystemExit(2))."""
+    pytest.importorskip("stable_baselines3")
+    from agents import train
+
+    with pytest.raises(SystemExit) as e:
+        train.main(args)
+    return e.value.code
+
+
+@pytest.mark.parametrize(("config_text", "sets", "needle"), [
+    (None, [], "does not exist"),
+    ("algo: [ppo\n", [], "not valid YAML"),
+    (b"algo: ppo \xff\n", [], "UTF-8"),
+    ("- a list\n", [], "mapping"),
+    ("n_timesteps: 100\nbogus_key: 1\n", [], "bogus_key"),
+    ("n_timesteps: 100\n", ["n_envs=[1"], "--set"),
+    ("n_timesteps: 100\n", ["n_envs=-3"], "n_envs"),
+    ("n_timesteps: 100\n", ["n_timesteps=1e3.5"], "n_timesteps"),
+    ("n_timesteps: 100\n", ["algo=dqn"], "algo"),
+    ("n_timesteps: 100\n", ["eval.freq=0"], "eval.freq"),
+    ("n_timesteps: 100\n", ["name=../elsewhere"], "name"),
+    ("n_timesteps: 100\n", ["hyperparams.learning_rate=exp_1"], "learning_rate"),
+    ("n_timesteps: 100\n", ["hyperparams.learning_rate=lin_x"], "learning_rate"),
+    ("n_timesteps: 100\n", ["hyperparams.bogus=1"], "bogus"),
+    ("n_timesteps: 100\nn_envs: 2\n", ["hyperparams.batch_size=1"], "batch_size"),
+])  # fmt: skip
+def test_gtm_train_bad_config_or_set_exit_2_and_leave_no_run_folder(
+    tmp_path, capsys, config_text, sets, needle
+):
+    cfg = tmp_path / "cfg.yaml"
+    if isinstance(config_text, bytes):
+        cfg.write_bytes(config_text)
+    elif config_text is not None:
+        cfg.write_text(config_text)
+    out = tmp_path / "runs"
+    args = ["--config", str(cfg), "--out", str(out)]
+    for item in sets:
+        args += ["--set", item]
+    assert _train_exit(args) == 2
+    _one_line_error(capsys, needle)
+    assert not out.exists() or list(out.iterdir()) == []
+    assert not (tmp_path / "elsewhere").exists()
+
+
+def test_gtm_train_unwritable_out_and_missing_resume(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert _train_exit(["--config", str(SMOKE), "--out", str(blocker / "runs")]) == 2
+    _one_line_error(capsys, "--out", str(blocker / "runs"))
+    assert _train_exit(["--resume", str(tmp_path / "nope")]) == 2
+    _one_line_error(capsys, "no such run folder")
+    empty = tmp_path / "empty_run"
+    empty.mkdir()
+    assert _train_exit(["--resume", str(empty)]) == 2
+    _one_line_error(capsys, "config.yaml", "does not exist")
+    (empty / "config.yaml").write_text(SMOKE.read_text())
+    assert _train_exit(["--resume", str(empty)]) == 2  # stopped before its first checkpoint
+    _one_line_error(capsys, "no model.zip")
+    assert sorted(p.name for p in empty.iterdir()) == ["config.yaml"]
+    (empty / "model.zip").write_bytes(b"not a zip")
+    assert _train_exit(["--resume", str(empty)]) == 2
+    _one_line_error(capsys, "vecnormalize.pkl")
+    vn = PRETRAINED / "longitudinal" / "vecnormalize.pkl"
+    if vn.is_file():
+        (empty / "vecnormalize.pkl").write_bytes(vn.read_bytes())
+        assert _train_exit(["--resume", str(empty)]) == 2
+        _one_line_error(capsys, "cannot resume", "model.zip")
+    assert not (empty / ".lock").exists()
+
+
+def test_gtm_train_refuses_a_run_folder_locked_by_a_live_trainer(tmp_path, capsys):
+    import subprocess
+    import sys
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "model.zip").write_bytes(b"placeholder: refused before it is read")
+    (run / "config.yaml").write_text(SMOKE.read_text())
+    holder = (
+        "import fcntl, os, sys, time\n"
+        f"fd = os.open({str(run / '.lock')!r}, os.O_RDWR | os.O_CREAT)\n"
+        "fcntl.flock(fd, fcntl.LOCK_EX)\n"
+        "os.write(fd, f'{os.getpid()}\\n'.encode())\n"
+        "print('locked', flush=True)\n"
+        "time.sleep(120)\n"
+    )
+    other = subprocess.Popen([sys.executable, "-c", holder], stdout=subprocess.PIPE, text=True)
+    try:
+        assert other.stdout.readline().strip() == "locked"
+        assert _train_exit(["--resume", str(run)]) == 2
+        _one_line_error(capsys, "in use", str(other.pid))
+        assert (run / ".lock").read_text() == f"{other.pid}\n"  # not taken from a live trainer
+    finally:
+        other.kill()
+        other.wait()
+        other.stdout.close()
+
+
+def test_run_lock_takes_over_the_lock_of_a_dead_trainer(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    import subprocess
+    import sys
+
+    from agents import train
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    (tmp_path / ".lock").write_text(dead.stdout)  # left by a trainer killed with SIGKILL
+    lock = train.RunLock(tmp_path)
+    lock.acquire()
+    assert (tmp_path / ".lock").read_text() == f"{os.getpid()}\n"
+    with pytest.raises(SystemExit):  # while held, a second one is refused
+        train.RunLock(tmp_path).acquire()
+    lock.release()
+    assert not (tmp_path / ".lock").exists()
+    train.RunLock(tmp_path).acquire()  # and free again once released
+
+
+def _child_env() -> dict:
+    return {**os.environ, "PYTHONPATH": str(ROOT), "NUMBA_NUM_THREADS": "1"}
+
+
+def test_gtm_train_sigkilled_run_resumes_from_its_checkpoint_without_catch_up(tmp_path):
+    """A run killed with SIGKILL after its validations resumes from the checkpoint of the
+    last one (model.zip and vecnormalize.pkl, atomic), taking over its stale lock; the
+    resumed run validates on the eval.freq grid only, no burst of the validations it missed
+    (the old callback re-ran every one of them back to back)."""
+    pytest.importorskip("stable_baselines3")
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from agents import train
+
+    freq = 64  # 4 envs: a multiple of 4, so validations fall exactly on multiples of freq
+    log = open(tmp_path / "child.log", "w")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "agents.train", "--config", str(SMOKE), "--out", str(tmp_path),
+         "--set", "n_timesteps=100000000", "--set", f"eval.freq={freq}",
+         "--set", "eval.record=0", "--set", "eval.n_episodes=1",
+         "--set", "hyperparams.n_steps=16", "--set", "hyperparams.batch_size=32"],
+        cwd=ROOT, env=_child_env(), stdout=log, stderr=subprocess.STDOUT,
+    )  # fmt: skip
+    try:
+        deadline = time.time() + 600  # the child's imports alone take ~30 s on a loaded CI box
+        run = None
+        while time.time() < deadline and proc.poll() is None:
+            runs = list(tmp_path.glob("smoke-*"))
+            if runs and len(train.read_metrics(runs[0] / "metrics.csv")) >= 3:
+                run = runs[0]
+                break
+            time.sleep(0.2)
+        assert run is not None, (tmp_path / "child.log").read_text()[-2000:]
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        log.close()
+    assert (run / "model.zip").is_file() and (run / "vecnormalize.pkl").is_file()
+    assert (run / ".lock").read_text() == f"{proc.pid}\n"  # left behind by the kill
+    done = ev.load_model(run / "model.zip").num_timesteps
+    assert done >= freq and done % freq == 0  # the checkpoint of a validation
+    kept = [int(r["timesteps"]) for r in train.read_metrics(run / "metrics.csv")]
+    target = done + 4 * freq + 8
+    assert train.main(["--resume", str(run), "--set", f"n_timesteps={target}"]) == 0
+    steps = [int(r["timesteps"]) for r in train.read_metrics(run / "metrics.csv")]
+    assert steps[: len([s for s in kept if s <= done])] == [s for s in kept if s <= done]
+    new = steps[len([s for s in kept if s <= done]) :]
+    final = ev.load_model(run / "model.zip").num_timesteps
+    assert final >= target
+    # one validation per multiple of freq after the checkpoint, and the final point
+    assert new == sorted({*range(done + freq, final + 1, freq), final}), (done, final, new)
+    assert not (run / ".lock").exists()
+
+
+def _wait_for_mapped(proc, needle: str, timeout_s: float) -> bool:
+    """Whether ``proc`` maps a shared object whose path holds ``needle`` (Linux /proc)."""
+    import time
+
+    deadline = time.time() + timeout_s
+    while time.time() < deadline and proc.poll() is None:
+        try:
+            if needle in Path(f"/proc/{proc.pid}/maps").read_text():
+                return True
+        except OSError:
+            pass
+        time.sleep(0.02)
+    return False
+
+
+def test_gtm_train_ctrl_c_while_starting_exits_130_in_one_line(tmp_path):
+    """Ctrl-C during the first seconds (the imports of numba kernels, torch, SB3) exits 130
+    with one line and leaves no run folder (was a KeyboardInterrupt traceback)."""
+    pytest.importorskip("stable_baselines3")
+    import signal
+    import subprocess
+    import sys
+
+    if not Path("/proc/self/maps").is_file():
+        pytest.skip("needs /proc/<pid>/maps to see the child's imports")
+    out = tmp_path / "runs"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "agents.train", "--config", str(SMOKE), "--out", str(out)],
+        cwd=ROOT, env=_child_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        text=True,
+    )  # fmt: skip
+    try:
+        # numba is loaded by gtm_gym, imported by main() after it installs its handler
+        assert _wait_for_mapped(proc, "/numba/", 300), "the child never imported numba"
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, err
+    assert err.strip() == "gtm-train: interrupted before training started; nothing saved", err
+    assert not out.exists() or list(out.iterdir()) == []
