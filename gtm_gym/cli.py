@@ -105,6 +105,9 @@ def _add_replay(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="reset seed (default 0)")
     p.add_argument("-o", "--output", default=None, help="output .rrd (default replay.rrd)")
     p.add_argument("--no-view", action="store_true", help="do not open the viewer afterwards")
+    p.add_argument("--no-normalize", action="store_true",
+                   help="run a trained model without the vecnormalize.pkl it needs beside it "
+                        "(raw observations; otherwise refused)")  # fmt: skip
     p.set_defaults(func=_replay)
 
 
@@ -151,8 +154,11 @@ def _tools_module(name: str):
     )
 
 
-def _policy_fn(policy: str, env):
-    """``act(obs) -> action`` of one env for ``--policy``: idle, baseline or a trained model."""
+def _policy_fn(policy: str, env, normalize: bool = True):
+    """``act(obs) -> action`` of one env for ``--policy``: idle, baseline or a trained model
+    (with its normalisation, of the env's observation and action shapes)."""
+    from pathlib import Path
+
     import numpy as np
 
     n_act = env.action_space.shape[0]
@@ -169,10 +175,20 @@ def _policy_fn(policy: str, env):
     else:
         from gtm_gym.policies import PolicyLoadError, load_policy
 
+        if not Path(policy).exists():
+            raise CLIError(
+                f"--policy {policy!r} is none of idle, baseline, a run folder or a model.zip "
+                "(no such file or folder)"
+            )
         try:
-            predict = load_policy(policy)  # normalises the observations itself
+            predict = load_policy(  # normalises the observations itself
+                policy,
+                normalize=normalize,
+                observation_shape=env.observation_space.shape,
+                action_shape=env.action_space.shape,
+            )
         except (PolicyLoadError, ImportError) as e:
-            raise CLIError(str(e)) from e
+            raise CLIError(f"--policy {policy!r}: {e}") from e
 
     def act(obs):
         return np.asarray(predict(obs[None, :]), dtype=np.float64).reshape(-1, n_act)[0]
@@ -195,13 +211,17 @@ def _replay(args: argparse.Namespace) -> int:
     out = args.output or "replay.rrd"
     if not out.endswith(".rrd"):
         raise CLIError(f"the output must end in .rrd, got {out!r}")
+    if args.seed < 0:
+        raise CLIError(f"--seed must be an integer >= 0, got {args.seed}")
     try:
         base = gym.make(args.env)
     except gym.error.Error as e:
         raise CLIError(str(e)) from e
-    env = RerunRecorder(base, out)
-    act = _policy_fn(args.policy, env)
+    # the policy and the scenario are checked before the recording file is created
+    act = _policy_fn(args.policy, base, normalize=not args.no_normalize)
     options = {"scenario": args.scenario} if args.scenario else None
+    base.reset(seed=args.seed, options=options)  # a bad scenario fails here (one line)
+    env = RerunRecorder(base, out)
     obs, info = env.reset(seed=args.seed, options=options)
     steps = 0
     while True:

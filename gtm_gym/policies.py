@@ -177,6 +177,10 @@ def load_policy(
     :class:`PolicyLoadError` naming the file.
     """
     path = model_path(policy)
+    if not path.is_file():
+        raise PolicyLoadError(f"model file not found: {path}")
+    if not zipfile.is_zipfile(path):
+        raise PolicyLoadError(f"model file {path} is corrupt (not a zip archive)")
     cfg = run_config(path)
     candidates = (
         [path.parent / "best_vecnormalize.pkl", path.parent / "vecnormalize.pkl"]
