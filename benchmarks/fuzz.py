@@ -39,6 +39,7 @@ def run(
         vectorization_mode="vector_entry_point",
         scenario=scenario,
         parallel=False,
+        autoreset_mode="same_step",
     )
     rng = np.random.default_rng(seed)
     venv.reset(seed=seed)

@@ -144,3 +144,48 @@ def test_failed_step_in_moving_air_ends_at_the_crossing():
     assert np.isfinite(obs).all() and np.isfinite(r) and np.abs(obs).max() < 15.0
     m = info["episode_metrics"]
     assert -1.0 <= m["nz_min"] <= m["nz_max"] <= 2.5
+
+
+# Two starts found by benchmarks/fuzz.py (uniform random actions, 6-DoF, vector env row
+# states: full state, action) that ended non_finite with one level of refinement: from
+# each, the seed fit gives roll accelerations of ~1e6 rad/s^2 (beta -13 and -7 deg), which
+# a 5 ms step and its 8 refined steps cannot follow; a reference integration in 1.2 us
+# steps stays bounded (nose_low: in the envelope for the whole agent step; high_bank: leaves
+# it through |p_hat| > 0.107 within 6 us).
+FUZZ_STARTS = {
+    "high_bank": (
+        [45.75150181652002, 1.3786077827270258, 1018.7799263392691, 39.81427515112788,
+         -9.780340843600557, 0.5696845909778412, 0.7507191670074127, -0.6602820963160733,
+         -0.006520808666079144, -0.020143600137230287, -2.2713367529644657,
+         0.1327479962238171, 3.8271386208705707, -0.23178329681029494, -0.25570130311168754,
+         0.3624863868213641, 61.88874453119673, 10.246599078277338],
+        [-0.8639473671003115, 0.6960437831949284, -0.5317539352725638, -0.21484874403657384],
+    ),
+    "nose_low": (
+        [12.177917459510844, 0.3238280394297667, 900.5698483631343, 56.202586584077046,
+         -6.89723468968538, 2.78531345079866, 0.9482445165243268, -0.23575436942899264,
+         -0.20728040309857232, -0.0478230976409643, -5.285871088405896, -0.011957146152498141,
+         -0.0363496854751888, -0.24670654966956979, -0.04103917985286239, 0.49735576226166256,
+         150.9411996672976, -6.075826746853406],
+        [0.005290999147617326, 0.8197042075669816, -0.5463283368026328, -0.04736055515985371],
+    ),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("scenario", sorted(FUZZ_STARTS))
+def test_fuzz_found_runaways_are_followed_not_non_finite(scenario):
+    """From each start the agent step must not end non_finite (old code: the integrator
+    stopped inside every limit, so the episode ended non_finite): the deeper refinement
+    follows it, and the step either goes on or ends with a named limit; the observation
+    stays finite and the body rates below the bail limit."""
+    x, a = FUZZ_STARTS[scenario]
+    env = gym.make(FULL_ID, scenario=scenario)
+    env.reset(seed=0)
+    env.unwrapped._X[0] = x
+    obs, r, te, tr, info = env.step(np.array(a))
+    reason = info.get("termination_reason", "running")
+    assert reason != "non_finite"
+    assert not te or reason.startswith(("envelope_", "load_factor", "altitude", "overspeed"))
+    f = info["flight"]
+    assert max(abs(f["p_rad_s"]), abs(f["q_rad_s"]), abs(f["r_rad_s"])) < K.RATE_BAIL_RAD_S
+    assert np.isfinite(obs).all() and np.isfinite(r) and np.abs(obs).max() < 15.0

@@ -49,6 +49,7 @@ from gtm_gym.dynamics.kernels import (
     FS,
     LC,
     LS,
+    MAX_DEPTH,
     REFINE,
     RK4,
     STOPPED,
@@ -58,6 +59,7 @@ from gtm_gym.dynamics.kernels import (
     _engine_rates,
     _inv3,
     _normalise_quaternion,
+    _refined_done,
     _rk4_stage_input,
     _sane_full,
     _sane_long,
@@ -345,7 +347,8 @@ def full_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, e
         x[FS.ENG2] = 0.0
     h = dt
     j = j0
-    left = 0  # refined steps of dt / REFINE left in substep j (0: not refining)
+    depth = 0  # refinement level (see kernels.full_step)
+    left = 0
     while j < j1:
         for i in range(n):
             x0[i] = x[i]
@@ -382,21 +385,22 @@ def full_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, e
                 x[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
         _normalise_quaternion(x)
         if _sane_full(x):
-            if left:
-                left -= 1
-                if left:
+            if depth:
+                depth, left, grow = _refined_done(depth, left)
+                h *= grow
+                if depth:
                     continue
-                h = dt
             j += 1
             continue
         if not (_all_finite(x0) and _all_finite(u)):
             return STOPPED
         for i in range(n):
             x[i] = x0[i]
-        if left:
+        if depth == MAX_DEPTH:
             return STOPPED
-        h = dt / REFINE
-        left = REFINE
+        depth += 1
+        h /= REFINE
+        left += REFINE << (4 * (depth - 1))
     return 0
 
 
@@ -481,6 +485,7 @@ def long_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf
         x[LS.ENG2] = 0.0
     h = dt
     j = j0
+    depth = 0
     left = 0
     while j < j1:  # runaway substeps rejected and refined as in full_step_air
         for i in range(n):
@@ -510,21 +515,22 @@ def long_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf
             for i in range(n):
                 x[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
         if _sane_long(x):
-            if left:
-                left -= 1
-                if left:
+            if depth:
+                depth, left, grow = _refined_done(depth, left)
+                h *= grow
+                if depth:
                     continue
-                h = dt
             j += 1
             continue
         if not (_all_finite(x0) and _all_finite(u)):
             return STOPPED
         for i in range(n):
             x[i] = x0[i]
-        if left:
+        if depth == MAX_DEPTH:
             return STOPPED
-        h = dt / REFINE
-        left = REFINE
+        depth += 1
+        h /= REFINE
+        left += REFINE << (4 * (depth - 1))
     return 0
 
 

@@ -312,12 +312,32 @@ def _inv3(a, out):
 # A step whose result has a body rate beyond this, or an airspeed outside (0, V_BAIL), ran
 # away: far outside the data envelope (|p_hat| <= 0.107 is ~8 rad/s at 75 m/s), where the
 # seed fit's cubic rate terms diverge within microseconds. Such a step is rejected and redone
-# as REFINE steps; if one of those runs away too, integration stops at the last state before
-# it (the step functions return STOPPED) so that no runaway state leaves the integrator.
+# as REFINE steps, a runaway one of those as REFINE smaller ones, down to MAX_DEPTH levels
+# (dt / 8**4, ~1 us: near the envelope's edge the seed fit gives roll accelerations of 1e6
+# rad/s^2, which only such steps follow); if one runs away at the deepest level, integration
+# stops at the last state before it (the step functions return STOPPED) so that no runaway
+# state leaves the integrator.
 RATE_BAIL_RAD_S = 50.0
 V_BAIL_MPS = 1000.0
 REFINE = 8
+MAX_DEPTH = 4  # refinement levels; each level's count of steps left is a 4-bit digit
 STOPPED = 1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _refined_done(depth, left):
+    """After a sane step at refinement ``depth`` (0: a whole substep): count it in ``left``
+    (a 4-bit digit per level) and climb back up the levels it completes. Returns (depth,
+    left, the factor the step size grows by: a power of REFINE, exact)."""
+    grow = 1.0
+    while depth > 0:
+        sh = 4 * (depth - 1)
+        left -= 1 << sh
+        if (left >> sh) & 15:
+            break
+        depth -= 1
+        grow *= REFINE
+    return depth, left, grow
 
 
 @njit(cache=True, nogil=True)
@@ -395,7 +415,8 @@ def full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_i
     x0 = st[5 * n : 6 * n]  # the state before the current (sub)step, to reject it
     h = dt
     done = 0  # substeps of dt completed
-    left = 0  # refined steps of h = dt / REFINE left in the current substep (0: not refining)
+    depth = 0  # refinement level of the current step (0: a whole substep of dt)
+    left = 0  # refined steps left at each level (a 4-bit digit per level, see _refined_done)
     while done < n_sub:
         for i in range(n):
             x0[i] = x[i]
@@ -429,23 +450,24 @@ def full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_i
                 x[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
         _normalise_quaternion(x)
         if _sane_full(x):
-            if left:
-                left -= 1
-                if left:
+            if depth:
+                depth, left, grow = _refined_done(depth, left)
+                h *= grow
+                if depth:
                     continue
-                h = dt
             done += 1
             continue
         # a runaway (see RATE_BAIL_RAD_S): reject the step; retry it in REFINE steps, and
-        # stop at the last sane state if one of those runs away too
+        # stop at the last sane state if one runs away at the deepest level
         if not (_all_finite(x0) and _all_finite(u)):
             return STOPPED  # non-finite input: the non-finite result is kept, never hidden
         for i in range(n):
             x[i] = x0[i]
-        if left:
+        if depth == MAX_DEPTH:
             return STOPPED
-        h = dt / REFINE
-        left = REFINE
+        depth += 1
+        h /= REFINE
+        left += REFINE << (4 * (depth - 1))
     return 0
 
 
@@ -667,6 +689,7 @@ def long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ide
     x0 = st[5 * n : 6 * n]
     h = dt
     done = 0
+    depth = 0
     left = 0
     while done < n_sub:  # runaway steps rejected and refined as in full_step
         for i in range(n):
@@ -693,21 +716,22 @@ def long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ide
             for i in range(n):
                 x[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
         if _sane_long(x):
-            if left:
-                left -= 1
-                if left:
+            if depth:
+                depth, left, grow = _refined_done(depth, left)
+                h *= grow
+                if depth:
                     continue
-                h = dt
             done += 1
             continue
         if not (_all_finite(x0) and _all_finite(u)):
             return STOPPED
         for i in range(n):
             x[i] = x0[i]
-        if left:
+        if depth == MAX_DEPTH:
             return STOPPED
-        h = dt / REFINE
-        left = REFINE
+        depth += 1
+        h /= REFINE
+        left += REFINE << (4 * (depth - 1))
     return 0
 
 
