@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import copy
 import math
+import numbers
 import os
 from collections.abc import Mapping
 from importlib import resources
 from typing import Any
 
+import numpy as np
 import yaml
 
 from gtm_gym.aero.model import canonical_name
@@ -133,8 +135,18 @@ _CHOICES: dict[str, tuple] = {
 _BOOLS = ("surface_lag", "engine_lag")
 
 
+# a reward weight above this could overflow a reward (float32 in SB3) for absurd states
+MAX_REWARD_WEIGHT = 1e6
+
+
 def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
+    """A real number, Python or numpy scalar (``np.float32(30)``), but not a bool."""
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+
+
+def is_integer(v: Any) -> bool:
+    """An integer, Python or numpy, but not a bool."""
+    return isinstance(v, numbers.Integral) and not isinstance(v, (bool, np.bool_))
 
 
 def load_config_file(path: str | os.PathLike) -> dict:
@@ -143,6 +155,8 @@ def load_config_file(path: str | os.PathLike) -> dict:
             data = yaml.safe_load(f)
     except OSError as e:
         raise ConfigError(f"config: cannot read {path}: {e}") from e
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"config: {path} is not UTF-8 text ({e.reason} at byte {e.start})") from e
     except yaml.YAMLError as e:
         raise ConfigError(f"config: {path} is not valid YAML: {e}") from e
     if data is None:
@@ -245,8 +259,10 @@ def _check_weights(name: str, weights: Mapping) -> None:
     for term, w in weights.items():
         if term not in REWARD_TERMS:
             raise ConfigError(f"{name}: unknown reward term {term!r}; allowed: {REWARD_TERMS}")
-        if not _is_number(w) or not math.isfinite(w) or w < 0:
-            raise ConfigError(f"{name}.{term} must be a finite number >= 0, got {w!r}")
+        if not _is_number(w) or not math.isfinite(w) or not 0 <= w <= MAX_REWARD_WEIGHT:
+            raise ConfigError(
+                f"{name}.{term} must be a number in [0, {MAX_REWARD_WEIGHT:g}], got {w!r}"
+            )
 
 
 def reward_weights(cfg: dict) -> dict[str, float]:

@@ -358,7 +358,7 @@ class _Setup:
         if d["theta"] is None:
             d["theta"] = d["alpha"]
         for k, v in d.items():
-            if not isinstance(v, (int, float)) or not math.isfinite(v):
+            if not config_mod._is_number(v) or not math.isfinite(float(v)):
                 raise ValueError(f"options['state'][{k!r}] must be a finite number, got {v!r}")
         if not 0.0 <= d["throttle"] <= 1.0:
             raise ValueError(f"options['state']['throttle'] must be in [0, 1], got {d['throttle']}")
@@ -432,6 +432,48 @@ def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
     raise config_mod.ConfigError(f"autoreset_mode must be one of {allowed}, got {mode!r}")
 
 
+def _check_scenario(value: Any) -> str:
+    """A scenario option: a name or the path of a scenario YAML file."""
+    if not isinstance(value, (str, os.PathLike)) or not os.fspath(value):
+        raise config_mod.ConfigError(
+            "options['scenario'] must be a scenario name or the path of a scenario YAML file, "
+            f"got {value!r}"
+        )
+    return os.fspath(value)
+
+
+def _check_curriculum(value: Any) -> float:
+    if (not config_mod._is_number(value) or not math.isfinite(float(value))
+            or not 0.0 <= value <= 1.0):  # fmt: skip
+        raise config_mod.ConfigError(
+            f"options['curriculum'] must be a number in [0, 1], got {value!r}"
+        )
+    return float(value)
+
+
+def reset_options(options: Any, allowed: tuple[str, ...], variant: str,
+                  equilibrium: Any) -> dict:  # fmt: skip
+    """The checked reset ``options`` of the single and the vector env, before anything
+    changes: a dict of the ``allowed`` keys; "scenario" becomes (name, Sampler),
+    "curriculum" a float in [0, 1]; other keys are left to the caller."""
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise ValueError(f"reset options must be a dict, got {type(options).__name__}")
+    options = dict(options)
+    unknown = set(options) - set(allowed)
+    if unknown:
+        raise ValueError(
+            f"reset options: unknown keys {sorted(unknown)}; allowed {', '.join(allowed)}"
+        )
+    if "scenario" in options:
+        name = _check_scenario(options["scenario"])
+        options["scenario"] = (name, Sampler(name, variant, equilibrium))
+    if "curriculum" in options:
+        options["curriculum"] = _check_curriculum(options["curriculum"])
+    return options
+
+
 def _reset_mask(mask, n: int) -> np.ndarray | None:
     """``options["reset_mask"]`` checked as Gymnasium's SyncVectorEnv checks it."""
     if mask is None:
@@ -488,6 +530,32 @@ class _PackedState:
         self._step_args = (s.si, s.sf, self._buf, self._OBS, self._CODE)
         rows = 0 if self._SINGLE else slice(None)
         self._public = tuple(read_only(a[rows]) for a in (self._G, self._U, self._TERMS))
+
+    # attributes a failed reset or set_state must leave as they were (those present)
+    _SNAPSHOT_ATTRS = (
+        "_sampler", "_scenario_name", "_curriculum", "_ic", "_ics", "_needs_reset", "_started",
+        "_rngs", "_np_random", "_np_random_seed", "_prng", "_prngs", "_perturbation", "_pinfo",
+        "_ended", "_any_ended",
+    )  # fmt: skip
+
+    def _snapshot(self) -> tuple:
+        """Everything a reset or set_state changes: the buffer (aircraft, episode, the
+        perturbation rows: drawn parameters, turbulence filters, noise generator, tables,
+        observation ring), observations, codes, attributes and every generator's state."""
+        attrs = {k: copy.copy(self.__dict__[k]) for k in self._SNAPSHOT_ATTRS if k in self.__dict__}
+        gens = [attrs.get("_np_random"), attrs.get("_prng"), *(attrs.get("_rngs") or ()),
+                *(attrs.get("_prngs") or ())]  # fmt: skip
+        states = [(g, copy.deepcopy(g.bit_generator.state)) for g in gens if g is not None]
+        return self._buf.copy(), self._OBS.copy(), self._CODE.copy(), attrs, states
+
+    def _restore(self, snap: tuple) -> None:
+        buf, obs, code, attrs, states = snap
+        self._buf[...] = buf
+        self._OBS[...] = obs
+        self._CODE[...] = code
+        self.__dict__.update(attrs)
+        for g, state in states:
+            g.bit_generator.state = state
 
     def _observe(self, rows: np.ndarray, codes: np.ndarray) -> None:
         """Flight quantities, observations and episode start of ``rows``; outcomes -> codes."""
@@ -579,28 +647,34 @@ class GTMStallRecoveryEnv(_PackedState, gym.Env):
 
     # --------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        # options are checked before anything changes, and a reset that fails anyway (no
+        # valid draw, a state outside the envelope) leaves the env exactly as it was
+        s = self._setup
+        options = reset_options(options, ("scenario", "state", "curriculum"), self.variant,
+                                s.equilibrium)  # fmt: skip
+        if "state" in options:
+            options["state"] = s.initial_condition_from(options["state"])
+        snap = self._snapshot()
+        try:
+            return self._reset(seed, options)
+        except BaseException:
+            self._restore(snap)
+            raise
+
+    def _reset(self, seed: int | None, options: dict):
         super().reset(seed=seed)
         s = self._setup
-        options = dict(options or {})
-        unknown = set(options) - {"scenario", "state", "curriculum"}
-        if unknown:
-            raise ValueError(f"reset options: unknown keys {sorted(unknown)}; "
-                             "allowed scenario, state, curriculum")  # fmt: skip
         if "scenario" in options:
-            self._sampler = Sampler(options["scenario"], self.variant, s.equilibrium)
-            self._scenario_name = options["scenario"]
+            self._scenario_name, self._sampler = options["scenario"]
         if "curriculum" in options:
-            c = options["curriculum"]
-            if not isinstance(c, (int, float)) or not 0.0 <= c <= 1.0:
-                raise ValueError(f"options['curriculum'] must be in [0, 1], got {c!r}")
-            self._curriculum = float(c)
+            self._curriculum = options["curriculum"]
         draw = None
         if s.perturbed:
             if seed is not None or self._prng is None:
                 self._prng = pert.generator(seed)
             draw = s.draw(self._prng)
         if "state" in options:
-            ic = s.initial_condition_from(options["state"])
+            ic = options["state"]
             code = self._start(ic, draw)
             if code != END.RUNNING:
                 raise ValueError(
@@ -694,24 +768,58 @@ class GTMStallRecoveryEnv(_PackedState, gym.Env):
         return state
 
     def set_state(self, state: dict) -> None:
-        """Restore a state from :meth:`get_state`; the continuation is bit-identical."""
+        """Restore a state from :meth:`get_state`; the continuation is bit-identical.
+
+        Everything is checked before anything is written: a bad state raises ``ValueError``
+        and leaves the env as it was.
+        """
+        keys = (*self._STATE_KEYS, "rng", "needs_reset", "scenario", "curriculum", "prng",
+                "perturbation")  # fmt: skip
+        if not isinstance(state, dict):
+            raise ValueError(f"set_state: expected a dict from get_state(), got {type(state)}")
+        missing = [k for k in keys if k not in state]
+        if missing:
+            raise ValueError(f"set_state: missing keys {missing}")
+        arrays = {}
         for key in self._STATE_KEYS:
             arr = getattr(self, f"_{key}")
-            value = np.asarray(state[key], dtype=arr.dtype)
+            try:
+                value = np.array(state[key], dtype=arr.dtype)
+            except (TypeError, ValueError) as e:
+                raise ValueError(f"set_state: {key} is not a numeric array: {e}") from e
             if value.shape != arr.shape:
                 raise ValueError(f"set_state: {key} has shape {value.shape}, expected {arr.shape}")
-            arr[...] = value
-        if state["scenario"] != self._scenario_name:
-            self._sampler = Sampler(state["scenario"], self.variant, self._setup.equilibrium)
-            self._scenario_name = state["scenario"]
-        self.np_random.bit_generator.state = state["rng"]
+            # non-finite values are kept: the next step ends the episode as non_finite
+            arrays[key] = value
+        name = _check_scenario(state["scenario"])
+        sampler = (
+            self._sampler
+            if name == self._scenario_name
+            else Sampler(name, self.variant, self._setup.equilibrium)
+        )
+        curriculum = _check_curriculum(state["curriculum"])
+        if not isinstance(state["needs_reset"], (bool, np.bool_)):
+            raise ValueError(f"set_state: needs_reset must be a bool, got {state['needs_reset']!r}")
+        rngs = []
+        for key in ("rng", "prng"):
+            if key == "prng" and state[key] is None:
+                rngs.append(None)
+                continue
+            g = np.random.default_rng()
+            try:
+                g.bit_generator.state = state[key]
+            except (TypeError, ValueError, KeyError) as e:
+                raise ValueError(f"set_state: {key} is not a generator state: {e}") from e
+            rngs.append(g)
+        if not isinstance(state["perturbation"], dict):
+            raise ValueError("set_state: perturbation must be a dict (from get_state())")
+        # all checked: write
+        for key, value in arrays.items():
+            getattr(self, f"_{key}")[...] = value
+        self._sampler, self._scenario_name, self._curriculum = sampler, name, curriculum
+        self.np_random.bit_generator.state = rngs[0].bit_generator.state
         self._needs_reset = bool(state["needs_reset"])
-        self._curriculum = float(state["curriculum"])
-        if state["prng"] is None:
-            self._prng = None
-        else:
-            self._prng = np.random.default_rng()
-            self._prng.bit_generator.state = state["prng"]
+        self._prng = rngs[1]
         self._perturbation = copy.deepcopy(state["perturbation"])
 
     # -------------------------------------------------------------- rendering
@@ -772,8 +880,9 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
                  parallel: bool | None = None,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
                  **kwargs: Any) -> None:  # fmt: skip
-        if not isinstance(num_envs, int) or num_envs < 1:
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if not config_mod.is_integer(num_envs) or num_envs < 1:
+            raise config_mod.ConfigError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        num_envs = int(num_envs)
         self.autoreset_mode = _autoreset_mode(autoreset_mode)
         self.metadata = dict(type(self).metadata, autoreset_mode=self.autoreset_mode)
         if kwargs.get("render_mode") is not None:
@@ -866,33 +975,37 @@ class GTMStallRecoveryVectorEnv(_PackedState, gym.vector.VectorEnv):
 
         ``seed``: an int s seeds env i with s + i; a list gives one seed (or None) per env.
         """
-        options = dict(options or {})
+        options = reset_options(options, ("scenario", "curriculum", "reset_mask"), self.variant,
+                                self._setup.equilibrium)  # fmt: skip
         mask = _reset_mask(options.pop("reset_mask", None), self.num_envs)
-        unknown = set(options) - {"scenario", "curriculum"}
-        if unknown:
-            raise ValueError(
-                "reset options: unknown keys "
-                f"{sorted(unknown)}; allowed scenario, curriculum, reset_mask"
-            )
         seeds: list | None = None
         if seed is not None:
+            if not isinstance(seed, (list, tuple)) and not config_mod.is_integer(seed):
+                raise ValueError(f"seed must be an integer >= 0 or a list of them, got {seed!r}")
             seeds = (
                 list(seed)
                 if isinstance(seed, (list, tuple))
-                else [seed + i for i in range(self.num_envs)]
+                else [int(seed) + i for i in range(self.num_envs)]
             )
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed list must have {self.num_envs} entries")
-        curriculum = self._curriculum
-        if "curriculum" in options:
-            c = options["curriculum"]
-            if not isinstance(c, (int, float)) or not 0.0 <= c <= 1.0:
-                raise ValueError(f"options['curriculum'] must be in [0, 1], got {c!r}")
-            curriculum = float(c)
-        sampler = self._sampler
-        if "scenario" in options:
-            sampler = Sampler(options["scenario"], self.variant, self._setup.equilibrium)
-        # everything validated: change state from here on
+            bad = [sd for sd in seeds if sd is not None and not (config_mod.is_integer(sd)
+                                                                  and sd >= 0)]  # fmt: skip
+            if bad:
+                raise ValueError(f"seeds must be integers >= 0 (or None), got {bad[0]!r}")
+        curriculum = options.get("curriculum", self._curriculum)
+        sampler = options["scenario"][1] if "scenario" in options else self._sampler
+        # everything validated: change state from here on; a reset that fails anyway (no
+        # valid draw) leaves every env as it was
+        snap = self._snapshot()
+        try:
+            return self._reset(seeds, mask, sampler, curriculum)
+        except BaseException:
+            self._restore(snap)
+            raise
+
+    def _reset(self, seeds: list | None, mask: np.ndarray | None, sampler: Sampler,
+               curriculum: float):  # fmt: skip
         first = seeds[0] if seeds else None
         super().reset(seed=first if isinstance(first, int) else None)
         rows = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)

@@ -96,8 +96,14 @@ def available() -> list[str]:
 @functools.cache
 def load(name: str) -> Scenario:
     """The shipped scenario ``name`` (or a path to a YAML file of the same form)."""
+    if not isinstance(name, str) or not name:
+        raise ScenarioError(f"a scenario is a name or a YAML file path, got {name!r}")
     if name.endswith((".yaml", ".yml")):
-        path_text = open(name, encoding="utf-8").read()
+        try:
+            with open(name, encoding="utf-8") as f:
+                path_text = f.read()
+        except (OSError, UnicodeDecodeError) as e:
+            raise ScenarioError(f"scenario file {name}: cannot read it: {e}") from e
         where = name
     else:
         ref = _scenario_dir().joinpath(f"{name}.yaml")
@@ -105,7 +111,12 @@ def load(name: str) -> Scenario:
             raise ScenarioError(f"unknown scenario {name!r}; available: {', '.join(available())}")
         path_text = ref.read_text(encoding="utf-8")
         where = f"scenario {name}"
-    data = yaml.safe_load(path_text) or {}
+    try:
+        data = yaml.safe_load(path_text) or {}
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"{where}: not valid YAML: {' '.join(str(e).split())}") from e
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{where}: must hold a mapping, got {type(data).__name__}")
     allowed = {"name", "description", "variants", "draw", "mild", "equilibrium", "mixture"}
     extra = set(data) - allowed
     if extra:
