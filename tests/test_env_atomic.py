@@ -211,3 +211,16 @@ def test_non_utf8_config_and_overflowing_weights_are_config_errors(tmp_path):
         gym.make(FULL_ID, reward_weights={"failure": 1e308})
     with pytest.raises(ConfigError, match="reward.alpha_excess"):
         gym.make(FULL_ID, reward={"alpha_excess": 1e300})
+
+
+def test_sb3_vec_env_refuses_any_action_shape_but_num_envs_by_action_dim():
+    pytest.importorskip("stable_baselines3")
+    from gtm_gym.envs.sb3 import make_sb3_vec_env
+
+    venv = make_sb3_vec_env(FULL_ID, num_envs=8, seed=0)
+    venv.reset()
+    for shape in [(4, 8), (32,), (8, 4, 1), (1, 4), (8, 2)]:
+        with pytest.raises(ValueError, match=r"\(8, 4\)"):
+            venv.step(np.zeros(shape, np.float32))
+    obs, *_ = venv.step(np.zeros((8, 4), np.float32))
+    assert obs.shape == (8, 18)

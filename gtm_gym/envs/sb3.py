@@ -64,12 +64,16 @@ class SB3VecEnv(VecEnv):
         return np.asarray(obs, dtype=np.float32)
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions)
+        actions = np.asarray(actions)
+        want = (self.num_envs, *self.action_space.shape)
+        if actions.shape != want:  # never reshaped: (4, 8) or (32,) for 8 envs is a bug
+            raise ValueError(f"actions must have shape {want}, got {actions.shape}")
+        self._actions = actions
 
     def step_wait(self):
         if self._actions is None:
             raise RuntimeError("step_wait() called without step_async()")
-        actions = self._actions.reshape(self.num_envs, -1)
+        actions = self._actions
         self._actions = None
         obs, rewards, terminated, truncated, vinfos = self.venv.step(actions)
         terminated = np.asarray(terminated, dtype=bool)
