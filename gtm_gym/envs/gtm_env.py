@@ -184,6 +184,10 @@ class _Setup:
         self.classes = [
             pert.monomial_classes(q.aero.ints, q.aero.table.variables) for q in self.models
         ]
+        self.scalers = [
+            pert.TableScaler(q, c, q.aero.table.outputs)
+            for q, c in zip(self.models, self.classes, strict=True)
+        ]
 
     # ------------------------------------------------------------ perturbations
     def draw(self, rng: np.random.Generator) -> dict:
@@ -198,11 +202,8 @@ class _Setup:
         )
         q = self.models[model]
         par = pert.apply_parameters(q.par, params)
-        tab = None
-        if self.per_table:
-            vals, dvals = pert.scaled_tables(q, params, self.classes[model],
-                                             q.aero.table.outputs)  # fmt: skip
-            tab = (vals, dvals)
+        # the aero scale factors; the scaled tables are written straight into the row
+        tab = self.scalers[model].factors(params) if self.per_table else None
         return {"params": params, "model": model, "key": key, "bias": bias, "par": par,
                 "tab": tab}  # fmt: skip
 
@@ -211,10 +212,10 @@ class _Setup:
         info["perturbation"] of the episode."""
         env._PAR[i] = d["par"]
         if d["tab"] is not None:
-            vals, dvals = d["tab"]
+            sc = self.scalers[d["model"]]
             vmax = int(self.si[core.SI.TAB_VMAX])
-            env._TAB[i, : len(vals)] = vals
-            env._TAB[i, vmax : vmax + len(dvals)] = dvals
+            row = env._TAB[i]
+            sc.write(d["tab"], row[: len(sc.vals)], row[vmax : vmax + len(sc.dvals)])
         pt = env._PT[i]
         pt[:] = 0.0
         T = pert.atm.T
@@ -390,17 +391,47 @@ def _full_state(ic: InitialCondition, thrust: float, engine_a0: float) -> np.nda
 
 def _stack(infos: list[dict], rows, n: int) -> dict:
     """Per-aircraft perturbation infos as the vector env's arrays (rows not listed: NaN /
-    empty)."""
+    empty). Each group of numbers (a dict entry, e.g. the parameters) becomes one
+    (keys, n) array whose rows are the entries: one numpy call per group and step rather
+    than one per aircraft and key (which cost more than the compiled step)."""
     rows = list(rows)
+    out: dict = {}
+    if not rows:
+        return out
+    first = infos[rows[0]]
+    if any(infos[i].keys() != first.keys() for i in rows):
+        return _stack_general(infos, rows, n)
+    for key, value in first.items():
+        if isinstance(value, dict):
+            names = tuple(value)
+            if any(tuple(infos[i][key]) != names for i in rows):
+                return _stack_general(infos, rows, n)
+            block = np.full((len(names), n), np.nan)
+            block[:, rows] = np.array([list(infos[i][key].values()) for i in rows]).T
+            out[key] = dict(zip(names, block, strict=True))
+        else:
+            col = np.full(n, "", dtype=object)
+            for i in rows:
+                col[i] = infos[i][key]
+            out[key] = col
+    return out
+
+
+def _stack_general(infos: list[dict], rows: list, n: int) -> dict:
+    """:func:`_stack` for rows whose infos differ in their keys."""
     out: dict = {}
     for i in rows:
         for key, value in infos[i].items():
             if isinstance(value, dict):
                 d = out.setdefault(key, {})
                 for k, v in value.items():
-                    d.setdefault(k, np.full(n, np.nan))[i] = v
+                    if k not in d:
+                        d[k] = np.full(n, np.nan)
+                    d[k][i] = v
             else:
-                out.setdefault(key, np.full(n, "", dtype=object))[i] = value
+                if key not in out:
+                    out[key] = np.full(n, "", dtype=object)
+                out[key][i] = value
     return out
 
 

@@ -377,10 +377,16 @@ def generator(seed: int | None) -> np.random.Generator:
 def draw_parameters(
     ranges: dict[str, tuple[float, float]] | None, rng: np.random.Generator
 ) -> dict[str, float]:
-    """One value per parameter, uniform in its range, in the order of RANDOMIZE_PARAMS."""
+    """One value per parameter, uniform in its range, in the order of RANDOMIZE_PARAMS.
+
+    One ``uniform`` call for all of them: the same numbers as one call per parameter in
+    that order (each is ``low + (high - low) * next_double``), at a tenth of the cost."""
     if not ranges:
         return {}
-    return {k: float(rng.uniform(*ranges[k])) for k in RANDOMIZE_PARAMS if k in ranges}
+    keys = [k for k in RANDOMIZE_PARAMS if k in ranges]
+    lo = np.array([ranges[k][0] for k in keys])
+    hi = np.array([ranges[k][1] for k in keys])
+    return dict(zip(keys, rng.uniform(lo, hi).tolist(), strict=True))
 
 
 def apply_parameters(par: np.ndarray, d: dict[str, float]) -> np.ndarray:
@@ -388,22 +394,23 @@ def apply_parameters(par: np.ndarray, d: dict[str, float]) -> np.ndarray:
     p = par.copy()
     if not d:
         return p
-    p[P.M] *= d.get("mass", 1.0)
-    p[P.RHO] *= d.get("air_density", 1.0)
-    p[P.DCG] += d.get("cg_x_m", 0.0)
-    p[P.DCG + 2] += d.get("cg_z_m", 0.0)
-    k = np.sqrt([d.get("inertia_x", 1.0), d.get("inertia_y", 1.0), d.get("inertia_z", 1.0)])
+    get = d.get
+    p[P.M] *= get("mass", 1.0)
+    p[P.RHO] *= get("air_density", 1.0)
+    p[P.DCG] += get("cg_x_m", 0.0)
+    p[P.DCG + 2] += get("cg_z_m", 0.0)
+    k = np.sqrt([get("inertia_x", 1.0), get("inertia_y", 1.0), get("inertia_z", 1.0)])
     J = par[P.J : P.J + 9].reshape(3, 3) * np.outer(k, k)  # D J D: stays positive definite
     p[P.J : P.J + 9] = J.ravel()
     p[P.JINV : P.JINV + 9] = np.linalg.inv(J).ravel()
-    p[P.SERVO_W] *= d.get("servo_bandwidth", 1.0)
-    p[P.SERVO_RATE] *= d.get("servo_rate_limit", 1.0)
-    lag = d.get("engine_lag", 1.0)  # time scale: G(s) -> G(lag s), unit DC gain kept
+    p[P.SERVO_W] *= get("servo_bandwidth", 1.0)
+    p[P.SERVO_RATE] *= get("servo_rate_limit", 1.0)
+    lag = get("engine_lag", 1.0)  # time scale: G(s) -> G(lag s), unit DC gain kept
     p[P.ENG_A1] /= lag
     p[P.ENG_B1] /= lag
     p[P.ENG_A0] /= lag * lag
     p[P.ENG_B0] /= lag * lag
-    p[P.T_MAX] *= d.get("thrust_max", 1.0)
+    p[P.T_MAX] *= get("thrust_max", 1.0)
     return p
 
 
@@ -420,25 +427,64 @@ def monomial_classes(ints: np.ndarray, variables: Sequence[str]) -> np.ndarray:
     return np.where(rate.any(1), 2, np.where(ctrl.any(1), 1, 0))
 
 
+class TableScaler:
+    """The aero scale factors of a model, applied per output and monomial class (see
+    :func:`monomial_classes`); the rate-derivative table takes the damping factors.
+
+    Everything that does not depend on the draw (classes, which factor goes where) is
+    worked out once; :meth:`write` then costs two array products into the caller's rows.
+    """
+
+    def __init__(self, model, classes: np.ndarray, outputs: Sequence[str]) -> None:
+        from gtm_gym.aero.model import RATE_JACOBIAN_LAYOUT
+
+        self.vals = model.aero.vals
+        self.dvals = model.dvals
+        self.n_cols = int(model.aero.ints[3])
+        self.n_dcols = int(model.dints[3])
+        self.classes = np.asarray(classes)
+        names = [_canonical(o) for o in outputs]
+        # (class, column, key) of each scale factor, and (column, key) of the derivatives'
+        self.keys = [
+            (c, j, f"aero_{cls}_{o}")
+            for c, cls in enumerate(AERO_CLASSES)
+            for j, o in enumerate(names)
+        ]
+        self.dkeys = [(j, f"aero_damping_{o}") for j, (_, o) in enumerate(RATE_JACOBIAN_LAYOUT)]
+
+    def factors(self, d: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+        """(per class and column, per derivative column) scale factors of a draw."""
+        s = np.ones((3, self.n_cols))
+        for c, j, key in self.keys:
+            s[c, j] = d.get(key, 1.0)
+        ds = np.ones(self.n_dcols)
+        for j, key in self.dkeys:
+            ds[j] = d.get(key, 1.0)
+        return s, ds
+
+    def write(
+        self, factors: tuple[np.ndarray, np.ndarray], vals_out: np.ndarray, dvals_out: np.ndarray
+    ) -> None:
+        """The scaled (vals, dvals) into the given rows (of their lengths)."""
+        s, ds = factors
+        np.multiply(
+            self.vals.reshape(-1, self.n_cols),
+            s[self.classes],
+            out=vals_out.reshape(-1, self.n_cols),
+        )
+        np.multiply(
+            self.dvals.reshape(-1, self.n_dcols), ds, out=dvals_out.reshape(-1, self.n_dcols)
+        )
+
+
 def scaled_tables(
     model, d: dict[str, float], classes: np.ndarray, outputs: Sequence[str]
 ) -> tuple[np.ndarray, np.ndarray]:
     """(vals, dvals) of a model with the aero scale factors of ``d`` applied per output and
     monomial class; the rate-derivative table takes the damping factors."""
-    from gtm_gym.aero.model import RATE_JACOBIAN_LAYOUT
-
-    names = [_canonical(o) for o in outputs]
-    n_cols = int(model.aero.ints[3])
-    s = np.ones((3, n_cols))
-    for c, cls in enumerate(AERO_CLASSES):
-        for j, o in enumerate(names):
-            s[c, j] = d.get(f"aero_{cls}_{o}", 1.0)
-    vals = (model.aero.vals.reshape(-1, n_cols) * s[classes]).ravel()
-    dn = int(model.dints[3])
-    ds = np.ones(dn)
-    for j, (_, o) in enumerate(RATE_JACOBIAN_LAYOUT):
-        ds[j] = d.get(f"aero_damping_{o}", 1.0)
-    dvals = (model.dvals.reshape(-1, dn) * ds).ravel()
+    sc = TableScaler(model, classes, outputs)
+    vals, dvals = np.empty_like(sc.vals), np.empty_like(sc.dvals)
+    sc.write(sc.factors(d), vals, dvals)
     return vals, dvals
 
 
