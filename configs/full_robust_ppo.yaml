@@ -1,19 +1,20 @@
 # Robust PPO on the 6-DoF environment: strong parameter randomisation, moderate Dryden
 # turbulence, moderate sensor noise and both aero fits drawn per episode
-# (docs/robustness.md). Trained agents/pretrained/full_robust (NUMBA_NUM_THREADS=1; 4M steps,
-# half the nominal recipe, for the time this session had).
+# (docs/robustness.md). Trained agents/pretrained/full_robust (NUMBA_NUM_THREADS=1; 24M steps:
+# 4M peaked at 33 % validation, 16M at 83 %, 24M at 88 %).
 env_id: GTMStallRecovery-v0
 env_kwargs:
   scenario: mixed
-  # the default dense reward with a heavier failure penalty (default 10)
-  reward_weights: {failure: 20.0}
+  # the default dense reward with a heavier failure penalty (default 10) and the altitude-loss
+  # term weighted 3 (default 1), as in the cunis2019 recipes
+  reward_weights: {failure: 20.0, altitude_loss: 3.0}
   randomize: strong
   turbulence: moderate
   sensor_noise: moderate
   aero: [cunis2018, cunis2019]
 algo: ppo
 n_envs: 64
-n_timesteps: 4000000
+n_timesteps: 24000000
 seed: 0
 normalize: true
 progress_bar: false

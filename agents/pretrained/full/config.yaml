@@ -1,4 +1,4 @@
-name: full_ppo
+name: final_full18
 env_id: GTMStallRecovery-v0
 env_kwargs:
   scenario: mixed

@@ -1,4 +1,4 @@
-name: f19_w3
+name: final_full19
 env_id: GTMStallRecovery-v0
 env_kwargs:
   aero: cunis2019

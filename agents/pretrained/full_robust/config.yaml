@@ -1,9 +1,10 @@
-name: full_robust_ppo
+name: final_robust
 env_id: GTMStallRecovery-v0
 env_kwargs:
   scenario: mixed
   reward_weights:
     failure: 20.0
+    altitude_loss: 3.0
   randomize: strong
   turbulence: moderate
   sensor_noise: moderate
@@ -12,7 +13,7 @@ env_kwargs:
   - cunis2019
 algo: ppo
 n_envs: 64
-n_timesteps: 4000000
+n_timesteps: 24000000
 seed: 0
 normalize: true
 progress_bar: false

@@ -1,4 +1,4 @@
-name: longitudinal_ppo
+name: final_long18
 env_id: GTMStallRecoveryLongitudinal-v0
 env_kwargs:
   scenario: mixed

@@ -1,4 +1,4 @@
-name: l19_w3
+name: final_long19
 env_id: GTMStallRecoveryLongitudinal-v0
 env_kwargs:
   aero: cunis2019
