@@ -70,28 +70,11 @@ def main() -> None:
     x0, u0 = env._X[0].copy(), env._U[0].copy()
     x = x0.copy()
     st = np.empty(K.STEP_SCRATCH)
-    a = m.aero
     si, ei = m._flags
 
     def physics():
         x[:] = x0
-        K.full_step(
-            x,
-            u0,
-            m.par,
-            a.ints,
-            a.vals,
-            m.dints,
-            m.dvals,
-            a.alpha0,
-            a.blend_width_rad,
-            si,
-            ei,
-            m.dt,
-            s.n_sub,
-            m.method_id,
-            st,
-        )
+        K.full_step(x, u0, *m._step_consts, si, ei, m.dt, s.n_sub, m.method_id, st)
 
     arrays = [np.zeros(4) for _ in range(17)]
     rows = [

@@ -48,24 +48,8 @@ def test_integrator_rejects_a_runaway_step_and_stops_before_it():
     env, x, u = _runaway_start()
     st = np.empty(K.STEP_SCRATCH)
     m = env._setup.model
-    a = m.aero
-    flag = K.full_step(
-        x,
-        u,
-        m.par,
-        a.ints,
-        a.vals,
-        m.dints,
-        m.dvals,
-        a.alpha0,
-        a.blend_width_rad,
-        False,
-        False,
-        m.dt,
-        10,
-        m.method_id,
-        st,
-    )
+    # the model's own kernel arguments (par, tables, alpha0, blend width)
+    flag = K.full_step(x, u, *m._step_consts, False, False, m.dt, 10, m.method_id, st)
     assert flag == K.STOPPED
     assert np.isfinite(x).all()
     assert np.abs(x[K.FS.P : K.FS.R + 1]).max() < K.RATE_BAIL_RAD_S
@@ -77,22 +61,11 @@ def test_integrator_unchanged_when_nothing_runs_away():
     reports no stop."""
     env = gym.make(FULL_ID).unwrapped
     env.reset(seed=1, options={"state": {"V": 35.0, "alpha": 0.08}})
-    m, a = env._setup.model, env._setup.model.aero
+    m = env._setup.model
     x1, u = env._X[0].copy(), env._U[0].copy()
     x2 = x1.copy()
     st = np.empty(K.STEP_SCRATCH)
-    args = (
-        m.par,
-        a.ints,
-        a.vals,
-        m.dints,
-        m.dvals,
-        a.alpha0,
-        a.blend_width_rad,
-        False,
-        False,
-        m.dt,
-    )
+    args = (*m._step_consts, False, False, m.dt)
     assert K.full_step(x1, u, *args, 10, m.method_id, st) == 0
     for _ in range(10):
         assert K.full_step(x2, u, *args, 1, m.method_id, st) == 0
