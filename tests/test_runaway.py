@@ -127,22 +127,52 @@ def test_failed_step_in_moving_air_ends_at_the_crossing():
 # it through |p_hat| > 0.107 within 6 us).
 FUZZ_STARTS = {
     "high_bank": (
-        [45.75150181652002, 1.3786077827270258, 1018.7799263392691, 39.81427515112788,
-         -9.780340843600557, 0.5696845909778412, 0.7507191670074127, -0.6602820963160733,
-         -0.006520808666079144, -0.020143600137230287, -2.2713367529644657,
-         0.1327479962238171, 3.8271386208705707, -0.23178329681029494, -0.25570130311168754,
-         0.3624863868213641, 61.88874453119673, 10.246599078277338],
+        [
+            45.75150181652002,
+            1.3786077827270258,
+            1018.7799263392691,
+            39.81427515112788,
+            -9.780340843600557,
+            0.5696845909778412,
+            0.7507191670074127,
+            -0.6602820963160733,
+            -0.006520808666079144,
+            -0.020143600137230287,
+            -2.2713367529644657,
+            0.1327479962238171,
+            3.8271386208705707,
+            -0.23178329681029494,
+            -0.25570130311168754,
+            0.3624863868213641,
+            61.88874453119673,
+            10.246599078277338,
+        ],
         [-0.8639473671003115, 0.6960437831949284, -0.5317539352725638, -0.21484874403657384],
     ),
     "nose_low": (
-        [12.177917459510844, 0.3238280394297667, 900.5698483631343, 56.202586584077046,
-         -6.89723468968538, 2.78531345079866, 0.9482445165243268, -0.23575436942899264,
-         -0.20728040309857232, -0.0478230976409643, -5.285871088405896, -0.011957146152498141,
-         -0.0363496854751888, -0.24670654966956979, -0.04103917985286239, 0.49735576226166256,
-         150.9411996672976, -6.075826746853406],
+        [
+            12.177917459510844,
+            0.3238280394297667,
+            900.5698483631343,
+            56.202586584077046,
+            -6.89723468968538,
+            2.78531345079866,
+            0.9482445165243268,
+            -0.23575436942899264,
+            -0.20728040309857232,
+            -0.0478230976409643,
+            -5.285871088405896,
+            -0.011957146152498141,
+            -0.0363496854751888,
+            -0.24670654966956979,
+            -0.04103917985286239,
+            0.49735576226166256,
+            150.9411996672976,
+            -6.075826746853406,
+        ],
         [0.005290999147617326, 0.8197042075669816, -0.5463283368026328, -0.04736055515985371],
     ),
-}  # fmt: skip
+}
 
 
 @pytest.mark.parametrize("scenario", sorted(FUZZ_STARTS))
@@ -162,3 +192,101 @@ def test_fuzz_found_runaways_are_followed_not_non_finite(scenario):
     f = info["flight"]
     assert max(abs(f["p_rad_s"]), abs(f["q_rad_s"]), abs(f["r_rad_s"])) < K.RATE_BAIL_RAD_S
     assert np.isfinite(obs).all() and np.isfinite(r) and np.abs(obs).max() < 15.0
+
+
+def _air(wind_n_mps=0.0, gust_w_mps=0.0):
+    """Wind constants and an atmosphere state: a steady north wind and a held vertical
+    gust (the same at both knots of the agent step)."""
+    wc = np.zeros(K.WC.N)
+    wc[K.WC.WN] = wind_n_mps
+    t = np.zeros(K.T.N)
+    t[K.T.G0 + 2] = t[K.T.G1 + 2] = gust_w_mps
+    return wc, t
+
+
+def test_moving_air_is_the_still_air_integrator():
+    """One integrator: in air that does not move, the moving-air step equals the still-air
+    step bit for bit, the runaway stop included (so the catch covers both)."""
+    env, x, u = _runaway_start()
+    m, a = env._setup.model, env._setup.model.aero
+    args = (
+        m.par,
+        a.ints,
+        a.vals,
+        m.dints,
+        m.dvals,
+        a.alpha0,
+        a.blend_width_rad,
+        False,
+        False,
+        m.dt,
+        10,
+        m.method_id,
+    )
+    st = np.empty(K.STEP_SCRATCH)
+    x1, x2 = x.copy(), x.copy()
+    f1 = K.full_step(x1, u, *args, st)
+    f2 = K.full_step_wind(x2, u, *args, st, True, *_air(), 0, 10)
+    assert f1 == f2 == K.STOPPED
+    assert np.array_equal(x1, x2)
+
+
+def test_runaway_in_moving_air_is_caught():
+    """The runaway start carried by a steady 8 m/s wind (the same motion relative to the air,
+    so the same runaway): the moving-air step rejects the runaway step and stops before it
+    (the old moving-air integrator had no catch and returned the runaway state)."""
+    env, x, u = _runaway_start()
+    m, a = env._setup.model, env._setup.model.aero
+    st = np.empty(K.STEP_SCRATCH)
+    wind = np.array([8.0, 0.0, 0.0])  # north, east, down
+    wc, t = _air(wind_n_mps=wind[0])
+    q0, q1, q2, q3 = x[K.FS.Q0 : K.FS.Q3 + 1]
+    R = np.array(K._dcm(q0, q1, q2, q3)).reshape(3, 3)
+    x[K.FS.U : K.FS.W + 1] += R.T @ wind  # inertial = air-relative + wind
+    flag = K.full_step_wind(
+        x,
+        u,
+        m.par,
+        a.ints,
+        a.vals,
+        m.dints,
+        m.dvals,
+        a.alpha0,
+        a.blend_width_rad,
+        False,
+        False,
+        m.dt,
+        10,
+        m.method_id,
+        st,
+        True,
+        wc,
+        t,
+        0,
+        10,
+    )
+    assert flag == K.STOPPED
+    assert np.isfinite(x).all()
+    assert np.abs(x[K.FS.P : K.FS.R + 1]).max() < K.RATE_BAIL_RAD_S
+    assert 0.0 < np.linalg.norm(x[K.FS.U : K.FS.W + 1]) < K.V_BAIL_MPS
+
+
+def test_perturbed_runaway_ends_with_a_limit_reason():
+    """The runaway start in a steady wind, with sensor noise and delay: the env step ends with
+    the limit it crossed, never non_finite, with a finite observation and reward and sane
+    rates (the moving-air step before the runaway catch returned p = -137 rad/s,
+    V = 1018 m/s from here)."""
+    env = gym.make(
+        FULL_ID,
+        wind={"speed_mps": 6.0, "direction_deg": 30.0},
+        sensor_noise="moderate",
+        observation_delay_steps=1,
+    )
+    env.reset(seed=0, options={"state": RUNAWAY_STATE})
+    obs, r, te, tr, info = env.step(RUNAWAY_ACTION)
+    assert te and not tr
+    assert info["termination_reason"].startswith("envelope_")
+    assert np.isfinite(obs).all() and np.isfinite(r)
+    f = info["flight"]
+    assert max(abs(f["p_rad_s"]), abs(f["q_rad_s"]), abs(f["r_rad_s"])) < K.RATE_BAIL_RAD_S
+    assert f["groundspeed_mps"] < K.V_BAIL_MPS

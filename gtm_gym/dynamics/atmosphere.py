@@ -8,7 +8,10 @@ momentum) the inertial ones:
 
 where ``w_ned(h)`` is the steady wind (north, east, down; a linear shear with altitude
 about a reference altitude) and ``g_uvw, g_pqr`` the gust velocity (discrete 1-cosine
-gusts plus turbulence, body axes) and the gust rotation rates.
+gusts plus turbulence, body axes) and the gust rotation rates. That air-relative state
+and the integrator that uses it (the still-air one with the wind as input, runaway catch
+included) are in :mod:`gtm_gym.dynamics.kernels` (``full_step_wind``, ``long_step_wind``);
+this module makes the gusts.
 
 Turbulence: the Dryden forms of MIL-F-8785C / MIL-HDBK-1797 as a frozen field in space
 (Taylor's hypothesis: the aircraft flies ``ds = V_air dt`` through it each update), so the
@@ -37,70 +40,22 @@ pickle) continues the same gusts bit for bit.
 from __future__ import annotations
 
 import math
-from enum import IntEnum
 
 import numpy as np
 from numba import njit, uint64
 
-from gtm_gym.dynamics.frames import dcm_terms
-from gtm_gym.dynamics.kernels import (
-    _GAMMA_ROS2,
-    FC,
-    FS,
-    LC,
-    LS,
-    MAX_DEPTH,
-    REFINE,
-    RK4,
-    STOPPED,
-    X0_AIR,
-    _all_finite,
-    _clip,
-    _engine_rates,
-    _inv3,
-    _normalise_quaternion,
-    _refined_done,
-    _rk4_stage_input,
-    _sane_full,
-    _sane_long,
-    _solve_w,
-    _solve_w_long,
-    _surface_rate,
-    full_forces,
-    full_motion,
-    full_rate_jacobian,
-    long_forces,
-    long_pitch_jacobian,
+# the layouts and the air-relative state live with the equations of motion, whose one
+# integrator (kernels.full_step_wind / long_step_wind) reads them; re-exported here
+from gtm_gym.dynamics.kernels import (  # noqa: F401
+    MAX_GUSTS,
+    WC,
+    T,
+    full_air_state,
+    long_air_state,
 )
-from gtm_gym.dynamics.parameters import P
 
 _FT = 0.3048
-MAX_GUSTS = 4
 _SQRT3 = math.sqrt(3.0)
-
-
-class WC(IntEnum):
-    """Wind constants (the same for every aircraft of an env)."""
-
-    WN, WE, WD = 0, 1, 2  # steady wind at the reference altitude, NED, m/s (the air's motion)
-    SHN, SHE = 3, 4  # d(WN)/dh, d(WE)/dh, 1/s
-    N_GUSTS = 5
-    GUST0 = 6  # MAX_GUSTS x (start_s, length_m, u_mps, v_mps, w_mps)
-    N = 6 + 5 * MAX_GUSTS
-
-
-class T(IntEnum):
-    """Per-aircraft atmosphere state (part of the env's per-aircraft buffer)."""
-
-    KEY, CTR = 0, 1  # generator key (an integer < 2**52) and counter (exact in float64)
-    H_REF, DIST = 2, 3  # shear reference altitude (m); distance flown through the air (m)
-    SU, SV, SW, LU, LV, LW, SP = 4, 5, 6, 7, 8, 9, 10  # turbulence intensities, scales
-    XU, XV1, XV2, XW1, XW2, XP, XQ, XR = 11, 12, 13, 14, 15, 16, 17, 18  # filter states
-    WPREV, VPREV = 19, 20  # the last w_g, v_g samples (for the gust gradients)
-    G0 = 21  # 6: gust (u, v, w, p, q, r) at the start of the agent step
-    G1 = 27  # 6: at its end (linear in between)
-    GON = 33  # MAX_GUSTS: distance at each discrete gust's onset (-1: not started)
-    N = 33 + MAX_GUSTS
 
 
 # ------------------------------------------------------------------ generator
@@ -277,261 +232,6 @@ def discrete_gusts(t, wc, time_s):
             t[T.G1] += f * wc[o + 2]
             t[T.G1 + 1] += f * wc[o + 3]
             t[T.G1 + 2] += f * wc[o + 4]
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _steady_ned(wc, h_ref, h):
-    dh = h - h_ref
-    return wc[WC.WN] + wc[WC.SHN] * dh, wc[WC.WE] + wc[WC.SHE] * dh, wc[WC.WD]
-
-
-@njit(cache=True, nogil=True, inline="always")
-def full_air_state(x, wc, t, f, xa):
-    """``xa`` = ``x`` with the velocity and rates relative to the air, the gust taken at
-    fraction ``f`` of the agent step; returns the wind (u, v, w) in body axes."""
-    wn, we, wd = _steady_ned(wc, t[T.H_REF], x[FS.ALT])
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm_terms(x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3])
-    g0, g1 = T.G0, T.G1
-    wu = r00 * wn + r10 * we + r20 * wd + t[g0] + f * (t[g1] - t[g0])
-    wv = r01 * wn + r11 * we + r21 * wd + t[g0 + 1] + f * (t[g1 + 1] - t[g0 + 1])
-    ww = r02 * wn + r12 * we + r22 * wd + t[g0 + 2] + f * (t[g1 + 2] - t[g0 + 2])
-    for k in range(FS.N):
-        xa[k] = x[k]
-    xa[FS.U] = x[FS.U] - wu
-    xa[FS.V] = x[FS.V] - wv
-    xa[FS.W] = x[FS.W] - ww
-    xa[FS.P] = x[FS.P] - (t[g0 + 3] + f * (t[g1 + 3] - t[g0 + 3]))
-    xa[FS.Q] = x[FS.Q] - (t[g0 + 4] + f * (t[g1 + 4] - t[g0 + 4]))
-    xa[FS.R] = x[FS.R] - (t[g0 + 5] + f * (t[g1 + 5] - t[g0 + 5]))
-    return wu, wv, ww
-
-
-@njit(cache=True, nogil=True, inline="always")
-def full_rhs_air(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, wc, t, f, xdot,
-                 wk, xa):  # fmt: skip
-    """:func:`~gtm_gym.dynamics.kernels.full_rhs` in moving air (``xa`` scratch)."""
-    full_air_state(x, wc, t, f, xa)
-    FX, FY, FZ, L, M, N, T_, V, alpha, beta, xi, eta, zeta = full_forces(
-        xa, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, wk
-    )
-    full_motion(x, u, par, surf_ideal, eng_ideal, FX, FY, FZ, L, M, N, T_, xdot)
-
-
-@njit(cache=True, nogil=True)
-def full_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
-                  dt, n_sub, method, st, wc, t, j0, j1):  # fmt: skip
-    """:func:`~gtm_gym.dynamics.kernels.full_step` in moving air; the gust goes linearly
-    from G0 to G1 over the ``n_sub`` substeps (held within each, at its middle).
-
-    Runs substeps ``j0`` to ``j1 - 1`` of the ``n_sub`` (all of them: 0, n_sub), so that a
-    step can be redone one substep at a time, bit for bit. A runaway substep is rejected
-    and refined as in :func:`~gtm_gym.dynamics.kernels.full_step` (same return value)."""
-    n = FS.N
-    k1 = st[0:n]
-    k2 = st[n : 2 * n]
-    k4 = st[3 * n : 4 * n]
-    k3 = st[2 * n : 3 * n]
-    y = st[4 * n : 5 * n]
-    xa = st[5 * n : 6 * n]
-    jac = st[6 * n : 6 * n + 9]
-    wmat = st[6 * n + 9 : 6 * n + 18]
-    jv = st[6 * n + 18 : 6 * n + 27]
-    wk = st[6 * n + 27 :]
-    x0 = st[X0_AIR : X0_AIR + n]
-    if surf_ideal:
-        x[FS.XI] = _clip(u[FC.XI], par[P.XI_MIN], par[P.XI_MAX])
-        x[FS.ETA] = _clip(u[FC.ETA], par[P.ETA_MIN], par[P.ETA_MAX])
-        x[FS.ZETA] = _clip(u[FC.ZETA], par[P.ZETA_MIN], par[P.ZETA_MAX])
-    if eng_ideal:
-        x[FS.ENG1] = _clip(u[FC.THRUST], par[P.T_IDLE], par[P.T_MAX]) / par[P.ENG_A0]
-        x[FS.ENG2] = 0.0
-    h = dt
-    j = j0
-    depth = 0  # refinement level (see kernels.full_step)
-    left = 0
-    while j < j1:
-        for i in range(n):
-            x0[i] = x[i]
-        f = (j + 0.5) / n_sub
-        gh = _GAMMA_ROS2 * h
-        if method == RK4:
-            for stage in range(4):
-                _rk4_stage_input(x, st, stage, n, h, y)
-                full_rhs_air(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, wc, t,
-                             f, st[stage * n : (stage + 1) * n], wk, xa)  # fmt: skip
-            for i in range(n):
-                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        else:
-            full_rhs_air(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, wc, t, f,
-                         k1, wk, xa)  # fmt: skip
-            # the aero part of the Jacobian at the air-relative state (W-method: any
-            # approximation keeps the order)
-            full_rate_jacobian(xa, par, dints, dvals, alpha0, bw, jac, jv, wk)
-            for i in range(9):
-                jac[i] = -gh * jac[i]
-            jac[0] += 1.0
-            jac[4] += 1.0
-            jac[8] += 1.0
-            _inv3(jac, wmat)
-            _solve_w(x, wmat, jv, gh, k1)
-            for i in range(n):
-                y[i] = x[i] + h * k1[i]
-            full_rhs_air(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, wc, t, f,
-                         k2, wk, xa)  # fmt: skip
-            for i in range(n):
-                k2[i] -= 2.0 * k1[i]
-            _solve_w(x, wmat, jv, gh, k2)
-            for i in range(n):
-                x[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
-        _normalise_quaternion(x)
-        if _sane_full(x):
-            if depth:
-                depth, left, grow = _refined_done(depth, left)
-                h *= grow
-                if depth:
-                    continue
-            j += 1
-            continue
-        if not (_all_finite(x0) and _all_finite(u)):
-            return STOPPED
-        for i in range(n):
-            x[i] = x0[i]
-        if depth == MAX_DEPTH:
-            return STOPPED
-        depth += 1
-        h /= REFINE
-        left += REFINE << (4 * (depth - 1))
-    return 0
-
-
-# ------------------------------------------------------------------ longitudinal
-@njit(cache=True, nogil=True, inline="always")
-def long_air_state(x, wc, t, f, xa):
-    """``xa`` = ``x`` with V, gamma and q relative to the air (the aircraft flies north in
-    the vertical plane: the north and down wind and the body u, w, q gusts); returns the
-    wind (u, w) in body axes."""
-    wn, we, wd = _steady_ned(wc, t[T.H_REF], x[LS.ALT])
-    g0, g1 = T.G0, T.G1
-    gu = t[g0] + f * (t[g1] - t[g0])
-    gw = t[g0 + 2] + f * (t[g1 + 2] - t[g0 + 2])
-    gq = t[g0 + 4] + f * (t[g1 + 4] - t[g0 + 4])
-    ct, sth = math.cos(x[LS.THETA]), math.sin(x[LS.THETA])
-    # body x = (cos theta, sin theta), body z = (sin theta, -cos theta) in (north, up)
-    wx = wn + gu * ct + gw * sth
-    wz = -wd + gu * sth - gw * ct
-    V, gam = x[LS.V], x[LS.GAMMA]
-    ax = V * math.cos(gam) - wx
-    az = V * math.sin(gam) - wz
-    for k in range(LS.N):
-        xa[k] = x[k]
-    xa[LS.V] = math.sqrt(ax * ax + az * az)
-    xa[LS.GAMMA] = math.atan2(az, ax)
-    xa[LS.Q] = x[LS.Q] - gq
-    return wx * ct + wz * sth, wx * sth - wz * ct
-
-
-@njit(cache=True, nogil=True, inline="always")
-def long_rhs_air(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, wc, t, f,
-                 xdot, wk, xa):  # fmt: skip
-    """Eqs. 102-105 in moving air: lift and drag act across and along the air-relative
-    velocity, resolved on the inertial flight path (d = gamma_air - gamma)."""
-    long_air_state(x, wc, t, f, xa)
-    lift, drag, M, T_, alpha, eta, qhat, CZ = long_forces(
-        xa, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, wk
-    )
-    m, g = par[P.M], par[P.G]
-    V, gam = x[LS.V], x[LS.GAMMA]
-    d = xa[LS.GAMMA] - gam
-    cd, sd = math.cos(d), math.sin(d)
-    a_i = x[LS.THETA] - gam  # thrust along the body x axis
-    xdot[LS.V] = (T_ * math.cos(a_i) - drag * cd - lift * sd - m * g * math.sin(gam)) / m
-    xdot[LS.GAMMA] = (T_ * math.sin(a_i) - drag * sd + lift * cd - m * g * math.cos(gam)) / (m * V)
-    xdot[LS.Q] = M / par[P.J + 4]
-    xdot[LS.THETA] = x[LS.Q]
-    xdot[LS.ALT] = V * math.sin(gam)
-    xdot[LS.X] = V * math.cos(gam)
-    if surf_ideal:
-        xdot[LS.ETA] = 0.0
-    else:
-        xdot[LS.ETA] = _surface_rate(
-            u[LC.ETA], x[LS.ETA], par[P.ETA_MIN], par[P.ETA_MAX], par[P.SERVO_W],
-            par[P.SERVO_RATE],
-        )  # fmt: skip
-    if eng_ideal:
-        xdot[LS.ENG1] = 0.0
-        xdot[LS.ENG2] = 0.0
-    else:
-        xdot[LS.ENG1], xdot[LS.ENG2] = _engine_rates(u[LC.THRUST], x[LS.ENG1], x[LS.ENG2], par)
-
-
-@njit(cache=True, nogil=True)
-def long_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
-                  eng_ideal, dt, n_sub, method, st, wc, t, j0, j1):  # fmt: skip
-    """:func:`~gtm_gym.dynamics.kernels.long_step` in moving air (see :func:`full_step_air`)."""
-    n = LS.N
-    k1 = st[0:n]
-    k2 = st[n : 2 * n]
-    k3 = st[2 * n : 3 * n]
-    k4 = st[3 * n : 4 * n]
-    y = st[4 * n : 5 * n]
-    xa = st[5 * n : 6 * n]
-    jq = st[6 * n : 6 * n + 4]
-    wk = st[6 * n + 27 :]
-    x0 = st[X0_AIR : X0_AIR + n]
-    if surf_ideal:
-        x[LS.ETA] = _clip(u[LC.ETA], par[P.ETA_MIN], par[P.ETA_MAX])
-    if eng_ideal:
-        x[LS.ENG1] = _clip(u[LC.THRUST], par[P.T_IDLE], par[P.T_MAX]) / par[P.ENG_A0]
-        x[LS.ENG2] = 0.0
-    h = dt
-    j = j0
-    depth = 0
-    left = 0
-    while j < j1:  # runaway substeps rejected and refined as in full_step_air
-        for i in range(n):
-            x0[i] = x[i]
-        f = (j + 0.5) / n_sub
-        gh = _GAMMA_ROS2 * h
-        if method == RK4:
-            for stage in range(4):
-                _rk4_stage_input(x, st, stage, n, h, y)
-                long_rhs_air(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
-                             wc, t, f, st[stage * n : (stage + 1) * n], wk, xa)  # fmt: skip
-            for i in range(n):
-                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        else:
-            long_rhs_air(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, wc,
-                         t, f, k1, wk, xa)  # fmt: skip
-            long_pitch_jacobian(xa, par, dints, dvals, alpha0, bw, six_dof, jq, wk)
-            w = 1.0 / (1.0 - gh * jq[2])
-            _solve_w_long(jq, w, gh, k1)
-            for i in range(n):
-                y[i] = x[i] + h * k1[i]
-            long_rhs_air(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, wc,
-                         t, f, k2, wk, xa)  # fmt: skip
-            for i in range(n):
-                k2[i] -= 2.0 * k1[i]
-            _solve_w_long(jq, w, gh, k2)
-            for i in range(n):
-                x[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
-        if _sane_long(x):
-            if depth:
-                depth, left, grow = _refined_done(depth, left)
-                h *= grow
-                if depth:
-                    continue
-            j += 1
-            continue
-        if not (_all_finite(x0) and _all_finite(u)):
-            return STOPPED
-        for i in range(n):
-            x[i] = x0[i]
-        if depth == MAX_DEPTH:
-            return STOPPED
-        depth += 1
-        h /= REFINE
-        left += REFINE << (4 * (depth - 1))
-    return 0
 
 
 @njit(cache=True, nogil=True)

@@ -309,6 +309,105 @@ def _inv3(a, out):
     out[8] = (a[0] * a[4] - a[1] * a[3]) * inv
 
 
+# ------------------------------------------------------------------ moving air
+# The aerodynamics see the velocity and rates relative to the air, the kinematics the
+# inertial ones (gtm_gym.dynamics.atmosphere: the turbulence and gusts that fill these).
+MAX_GUSTS = 4
+
+
+class WC(IntEnum):
+    """Wind constants (the same for every aircraft of an env)."""
+
+    WN, WE, WD = 0, 1, 2  # steady wind at the reference altitude, NED, m/s (the air's motion)
+    SHN, SHE = 3, 4  # d(WN)/dh, d(WE)/dh, 1/s
+    N_GUSTS = 5
+    GUST0 = 6  # MAX_GUSTS x (start_s, length_m, u_mps, v_mps, w_mps)
+    N = 6 + 5 * MAX_GUSTS
+
+
+class T(IntEnum):
+    """Per-aircraft atmosphere state (part of the env's per-aircraft buffer); the step
+    reads H_REF and the gust knots G0, G1, :mod:`~gtm_gym.dynamics.atmosphere` the rest."""
+
+    KEY, CTR = 0, 1  # generator key (an integer < 2**52) and counter (exact in float64)
+    H_REF, DIST = 2, 3  # shear reference altitude (m); distance flown through the air (m)
+    SU, SV, SW, LU, LV, LW, SP = 4, 5, 6, 7, 8, 9, 10  # turbulence intensities, scales
+    XU, XV1, XV2, XW1, XW2, XP, XQ, XR = 11, 12, 13, 14, 15, 16, 17, 18  # filter states
+    WPREV, VPREV = 19, 20  # the last w_g, v_g samples (for the gust gradients)
+    G0 = 21  # 6: gust (u, v, w, p, q, r) at the start of the agent step
+    G1 = 27  # 6: at its end (linear in between)
+    GON = 33  # MAX_GUSTS: distance at each discrete gust's onset (-1: not started)
+    N = 33 + MAX_GUSTS
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _steady_ned(wc, h_ref, h):
+    dh = h - h_ref
+    return wc[WC.WN] + wc[WC.SHN] * dh, wc[WC.WE] + wc[WC.SHE] * dh, wc[WC.WD]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def full_air_state(x, wc, t, f, xa):
+    """``xa`` = ``x`` with the velocity and rates relative to the air, the gust taken at
+    fraction ``f`` of the agent step; returns the wind (u, v, w) in body axes."""
+    wn, we, wd = _steady_ned(wc, t[T.H_REF], x[FS.ALT])
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm_terms(x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3])
+    g0, g1 = T.G0, T.G1
+    wu = r00 * wn + r10 * we + r20 * wd + t[g0] + f * (t[g1] - t[g0])
+    wv = r01 * wn + r11 * we + r21 * wd + t[g0 + 1] + f * (t[g1 + 1] - t[g0 + 1])
+    ww = r02 * wn + r12 * we + r22 * wd + t[g0 + 2] + f * (t[g1 + 2] - t[g0 + 2])
+    for k in range(FS.N):
+        xa[k] = x[k]
+    xa[FS.U] = x[FS.U] - wu
+    xa[FS.V] = x[FS.V] - wv
+    xa[FS.W] = x[FS.W] - ww
+    xa[FS.P] = x[FS.P] - (t[g0 + 3] + f * (t[g1 + 3] - t[g0 + 3]))
+    xa[FS.Q] = x[FS.Q] - (t[g0 + 4] + f * (t[g1 + 4] - t[g0 + 4]))
+    xa[FS.R] = x[FS.R] - (t[g0 + 5] + f * (t[g1 + 5] - t[g0 + 5]))
+    return wu, wv, ww
+
+
+@njit(cache=True, nogil=True, inline="always")
+def long_air_state(x, wc, t, f, xa):
+    """``xa`` = ``x`` with V, gamma and q relative to the air (the aircraft flies north in
+    the vertical plane: the north and down wind and the body u, w, q gusts); returns the
+    wind (u, w) in body axes."""
+    wn, we, wd = _steady_ned(wc, t[T.H_REF], x[LS.ALT])
+    g0, g1 = T.G0, T.G1
+    gu = t[g0] + f * (t[g1] - t[g0])
+    gw = t[g0 + 2] + f * (t[g1 + 2] - t[g0 + 2])
+    gq = t[g0 + 4] + f * (t[g1 + 4] - t[g0 + 4])
+    ct, sth = math.cos(x[LS.THETA]), math.sin(x[LS.THETA])
+    # body x = (cos theta, sin theta), body z = (sin theta, -cos theta) in (north, up)
+    wx = wn + gu * ct + gw * sth
+    wz = -wd + gu * sth - gw * ct
+    V, gam = x[LS.V], x[LS.GAMMA]
+    ax = V * math.cos(gam) - wx
+    az = V * math.sin(gam) - wz
+    for k in range(LS.N):
+        xa[k] = x[k]
+    xa[LS.V] = math.sqrt(ax * ax + az * az)
+    xa[LS.GAMMA] = math.atan2(az, ax)
+    xa[LS.Q] = x[LS.Q] - gq
+    return wx * ct + wz * sth, wx * sth - wz * ct
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _full_rhs_wind(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, moving, wc, t, f,
+                   xdot, wk, xa):  # fmt: skip
+    """:func:`full_rhs`, in moving air if ``moving`` (the forces at the air-relative state,
+    written to ``xa``; the gust at fraction ``f`` of the agent step), else ``wc, t, xa``
+    are not read."""
+    xf = x
+    if moving:
+        full_air_state(x, wc, t, f, xa)
+        xf = xa
+    FX, FY, FZ, L, M, N, T_, V, alpha, beta, xi, eta, zeta = full_forces(
+        xf, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, wk
+    )
+    full_motion(x, u, par, surf_ideal, eng_ideal, FX, FY, FZ, L, M, N, T_, xdot)
+
+
 # A step whose result has a body rate beyond this, or an airspeed outside (0, V_BAIL), ran
 # away: far outside the data envelope (|p_hat| <= 0.107 is ~8 rad/s at 75 m/s), where the
 # seed fit's cubic rate terms diverge within microseconds. Such a step is rejected and redone
@@ -387,7 +486,7 @@ def _rk4_stage_input(x, st, stage, n, dt, y):
 @njit(cache=True, nogil=True)
 def full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
               dt, n_sub, method, st):  # fmt: skip
-    """Advance one full state ``x`` (in place) by ``n_sub`` substeps of ``dt``.
+    """Advance one full state ``x`` (in place) by ``n_sub`` substeps of ``dt`` in still air.
 
     ``st`` is scratch of at least ``STEP_SCRATCH`` floats.
     Ideal actuators hold the clipped command in the actuator slots.
@@ -395,16 +494,34 @@ def full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_i
     the last state before it (see ``RATE_BAIL_RAD_S``), or the non-finite result of a
     non-finite state or command.
     """
+    return full_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal,
+                          eng_ideal, dt, n_sub, method, st, False, st, st, 0,
+                          n_sub)  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def full_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
+                   dt, n_sub, method, st, moving, wc, t, j0, j1):  # fmt: skip
+    """:func:`full_step`, in moving air if ``moving``: wind constants ``wc`` (:class:`WC`)
+    and the aircraft's atmosphere state ``t`` (:class:`T`); the gust goes linearly from G0
+    to G1 over the ``n_sub`` substeps (held within each, at its middle). The one
+    integrator of both: the runaway catch covers moving air too.
+
+    Runs substeps ``j0`` to ``j1 - 1`` of the ``n_sub`` (all of them: 0, n_sub), so that a
+    step can be redone one substep at a time, bit for bit (the gust fraction is that of
+    the substep; still air does not read it)."""
     n = FS.N
     k1 = st[0:n]
     k2 = st[n : 2 * n]
     k3 = st[2 * n : 3 * n]
     k4 = st[3 * n : 4 * n]
     y = st[4 * n : 5 * n]
+    x0 = st[5 * n : 6 * n]  # the state before the current (sub)step, to reject it
     jac = st[6 * n : 6 * n + 9]
     wmat = st[6 * n + 9 : 6 * n + 18]
     jv = st[6 * n + 18 : 6 * n + 27]
-    wk = st[6 * n + 27 :]
+    xa = st[6 * n + 27 : 7 * n + 27]  # the air-relative state (moving air)
+    wk = st[7 * n + 27 :]
     if surf_ideal:
         x[FS.XI] = _clip(u[FC.XI], par[P.XI_MIN], par[P.XI_MAX])
         x[FS.ETA] = _clip(u[FC.ETA], par[P.ETA_MIN], par[P.ETA_MAX])
@@ -412,27 +529,32 @@ def full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_i
     if eng_ideal:
         x[FS.ENG1] = _clip(u[FC.THRUST], par[P.T_IDLE], par[P.T_MAX]) / par[P.ENG_A0]
         x[FS.ENG2] = 0.0
-    x0 = st[5 * n : 6 * n]  # the state before the current (sub)step, to reject it
     h = dt
-    done = 0  # substeps of dt completed
+    done = j0  # substeps of dt completed
     depth = 0  # refinement level of the current step (0: a whole substep of dt)
     left = 0  # refined steps left at each level (a 4-bit digit per level, see _refined_done)
-    while done < n_sub:
+    while done < j1:
         for i in range(n):
             x0[i] = x[i]
         gh = _GAMMA_ROS2 * h
+        f = (done + 0.5) / n_sub  # the gust's fraction of the agent step (moving air)
         if method == RK4:
             # stages in a loop: one call site, so the inlined rhs is compiled once for RK4
             for stage in range(4):
                 _rk4_stage_input(x, st, stage, n, h, y)
-                full_rhs(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal,
-                         st[stage * n : (stage + 1) * n], wk)  # fmt: skip
+                _full_rhs_wind(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal,
+                               moving, wc, t, f, st[stage * n : (stage + 1) * n], wk,
+                               xa)  # fmt: skip
             for i in range(n):
                 x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         else:
             # ROS2 with W = I - gamma dt J, J nonzero only in the body-rate columns
-            full_rhs(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, k1, wk)
-            full_rate_jacobian(x, par, dints, dvals, alpha0, bw, jac, jv, wk)
+            _full_rhs_wind(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, moving,
+                           wc, t, f, k1, wk, xa)  # fmt: skip
+            # the aero part of the Jacobian at the state the forces saw (air-relative in
+            # moving air; W-method: any approximation keeps the order)
+            full_rate_jacobian(xa if moving else x, par, dints, dvals, alpha0, bw, jac, jv,
+                               wk)  # fmt: skip
             for i in range(9):
                 jac[i] = -gh * jac[i]
             jac[0] += 1.0
@@ -442,7 +564,8 @@ def full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_i
             _solve_w(x, wmat, jv, gh, k1)
             for i in range(n):
                 y[i] = x[i] + h * k1[i]
-            full_rhs(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, k2, wk)
+            _full_rhs_wind(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, moving,
+                           wc, t, f, k2, wk, xa)  # fmt: skip
             for i in range(n):
                 k2[i] -= 2.0 * k1[i]
             _solve_w(x, wmat, jv, gh, k2)
@@ -497,10 +620,7 @@ def _solve_w(x, wmat, jv, gh, k):
     k[FS.Q3] += h * (-q2 * kp + q1 * kq + q0 * kr)
 
 
-# the air steps (gtm_gym.dynamics.atmosphere) keep the state before a (sub)step here: their
-# st[5n:6n] holds the air-relative state
-X0_AIR = 6 * FS.N + 27 + WORK_SIZE
-STEP_SCRATCH = X0_AIR + FS.N
+STEP_SCRATCH = 7 * FS.N + 27 + WORK_SIZE
 
 
 @njit(cache=True, nogil=True)
@@ -605,10 +725,29 @@ def long_rhs(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, 
     lift, drag, M, T, alpha, eta, qhat, CZ = long_forces(
         x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, wk
     )
+    long_motion(x, u, par, surf_ideal, eng_ideal, lift, drag, M, T, alpha, False, 0.0, xdot)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def long_motion(x, u, par, surf_ideal, eng_ideal, lift, drag, M, T, alpha, moving, gamma_air,
+                xdot):  # fmt: skip
+    """The motion of :func:`long_rhs` for given aero forces. In moving air (``moving``)
+    lift and drag act across and along the air-relative velocity (flight-path angle
+    ``gamma_air``), resolved on the inertial flight path, and the thrust along the body x
+    axis at theta - gamma; in still air that is ``alpha``."""
     m, g = par[P.M], par[P.G]
     V, gam = x[LS.V], x[LS.GAMMA]
-    xdot[LS.V] = (T * math.cos(alpha) - drag - m * g * math.sin(gam)) / m
-    xdot[LS.GAMMA] = (T * math.sin(alpha) + lift - m * g * math.cos(gam)) / (m * V)
+    if moving:
+        d = gamma_air - gam
+        cd, sd = math.cos(d), math.sin(d)
+        a_i = x[LS.THETA] - gam
+        xdot[LS.V] = (T * math.cos(a_i) - drag * cd - lift * sd - m * g * math.sin(gam)) / m
+        xdot[LS.GAMMA] = (T * math.sin(a_i) - drag * sd + lift * cd - m * g * math.cos(gam)) / (
+            m * V
+        )
+    else:
+        xdot[LS.V] = (T * math.cos(alpha) - drag - m * g * math.sin(gam)) / m
+        xdot[LS.GAMMA] = (T * math.sin(alpha) + lift - m * g * math.cos(gam)) / (m * V)
     xdot[LS.Q] = M / par[P.J + 4]
     xdot[LS.THETA] = x[LS.Q]
     xdot[LS.ALT] = V * math.sin(gam)
@@ -625,6 +764,21 @@ def long_rhs(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, 
         xdot[LS.ENG2] = 0.0
     else:
         xdot[LS.ENG1], xdot[LS.ENG2] = _engine_rates(u[LC.THRUST], x[LS.ENG1], x[LS.ENG2], par)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _long_rhs_wind(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, moving,
+                   wc, t, f, xdot, wk, xa):  # fmt: skip
+    """:func:`long_rhs`, in moving air if ``moving`` (see :func:`_full_rhs_wind`)."""
+    xf = x
+    if moving:
+        long_air_state(x, wc, t, f, xa)
+        xf = xa
+    lift, drag, M, T, alpha, eta, qhat, CZ = long_forces(
+        xf, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, wk
+    )
+    long_motion(x, u, par, surf_ideal, eng_ideal, lift, drag, M, T, alpha, moving,
+                xf[LS.GAMMA], xdot)  # fmt: skip
 
 
 @njit(cache=True, nogil=True)
@@ -672,44 +826,59 @@ def _solve_w_long(jq, w, gh, k):
 @njit(cache=True, nogil=True)
 def long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
               dt, n_sub, method, st):  # fmt: skip
-    """Advance one longitudinal state in place (see :func:`full_step`)."""
+    """Advance one longitudinal state in place in still air (see :func:`full_step`)."""
+    return long_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
+                          eng_ideal, dt, n_sub, method, st, False, st, st, 0,
+                          n_sub)  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def long_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
+                   eng_ideal, dt, n_sub, method, st, moving, wc, t, j0, j1):  # fmt: skip
+    """:func:`long_step`, in moving air if ``moving`` (see :func:`full_step_wind`)."""
     n = LS.N
     k1 = st[0:n]
     k2 = st[n : 2 * n]
     k3 = st[2 * n : 3 * n]
     k4 = st[3 * n : 4 * n]
     y = st[4 * n : 5 * n]
+    x0 = st[5 * n : 6 * n]
     jq = st[6 * n : 6 * n + 4]
+    xa = st[6 * n + 4 : 7 * n + 4]  # the air-relative state (moving air)
     wk = st[6 * n + 27 :]
     if surf_ideal:
         x[LS.ETA] = _clip(u[LC.ETA], par[P.ETA_MIN], par[P.ETA_MAX])
     if eng_ideal:
         x[LS.ENG1] = _clip(u[LC.THRUST], par[P.T_IDLE], par[P.T_MAX]) / par[P.ENG_A0]
         x[LS.ENG2] = 0.0
-    x0 = st[5 * n : 6 * n]
     h = dt
-    done = 0
+    done = j0
     depth = 0
     left = 0
-    while done < n_sub:  # runaway steps rejected and refined as in full_step
+    while done < j1:  # runaway steps rejected and refined as in full_step_wind
         for i in range(n):
             x0[i] = x[i]
         gh = _GAMMA_ROS2 * h
+        f = (done + 0.5) / n_sub
         if method == RK4:
-            for stage in range(4):  # one call site (see full_step)
+            for stage in range(4):  # one call site (see full_step_wind)
                 _rk4_stage_input(x, st, stage, n, h, y)
-                long_rhs(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
-                         st[stage * n : (stage + 1) * n], wk)  # fmt: skip
+                _long_rhs_wind(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
+                               eng_ideal, moving, wc, t, f, st[stage * n : (stage + 1) * n],
+                               wk, xa)  # fmt: skip
             for i in range(n):
                 x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         else:
-            long_rhs(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, k1, wk)
-            long_pitch_jacobian(x, par, dints, dvals, alpha0, bw, six_dof, jq, wk)
+            _long_rhs_wind(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
+                           moving, wc, t, f, k1, wk, xa)  # fmt: skip
+            long_pitch_jacobian(xa if moving else x, par, dints, dvals, alpha0, bw, six_dof,
+                                jq, wk)  # fmt: skip
             w = 1.0 / (1.0 - gh * jq[2])
             _solve_w_long(jq, w, gh, k1)
             for i in range(n):
                 y[i] = x[i] + h * k1[i]
-            long_rhs(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, k2, wk)
+            _long_rhs_wind(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
+                           moving, wc, t, f, k2, wk, xa)  # fmt: skip
             for i in range(n):
                 k2[i] -= 2.0 * k1[i]
             _solve_w_long(jq, w, gh, k2)

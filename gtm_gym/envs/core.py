@@ -35,9 +35,9 @@ from gtm_gym.dynamics.kernels import (
     STEP_SCRATCH,
     WORK_SIZE,
     full_outputs,
-    full_step,
+    full_step_wind,
     long_outputs,
-    long_step,
+    long_step_wind,
 )
 from gtm_gym.dynamics.parameters import P
 from gtm_gym.envs.layout import (
@@ -378,21 +378,15 @@ def _physics(kind, x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, sur
              eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, j0, j1):  # fmt: skip
     """Physics steps ``j0`` to ``j1 - 1`` of an agent step's ``n_sub``, in still or moving
     air; True if the integrator stopped before a runaway (see ``kernels.STOPPED``)."""
-    if wind:
-        if kind == FULL:
-            r = atm.full_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal,
-                                  eng_ideal, dt_phys, n_sub, method, st, wc, t, j0,
-                                  j1)  # fmt: skip
-        else:
-            r = atm.long_step_air(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-                                  surf_ideal, eng_ideal, dt_phys, n_sub, method, st, wc, t,
-                                  j0, j1)  # fmt: skip
-    elif kind == FULL:
-        r = full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
-                      dt_phys, j1 - j0, method, st)  # fmt: skip
+    # one integrator for still and moving air, with its runaway catch
+    if kind == FULL:
+        r = full_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal,
+                           eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, j0,
+                           j1)  # fmt: skip
     else:
-        r = long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
-                      eng_ideal, dt_phys, j1 - j0, method, st)  # fmt: skip
+        r = long_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
+                           surf_ideal, eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, j0,
+                           j1)  # fmt: skip
     return r != 0
 
 

@@ -168,6 +168,7 @@ class _Setup:
         """The perturbation arguments (validated by config.resolve), see gtm_gym.envs.
         perturbation."""
         self.wind = pert.wind_constants(cfg["wind"])
+        self.wind_ned = None if self.wind is None else tuple(self.wind[:3].tolist())
         self.turbulence = pert.turbulence_spec(cfg["turbulence"])
         self.sensor = pert.sensor_spec(cfg["sensor_noise"])
         self.delay = int(cfg["observation_delay_steps"])
@@ -184,6 +185,8 @@ class _Setup:
         self.classes = [
             pert.monomial_classes(q.aero.ints, q.aero.table.variables) for q in self.models
         ]
+        self.param_draw = pert.ParameterDraw(self.ranges)
+        self.speed_min_factor = cfg["success"]["speed_min_factor"]
         self.scalers = [
             pert.TableScaler(q, c, q.aero.table.outputs)
             for q, c in zip(self.models, self.classes, strict=True)
@@ -192,7 +195,7 @@ class _Setup:
     # ------------------------------------------------------------ perturbations
     def draw(self, rng: np.random.Generator) -> dict:
         """One episode's perturbation draws (in a fixed order from ``rng``)."""
-        params = pert.draw_parameters(self.ranges, rng)
+        params = self.param_draw(rng)
         model = int(rng.integers(len(self.models))) if len(self.models) > 1 else 0
         key = int(rng.integers(0, 2**52)) if (self.turbulence or self.sensor is not None) else 0
         bias = (
@@ -216,12 +219,12 @@ class _Setup:
             vmax = int(self.si[core.SI.TAB_VMAX])
             row = env._TAB[i]
             sc.write(d["tab"], row[: len(sc.vals)], row[vmax : vmax + len(sc.dvals)])
-        pt = env._PT[i]
-        pt[:] = 0.0
+        # the row in a list first, then one copy (numpy is slow on single elements)
         T = pert.atm.T
+        pt = [0.0] * core.PT.N
         pt[T.KEY] = d["key"]
         pt[T.H_REF] = ic.altitude
-        pt[T.GON : T.GON + pert.MAX_GUSTS] = -1.0
+        pt[T.GON : T.GON + pert.MAX_GUSTS] = [-1.0] * pert.MAX_GUSTS
         info: dict = {}
         if d["params"]:
             info["parameters"] = dict(d["params"])
@@ -234,20 +237,21 @@ class _Setup:
             pt[T.SP] = tv["sigma_p_rad_s"]
             info["turbulence"] = tv
         if self.sensor is not None:
-            pt[core.PT.BIAS : core.PT.BIAS + core.N_NOISE] = d["bias"]
-            info["sensor_bias"] = dict(zip(core.NOISE_CHANNELS, d["bias"].tolist(), strict=True))
+            bias = d["bias"].tolist()
+            pt[core.PT.BIAS : core.PT.BIAS + core.N_NOISE] = bias
+            info["sensor_bias"] = dict(zip(core.NOISE_CHANNELS, bias, strict=True))
         pt[core.PT.MODEL] = d["model"]
         pt[core.PT.SPEED_MIN] = (
-            self.cfg["success"]["speed_min_factor"] * self.stall_speeds[d["model"]]
-            * pert.stall_factor(d["params"])
-        )  # fmt: skip
+            self.speed_min_factor * self.stall_speeds[d["model"]] * pert.stall_factor(d["params"])
+        )
+        env._PT[i] = pt
         return info
 
     def add_wind(self, x: np.ndarray) -> None:
         """Initial conditions are relative to the air: add the steady wind at the start."""
         if self.wind is None:
             return
-        wn, we, wd = (float(self.wind[k]) for k in range(3))
+        wn, we, wd = self.wind_ned
         if self.kind == FULL:
             R = frames.dcm_from_quaternion(x[FS.Q0 : FS.Q3 + 1])
             x[FS.U : FS.W + 1] += R.T @ np.array([wn, we, wd])

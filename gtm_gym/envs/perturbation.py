@@ -374,35 +374,52 @@ def generator(seed: int | None) -> np.random.Generator:
     return np.random.default_rng([int(seed), _PKEY_TAG])
 
 
+class ParameterDraw:
+    """The per-episode draw of a ``randomize=`` range table, prepared once."""
+
+    def __init__(self, ranges: dict[str, tuple[float, float]] | None) -> None:
+        ranges = ranges or {}
+        self.keys = [k for k in RANDOMIZE_PARAMS if k in ranges]
+        self.low = np.array([ranges[k][0] for k in self.keys])
+        self.span = np.array([ranges[k][1] for k in self.keys]) - self.low
+
+    def __call__(self, rng: np.random.Generator) -> dict[str, float]:
+        """One value per parameter, uniform in its range, in the order of RANDOMIZE_PARAMS:
+        the same numbers as one ``rng.uniform(low, high)`` per parameter in that order
+        (``low + (high - low) * next_double`` each), at a tenth of the cost."""
+        if not self.keys:
+            return {}
+        v = self.low + self.span * rng.random(len(self.keys))
+        return dict(zip(self.keys, v.tolist(), strict=True))
+
+
 def draw_parameters(
     ranges: dict[str, tuple[float, float]] | None, rng: np.random.Generator
 ) -> dict[str, float]:
-    """One value per parameter, uniform in its range, in the order of RANDOMIZE_PARAMS.
-
-    One ``uniform`` call for all of them: the same numbers as one call per parameter in
-    that order (each is ``low + (high - low) * next_double``), at a tenth of the cost."""
-    if not ranges:
-        return {}
-    keys = [k for k in RANDOMIZE_PARAMS if k in ranges]
-    lo = np.array([ranges[k][0] for k in keys])
-    hi = np.array([ranges[k][1] for k in keys])
-    return dict(zip(keys, rng.uniform(lo, hi).tolist(), strict=True))
+    """One value per parameter, uniform in its range, in the order of RANDOMIZE_PARAMS
+    (see :class:`ParameterDraw`, which prepares a table once for many draws)."""
+    return ParameterDraw(ranges)(rng)
 
 
 def apply_parameters(par: np.ndarray, d: dict[str, float]) -> np.ndarray:
-    """A copy of the parameter array (:class:`P`) with the drawn values applied."""
-    p = par.copy()
+    """A copy of the parameter array (:class:`P`) with the drawn values applied.
+
+    In Python floats (the same IEEE operations as numpy's, several times faster on a
+    handful of scalars: this runs at every reset)."""
     if not d:
-        return p
+        return par.copy()
+    p = par.tolist()
     get = d.get
     p[P.M] *= get("mass", 1.0)
     p[P.RHO] *= get("air_density", 1.0)
     p[P.DCG] += get("cg_x_m", 0.0)
     p[P.DCG + 2] += get("cg_z_m", 0.0)
-    k = np.sqrt([get("inertia_x", 1.0), get("inertia_y", 1.0), get("inertia_z", 1.0)])
-    J = par[P.J : P.J + 9].reshape(3, 3) * np.outer(k, k)  # D J D: stays positive definite
-    p[P.J : P.J + 9] = J.ravel()
-    p[P.JINV : P.JINV + 9] = np.linalg.inv(J).ravel()
+    k = [math.sqrt(get(n, 1.0)) for n in ("inertia_x", "inertia_y", "inertia_z")]
+    j0 = int(P.J)
+    # D J D with D = diag(k): stays positive definite
+    J = [p[j0 + 3 * r + c] * (k[r] * k[c]) for r in range(3) for c in range(3)]
+    p[j0 : j0 + 9] = J
+    p[P.JINV : P.JINV + 9] = np.linalg.inv(np.array(J).reshape(3, 3)).ravel().tolist()
     p[P.SERVO_W] *= get("servo_bandwidth", 1.0)
     p[P.SERVO_RATE] *= get("servo_rate_limit", 1.0)
     lag = get("engine_lag", 1.0)  # time scale: G(s) -> G(lag s), unit DC gain kept
@@ -411,7 +428,7 @@ def apply_parameters(par: np.ndarray, d: dict[str, float]) -> np.ndarray:
     p[P.ENG_A0] /= lag * lag
     p[P.ENG_B0] /= lag * lag
     p[P.T_MAX] *= get("thrust_max", 1.0)
-    return p
+    return np.array(p)
 
 
 def monomial_classes(ints: np.ndarray, variables: Sequence[str]) -> np.ndarray:
@@ -444,22 +461,18 @@ class TableScaler:
         self.n_dcols = int(model.dints[3])
         self.classes = np.asarray(classes)
         names = [_canonical(o) for o in outputs]
-        # (class, column, key) of each scale factor, and (column, key) of the derivatives'
-        self.keys = [
-            (c, j, f"aero_{cls}_{o}")
-            for c, cls in enumerate(AERO_CLASSES)
-            for j, o in enumerate(names)
-        ]
-        self.dkeys = [(j, f"aero_damping_{o}") for j, (_, o) in enumerate(RATE_JACOBIAN_LAYOUT)]
+        # the key of each scale factor per class and column (padding columns: none), and of
+        # each derivative column
+        pad = [""] * (self.n_cols - len(names))
+        self.keys = [[f"aero_{cls}_{o}" for o in names] + pad for cls in AERO_CLASSES]
+        self.dkeys = [f"aero_damping_{o}" for _, o in RATE_JACOBIAN_LAYOUT]
+        self.dkeys += [""] * (self.n_dcols - len(self.dkeys))
 
     def factors(self, d: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
         """(per class and column, per derivative column) scale factors of a draw."""
-        s = np.ones((3, self.n_cols))
-        for c, j, key in self.keys:
-            s[c, j] = d.get(key, 1.0)
-        ds = np.ones(self.n_dcols)
-        for j, key in self.dkeys:
-            ds[j] = d.get(key, 1.0)
+        get = d.get
+        s = np.array([[get(k, 1.0) for k in row] for row in self.keys])
+        ds = np.array([get(k, 1.0) for k in self.dkeys])
         return s, ds
 
     def write(
