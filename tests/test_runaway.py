@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import gtm_gym  # noqa: F401
+from gtm_gym.dynamics import frames
 from gtm_gym.dynamics import kernels as K
 
 FULL_ID = "GTMStallRecovery-v0"
@@ -241,7 +242,7 @@ def test_runaway_in_moving_air_is_caught():
     wind = np.array([8.0, 0.0, 0.0])  # north, east, down
     wc, t = _air(wind_n_mps=wind[0])
     q0, q1, q2, q3 = x[K.FS.Q0 : K.FS.Q3 + 1]
-    R = np.array(K._dcm(q0, q1, q2, q3)).reshape(3, 3)
+    R = np.array(frames.dcm_terms(q0, q1, q2, q3)).reshape(3, 3)
     x[K.FS.U : K.FS.W + 1] += R.T @ wind  # inertial = air-relative + wind
     flag = K.full_step_wind(
         x,
