@@ -27,10 +27,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import yaml
+from gymnasium.envs.registration import load_env_creator
 
 import gtm_gym  # noqa: F401  (registers the environments)
 from gtm_gym import write_atomic
-from gtm_gym.envs.layout import G
+from gtm_gym.envs.layout import VARIANT_NAMES, G
 from gtm_gym.policies import (  # noqa: F401  (public here too, for the tools and users)
     ALGOS,
     ObsNormalizer,
@@ -61,7 +62,19 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
 
 
 def variant_of(env_id: str) -> str:
-    return "longitudinal" if "Longitudinal" in env_id else "full"
+    """The variant an env id runs (``"full"`` or ``"longitudinal"``), read from the class its
+    registration builds (not guessed from the id); :class:`EnvArgumentError` for an id that
+    is not a gtm_gym env."""
+    if not isinstance(env_id, str) or env_id not in gym.registry:
+        raise EnvArgumentError(f"unknown env id {env_id!r}")
+    entry = gym.spec(env_id).entry_point
+    creator = load_env_creator(entry) if isinstance(entry, str) else entry
+    variant = getattr(creator, "variant", None)
+    if variant not in VARIANT_NAMES:
+        raise EnvArgumentError(
+            f"env id {env_id!r} is not a gtm_gym env (its class has no variant in {VARIANT_NAMES})"
+        )
+    return str(variant)
 
 
 # --------------------------------------------------------------------------- env arguments
@@ -570,6 +583,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--record", type=int, default=1, metavar="N",
                     help="rerun recordings of the first N episodes per scenario in "
                          "OUT/recordings (needs --out and gtm-gym[rerun]; 0: off)")  # fmt: skip
+    ap.add_argument(
+        "--scenarios",
+        default=None,
+        metavar="A,B",
+        help="comma-separated subset of the suite's scenarios (default: all)",
+    )
     ap.add_argument("--no-normalize", action="store_true",
                     help="evaluate a model that has no vecnormalize.pkl beside it on raw "
                          "observations (otherwise refused)")  # fmt: skip
@@ -587,6 +606,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                                 "(or pass --record 0)")  # fmt: skip
     try:
         suite = load_suite(args.suite)
+        if args.scenarios is not None:
+            suite["scenarios"] = select_scenarios(suite["scenarios"], args.scenarios)
         suite["env_kwargs"] = merge_env_kwargs(suite.get("env_kwargs"),
                                                parse_env_kwargs(args.env_kwargs))  # fmt: skip
         check_env(suite["env_id"], suite["env_kwargs"], suite["scenarios"])
@@ -607,6 +628,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     run_suite(args.policy, suite, out, plots=not args.no_plots, map_grid=args.map_grid,
               n_rerun=args.record, resolved=resolved)  # fmt: skip
     return 0
+
+
+def select_scenarios(scenarios: dict, names: str) -> dict:
+    """The suite's ``scenarios`` restricted to the comma-separated ``names`` (in the suite's
+    order); ``ValueError`` naming any name the suite does not have, and the allowed ones."""
+    wanted = [n.strip() for n in names.split(",") if n.strip()]
+    if not wanted:
+        raise ValueError(f"--scenarios is empty; the suite has: {', '.join(scenarios)}")
+    unknown = [n for n in wanted if n not in scenarios]
+    if unknown:
+        raise ValueError(
+            f"--scenarios {', '.join(unknown)} not in the suite; it has: {', '.join(scenarios)}"
+        )
+    return {k: v for k, v in scenarios.items() if k in wanted}
 
 
 def _usage_error(message: str) -> int:

@@ -118,6 +118,10 @@ def no_episodes(monkeypatch):
     (f"env_id: {LONG}\nscenarios: {{}}\n", [], "scenarios"),
     (f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: [0]}}\n", ["--map-grid", "-1"],
      "--map-grid"),
+    (f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: [0]}}\n", ["--scenarios", "stall,spin"],
+     "--scenarios spin not in the suite; it has: stall"),
+    (f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: [0]}}\n", ["--scenarios", " , "],
+     "--scenarios is empty"),
 ])  # fmt: skip
 def test_gtm_eval_bad_suite_or_arguments_exit_2_before_any_episode(
     tmp_path, capsys, no_episodes, suite_text, extra, needle
@@ -130,6 +134,36 @@ def test_gtm_eval_bad_suite_or_arguments_exit_2_before_any_episode(
     assert ev.main(args) == 2
     _one_line_error(capsys, needle)
     assert not no_episodes and not out.exists()
+
+
+def test_gtm_eval_scenarios_runs_only_the_named_scenarios_in_suite_order(tmp_path, monkeypatch):
+    ran: list[str] = []
+    monkeypatch.setattr(ev, "run_episodes", lambda p, e, name, *a, **k: ran.append(name) or [])
+    suite = _suite(tmp_path, scenarios="stall: {seeds: [0]}\n  nose_low: {seeds: [0]}\n"
+                   "  deep_stall: {seeds: [0]}")  # fmt: skip
+    args = ["--policy", "baseline", "--suite", str(suite), "--no-plots", "--record", "0",
+            "--scenarios", "deep_stall,stall"]  # fmt: skip
+    assert ev.main(args) == 0
+    assert ran == ["stall", "deep_stall"]
+
+
+def test_variant_of_reads_the_registered_class_not_the_id():
+    import gymnasium as gym
+
+    assert ev.variant_of(LONG) == "longitudinal"
+    assert ev.variant_of("GTMStallRecovery-v0") == "full"
+    with pytest.raises(ev.EnvArgumentError, match="unknown env id"):
+        ev.variant_of("GTMStallRecoveryLongitudinal-v9")
+    with pytest.raises(ev.EnvArgumentError, match="not a gtm_gym env"):
+        ev.variant_of("Pendulum-v1")
+    # an id that says "Longitudinal" but runs the 6-DoF class: the class decides
+    gym.register(
+        "MyLongitudinalLooking-v0", entry_point=gym.spec("GTMStallRecovery-v0").entry_point
+    )
+    try:
+        assert ev.variant_of("MyLongitudinalLooking-v0") == "full"
+    finally:
+        del gym.registry["MyLongitudinalLooking-v0"]
 
 
 def test_gtm_eval_unwritable_out_is_found_before_the_episodes(tmp_path, capsys, no_episodes):
