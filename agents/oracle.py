@@ -490,7 +490,7 @@ def replay(env_id: str, scenario: str | None, seed: int, actions: np.ndarray,
 
 
 def _g_names():
-    from gtm_gym.envs.gtm_env import G_NAMES
+    from gtm_gym.envs.layout import G_NAMES
 
     return G_NAMES
 

@@ -18,8 +18,8 @@ import numpy as np
 
 import gtm_gym
 from gtm_gym.envs import GTMStallRecoveryEnv, GTMStallRecoveryLongitudinalEnv
-from gtm_gym.envs.gtm_env import MAX_DRAWS
 from gtm_gym.envs.scenarios import available, load
+from gtm_gym.envs.setup import MAX_DRAWS
 
 END_RUNNING = 0
 
@@ -35,7 +35,7 @@ def survey(env_cls, aero: str, scenario: str, n: int) -> dict:
             tried += 1
             if env._start(ic) == END_RUNNING:
                 break
-        f = dict(zip(gtm_gym.envs.gtm_env.G_NAMES, env._G[0].tolist(), strict=True))
+        f = dict(zip(gtm_gym.envs.layout.G_NAMES, env._G[0].tolist(), strict=True))
         rows.append(
             (
                 f["V_mps"],

@@ -28,7 +28,7 @@ for _id, (_env, _vec) in _ENVS.items():
         # No max_episode_steps: the env truncates itself after max_episode_seconds.
         register(
             id=_id,
-            entry_point=f"gtm_gym.envs.gtm_env:{_env}",
-            vector_entry_point=f"gtm_gym.envs.gtm_env:{_vec}",
+            entry_point=f"gtm_gym.envs.single:{_env}",
+            vector_entry_point=f"gtm_gym.envs.vector:{_vec}",
             disable_env_checker=False,
         )

@@ -8,12 +8,9 @@ import math
 from gtm_gym.aero.model import Envelope
 from gtm_gym.dynamics import Parameters
 from gtm_gym.envs import config, docs
-from gtm_gym.envs.gtm_env import (
-    GTMStallRecoveryEnv,
-    GTMStallRecoveryLongitudinalEnv,
-    GTMStallRecoveryVectorEnv,
-)
 from gtm_gym.envs.layout import OBS_DESCRIPTION, OBS_LAYOUT, TERM_NAMES
+from gtm_gym.envs.single import GTMStallRecoveryEnv, GTMStallRecoveryLongitudinalEnv
+from gtm_gym.envs.vector import GTMStallRecoveryVectorEnv
 
 
 def test_envs_carry_the_generated_page():

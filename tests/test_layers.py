@@ -107,7 +107,7 @@ def test_the_graph_sees_the_known_imports():
     g = _graph()
     assert ("gtm_gym.dynamics.kernels", True) in g["gtm_gym.envs.core"]
     assert ("gtm_gym.rerun.scene", False) in g["gtm_gym.envs.render"]
-    assert ("gtm_gym.envs.render", False) in g["gtm_gym.envs.gtm_env"]
+    assert ("gtm_gym.envs.render", False) in g["gtm_gym.envs.single"]
     assert len(g) >= 30
 
 

@@ -1,12 +1,8 @@
 """Gymnasium environments: scenarios, rewards, termination, the Env and the vector env."""
 
 from gtm_gym.envs.config import ConfigError, UnknownArgumentError
-from gtm_gym.envs.gtm_env import (
-    GTMStallRecoveryEnv,
-    GTMStallRecoveryLongitudinalEnv,
-    GTMStallRecoveryLongitudinalVectorEnv,
-    GTMStallRecoveryVectorEnv,
-)
+from gtm_gym.envs.single import GTMStallRecoveryEnv, GTMStallRecoveryLongitudinalEnv
+from gtm_gym.envs.vector import GTMStallRecoveryLongitudinalVectorEnv, GTMStallRecoveryVectorEnv
 
 __all__ = [
     "ConfigError",

@@ -1,4 +1,4 @@
-"""Rendering of :class:`~gtm_gym.envs.gtm_env.GTMStallRecoveryEnv`.
+"""Rendering of :class:`~gtm_gym.envs.single.GTMStallRecoveryEnv`.
 
 ``render_mode="rgb_array"`` draws a fixed-size ``(240, 480, 3)`` uint8 frame with numpy only
 (no matplotlib, no Pillow): on the left an attitude indicator (horizon rotated by the bank

@@ -1,6 +1,6 @@
 """Stable-Baselines3 adapter for the native vector environments.
 
-:class:`SB3VecEnv` wraps :class:`~gtm_gym.envs.gtm_env.GTMStallRecoveryVectorEnv`
+:class:`SB3VecEnv` wraps :class:`~gtm_gym.envs.vector.GTMStallRecoveryVectorEnv`
 as a ``stable_baselines3.common.vec_env.VecEnv``: all aircraft are stepped in one
 compiled call, and finished envs carry SB3's ``terminal_observation`` and
 ``TimeLimit.truncated`` in their info, plus the env's ``episode_metrics``.

@@ -1,0 +1,444 @@
+"""What the single and the vector env derive from their arguments: argument resolution, the
+per-process caches (parameters, aero tables, stall speed, the top equilibrium), :class:`Setup`,
+initial states, and the checks and helpers both envs share (reset options, episode metrics)."""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from gtm_gym import aero as aero_pkg
+from gtm_gym.dynamics import FullModel, LongitudinalModel, Parameters, frames, stall_speed
+from gtm_gym.dynamics.kernels import FC, FS, LC, LS
+from gtm_gym.dynamics.parameters import P
+from gtm_gym.envs import config as config_mod
+from gtm_gym.envs import core, layout
+from gtm_gym.envs import perturbation as pert
+from gtm_gym.envs.layout import (
+    CF,
+    END,
+    END_NAMES,
+    EP,
+    FULL,
+    G_NAMES,
+    LONGITUDINAL,
+    OBS_LAYOUT,
+    TERM_NAMES,
+    G,
+)
+from gtm_gym.envs.scenarios import InitialCondition, Sampler
+
+STATE_KEYS = ("V", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "altitude", "xi",
+              "eta", "zeta", "throttle")  # fmt: skip
+assert len(G_NAMES) == G.N and len(TERM_NAMES) == layout.TERM.N
+_RUNNING, _TIME_LIMIT = int(END.RUNNING), int(END.TIME_LIMIT)
+# Redraws of an initial state before a reset gives up. The 2018 fit rejects about 93 % of spiral
+# draws (its pitch damping turns the turn's pitch rate into |nz| > 2.5 g), more under strong
+# randomisation: 1000 keeps a failed reset below 1e-9 per episode there.
+MAX_DRAWS = 1000
+# With perturbations, a drawn aircraft may be unable to fly an upset at all (a strongly
+# randomised 2018-fit aircraft and the spiral): after this many failed states, draw another.
+STATE_DRAWS_PER_PERTURBATION = 100
+# Longitudinal environments use the 6-DoF table in symmetric flight; this name selects the
+# separate Section III fit of the report instead (it has no pitch damping).
+REPORT_LONGITUDINAL = "report-longitudinal"
+
+
+@functools.lru_cache(maxsize=16)
+def _params(name: str) -> Parameters:
+    return Parameters.named(name)
+
+
+@functools.lru_cache(maxsize=16)
+def _aero(name: str, blend_width_rad: float):
+    if name == REPORT_LONGITUDINAL:
+        return aero_pkg.load_longitudinal(blend_width_rad=blend_width_rad)
+    return aero_pkg.load(name, blend_width_rad=blend_width_rad)
+
+
+def _params_name(aero_name: str, params_name: str | None) -> str:
+    """The parameter set in use: as given, else the one the aero model is meant for."""
+    if params_name is not None:
+        return params_name
+    if aero_name == REPORT_LONGITUDINAL:
+        return "seed"
+    return aero_pkg.model.default_params_name(aero_name)
+
+
+@functools.lru_cache(maxsize=16)
+def _stall_speed(aero_name: str, params_name: str) -> float:
+    """1-g stall speed of the model (:func:`gtm_gym.dynamics.stall_speed`), cached per process."""
+    cls = LongitudinalModel if aero_name == REPORT_LONGITUDINAL else FullModel
+    return stall_speed(cls(_aero(aero_name, 0.0), _params(params_name)))[0]
+
+
+@functools.lru_cache(maxsize=512)
+def _top_equilibrium(aero_name: str, params_name: str, blend_width_rad: float, eta_deg: float,
+                     throttle: float) -> tuple[float, float, float] | None:  # fmt: skip
+    """The highest-alpha symmetric equilibrium above alpha0, or None (cached per process)."""
+    from gtm_gym.dynamics.trim import equilibria
+
+    params = _params(params_name)
+    model = FullModel(_aero(aero_name, blend_width_rad), params)
+    thrust = params.thrust_idle_n + throttle * (params.thrust_max_n - params.thrust_idle_n)
+    eqs = [
+        q for q in equilibria(model, math.radians(eta_deg), thrust) if q.alpha > model.aero.alpha0
+    ]
+    if not eqs:
+        return None
+    top = max(eqs, key=lambda q: q.alpha)
+    return (float(top.alpha), float(top.V), float(top.gamma))
+
+
+class Setup:
+    """Everything both the single and the vector env derive from a configuration."""
+
+    def __init__(self, variant: str, config, kwargs: dict) -> None:
+        self.variant = variant
+        self.kind = FULL if variant == "full" else LONGITUDINAL
+        self.cfg = cfg = config_mod.resolve(config, kwargs)
+        self.aero_names = names = pert.aero_names(cfg["aero"])
+        if variant == "full" and REPORT_LONGITUDINAL in names:
+            raise config_mod.ConfigError(
+                f"aero={REPORT_LONGITUDINAL!r} is only for the longitudinal environment"
+            )
+        if len(names) > 1 and REPORT_LONGITUDINAL in names:
+            raise config_mod.ConfigError(
+                f"aero: {REPORT_LONGITUDINAL!r} (another table layout) cannot be in a list"
+            )
+        # each model flies the parameter set it is meant for unless params= is given
+        self.params_names = [_params_name(n, cfg["params"]) for n in names]
+        self.params_name = self.params_names[0]
+        params = _params(self.params_name)
+        model_cls = FullModel if self.kind == FULL else LongitudinalModel
+        self.models = []
+        for name, pname in zip(names, self.params_names, strict=True):
+            try:
+                aero = _aero(name, math.radians(cfg["blend_width_deg"]))
+            except ValueError as e:
+                raise config_mod.ConfigError(f"aero: {e}") from e
+            self.models.append(model_cls(
+                aero, _params(pname), surface_lag=cfg["surface_lag"],
+                engine_lag=cfg["engine_lag"], method=cfg["integrator"],
+                dt=1.0 / cfg["physics_hz"],
+            ))  # fmt: skip
+        self.model = self.models[0]
+        self.params = params
+        self.n_sub = int(round(cfg["physics_hz"] / cfg["agent_hz"]))
+        self.dt_agent = 1.0 / cfg["agent_hz"]
+        self.max_steps = int(round(cfg["max_episode_seconds"] * cfg["agent_hz"]))
+        self.stall_speed_mps = _stall_speed(names[0], self.params_name)
+        self.n_act = 4 if self.kind == FULL else 2
+        obs_mode = layout.OBS_FULL if cfg["observation"] == "full" else layout.OBS_SENSOR
+        self.obs_names = OBS_LAYOUT[(self.kind, obs_mode)]
+        self.n_state = FS.N if self.kind == FULL else LS.N
+        self.n_ctrl = FC.N if self.kind == FULL else LC.N
+        self.cfg_array = self._cfg_array(obs_mode)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(self.n_act,), dtype=np.float32)
+        self.observation_space = spaces.Box(
+            -np.inf, np.inf, shape=(len(self.obs_names),), dtype=np.float32
+        )
+        self.weights = config_mod.reward_weights(cfg)
+        m = self.model
+        self._robustness(cfg, len(self.obs_names))
+        # the step's constants, packed once (see core.pack_constants)
+        self.si, self.sf = core.pack_constants(
+            self.kind, m.par, m.aero.ints, m.aero.vals, m.dints, m.dvals, m.aero.alpha0,
+            m.aero.blend_width_rad, getattr(m, "six_dof", True), not m.surface_lag,
+            not m.engine_lag, m.dt, self.n_sub, m.method_id, self.cfg_array,
+            wind=self.wind, turbulent=self.turbulence is not None,
+            noise_sd=None if self.sensor is None else self.sensor[0],
+            delay=self.delay, n_obs=len(self.obs_names),
+            models=tuple((q.aero.ints, q.aero.vals, q.dints, q.dvals, q.aero.alpha0)
+                         for q in self.models) if self.per_table else (),
+        )  # fmt: skip
+
+    def _robustness(self, cfg: dict, n_obs: int) -> None:
+        """The perturbation arguments (validated by config.resolve), see gtm_gym.envs.
+        perturbation."""
+        self.wind = pert.wind_constants(cfg["wind"])
+        self.wind_ned = None if self.wind is None else tuple(self.wind[:3].tolist())
+        self.turbulence = pert.turbulence_spec(cfg["turbulence"])
+        self.sensor = pert.sensor_spec(cfg["sensor_noise"])
+        self.delay = int(cfg["observation_delay_steps"])
+        self.ranges = pert.randomize_ranges(cfg["randomize"])
+        aero_random = bool(self.ranges) and any(k.startswith("aero_") for k in self.ranges)
+        self.per_table = len(self.models) > 1 or aero_random
+        self.perturbed = (
+            self.wind is not None or self.turbulence is not None or self.sensor is not None
+            or self.delay > 0 or bool(self.ranges) or len(self.models) > 1
+        )  # fmt: skip
+        self.stall_speeds = [
+            _stall_speed(n, q) for n, q in zip(self.aero_names, self.params_names, strict=True)
+        ]
+        self.classes = [
+            pert.monomial_classes(q.aero.ints, q.aero.table.variables) for q in self.models
+        ]
+        self.param_draw = pert.ParameterDraw(self.ranges)
+        self.speed_min_factor = cfg["success"]["speed_min_factor"]
+        self.scalers = [
+            pert.TableScaler(q, c, q.aero.table.outputs)
+            for q, c in zip(self.models, self.classes, strict=True)
+        ]
+
+    # ------------------------------------------------------------ perturbations
+    def draw(self, rng: np.random.Generator) -> dict:
+        """One episode's perturbation draws (in a fixed order from ``rng``)."""
+        params = self.param_draw(rng)
+        model = int(rng.integers(len(self.models))) if len(self.models) > 1 else 0
+        key = int(rng.integers(0, 2**52)) if (self.turbulence or self.sensor is not None) else 0
+        bias = (
+            rng.standard_normal(core.N_NOISE) * self.sensor[1]
+            if self.sensor is not None
+            else np.zeros(core.N_NOISE)
+        )
+        q = self.models[model]
+        par = pert.apply_parameters(q.par, params)
+        # the aero scale factors; the scaled tables are written straight into the row
+        tab = self.scalers[model].factors(params) if self.per_table else None
+        return {"params": params, "model": model, "key": key, "bias": bias, "par": par,
+                "tab": tab}  # fmt: skip
+
+    def write_row(self, env, i: int, d: dict, ic: InitialCondition) -> dict:
+        """Write an episode's draws into row ``i`` of ``env``'s buffer; returns the
+        info["perturbation"] of the episode."""
+        env._PAR[i] = d["par"]
+        if d["tab"] is not None:
+            sc = self.scalers[d["model"]]
+            vmax = int(self.si[core.SI.TAB_VMAX])
+            row = env._TAB[i]
+            sc.write(d["tab"], row[: len(sc.vals)], row[vmax : vmax + len(sc.dvals)])
+        # the row in a list first, then one copy (numpy is slow on single elements)
+        T = pert.atm.T
+        pt = [0.0] * core.PT.N
+        pt[T.KEY] = d["key"]
+        pt[T.H_REF] = ic.altitude
+        pt[T.GON : T.GON + pert.MAX_GUSTS] = [-1.0] * pert.MAX_GUSTS
+        info: dict = {}
+        if d["params"]:
+            info["parameters"] = dict(d["params"])
+        if len(self.models) > 1:
+            info["aero"] = self.aero_names[d["model"]]
+        if self.turbulence is not None:
+            tv = pert.turbulence_values(self.turbulence, ic.altitude, float(d["par"][P.B]))
+            pt[T.SU], pt[T.SV], pt[T.SW] = tv["sigma_u_mps"], tv["sigma_v_mps"], tv["sigma_w_mps"]
+            pt[T.LU], pt[T.LV], pt[T.LW] = tv["length_u_m"], tv["length_v_m"], tv["length_w_m"]
+            pt[T.SP] = tv["sigma_p_rad_s"]
+            info["turbulence"] = tv
+        if self.sensor is not None:
+            bias = d["bias"].tolist()
+            pt[core.PT.BIAS : core.PT.BIAS + core.N_NOISE] = bias
+            info["sensor_bias"] = dict(zip(core.NOISE_CHANNELS, bias, strict=True))
+        pt[core.PT.MODEL] = d["model"]
+        pt[core.PT.SPEED_MIN] = (
+            self.speed_min_factor * self.stall_speeds[d["model"]] * pert.stall_factor(d["params"])
+        )
+        env._PT[i] = pt
+        return info
+
+    def add_wind(self, x: np.ndarray) -> None:
+        """Initial conditions are relative to the air: add the steady wind at the start."""
+        if self.wind is None:
+            return
+        wn, we, wd = self.wind_ned
+        if self.kind == FULL:
+            R = frames.dcm_from_quaternion(x[FS.Q0 : FS.Q3 + 1])
+            x[FS.U : FS.W + 1] += R.T @ np.array([wn, we, wd])
+        else:
+            vx = x[LS.V] * math.cos(x[LS.GAMMA]) + wn
+            vz = x[LS.V] * math.sin(x[LS.GAMMA]) - wd
+            x[LS.V] = math.hypot(vx, vz)
+            x[LS.GAMMA] = math.atan2(vz, vx)
+
+    def _cfg_array(self, obs_mode: int) -> np.ndarray:
+        cfg = self.cfg
+        s, f = cfg["success"], cfg["failure"]
+        env = self.model.aero.envelope
+        a = np.zeros(CF.N)
+        a[CF.KIND] = self.kind
+        a[CF.OBS_MODE] = obs_mode
+        a[CF.ACTION_MODE] = layout.ACTION_DELTA if cfg["action_mode"] == "delta" else 0
+        a[CF.MAX_STEPS] = self.max_steps
+        a[CF.DT_AGENT] = self.dt_agent
+        a[CF.S_ALPHA] = math.radians(s["alpha_max_deg"])
+        a[CF.S_BANK] = math.radians(s["bank_max_deg"])
+        a[CF.S_GAMMA] = math.radians(s["gamma_min_deg"])
+        a[CF.S_PITCH] = math.radians(s["pitch_max_deg"])
+        a[CF.S_RATE] = math.radians(s["rate_max_dps"])
+        a[CF.S_SPEED] = s["speed_min_factor"] * self.stall_speed_mps
+        a[CF.S_HOLD] = s["hold_s"]
+        a[CF.F_ALT_FLOOR] = f["altitude_floor_m"]
+        a[CF.F_NZ_MIN] = f["nz_min"]
+        a[CF.F_NZ_MAX] = f["nz_max"]
+        a[CF.F_OVERSPEED] = f["overspeed_mps"]
+        a[CF.E_ALPHA_MIN : CF.E_ALPHA_MIN + 6] = env.as_array()
+        a[CF.W0 : CF.W0 + 9] = [config_mod.reward_weights(cfg)[t] for t in TERM_NAMES]
+        a[CF.DELTA_SURFACE_RATE] = math.radians(cfg["delta_surface_rate_dps"])
+        a[CF.DELTA_THROTTLE_RATE] = cfg["delta_throttle_rate"]
+        return a
+
+    # ------------------------------------------------------------ initial states
+    def thrust(self, throttle: float) -> float:
+        p = self.params
+        return p.thrust_idle_n + throttle * (p.thrust_max_n - p.thrust_idle_n)
+
+    def equilibrium(self, eta: float, throttle: float) -> tuple[float, float, float]:
+        """(alpha, V, gamma) of the highest-alpha equilibrium, interpolated on a 1-deg eta grid."""
+        lo = math.floor(math.degrees(eta))
+        rows = [
+            _top_equilibrium(
+                self.aero_names[0],
+                self.params_name,
+                self.model.aero.blend_width_rad,
+                float(d),
+                round(throttle, 6),
+            )  # fmt: skip
+            for d in (lo, lo + 1)
+        ]
+        if any(r is None for r in rows):
+            raise ValueError(f"no high-alpha equilibrium near eta = {math.degrees(eta):.1f} deg")
+        w = math.degrees(eta) - lo
+        return tuple((1.0 - w) * a + w * b for a, b in zip(rows[0], rows[1], strict=True))
+
+    def build(self, ic: InitialCondition, par: np.ndarray | None = None
+              ) -> tuple[np.ndarray, list, list]:  # fmt: skip
+        """(state, commands, unit actions of the held commands) for an initial condition;
+        ``par``: this episode's (randomised) parameter array, else the nominal ones.
+
+        Plain Python on scalars: resets are frequent and numpy is slow on tiny arrays.
+        """
+        p = self.params
+        if par is None:
+            thrust = self.thrust(ic.throttle)
+            engine_a0 = p.engine_a0
+        else:
+            t_idle, t_max = float(par[P.T_IDLE]), float(par[P.T_MAX])
+            thrust = t_idle + ic.throttle * (t_max - t_idle)
+            engine_a0 = float(par[P.ENG_A0])
+        if self.kind == FULL:
+            x = _full_state(ic, thrust, engine_a0)
+            u = [ic.xi, ic.eta, ic.zeta, thrust]
+            a = [
+                _unit(ic.xi, p.xi_min_rad, p.xi_max_rad),
+                _unit(ic.eta, p.eta_min_rad, p.eta_max_rad),
+                _unit(ic.zeta, p.zeta_min_rad, p.zeta_max_rad),
+            ]
+        else:
+            x = np.zeros(LS.N)
+            x[LS.V] = ic.V
+            x[LS.GAMMA] = ic.theta - ic.alpha
+            x[LS.Q] = ic.q
+            x[LS.THETA] = ic.theta
+            x[LS.ALT] = ic.altitude
+            x[LS.ETA] = ic.eta
+            x[LS.ENG1] = thrust / engine_a0
+            u = [ic.eta, thrust]
+            a = [_unit(ic.eta, p.eta_min_rad, p.eta_max_rad)]
+        a.append(min(1.0, max(-1.0, 2.0 * ic.throttle - 1.0)))
+        return x, u, a
+
+    def initial_condition_from(self, state: dict) -> InitialCondition:
+        if not isinstance(state, dict):
+            raise ValueError(f"options['state'] must be a dict of {STATE_KEYS}")
+        unknown = set(state) - set(STATE_KEYS)
+        if unknown:
+            raise ValueError(
+                f"options['state']: unknown keys {sorted(unknown)}; allowed {STATE_KEYS}"
+            )
+        d = {"V": 35.0, "alpha": 0.05, "beta": 0.0, "phi": 0.0, "theta": None, "psi": 0.0,
+             "p": 0.0, "q": 0.0, "r": 0.0, "altitude": 1000.0, "xi": 0.0, "eta": 0.0,
+             "zeta": 0.0, "throttle": 0.3}  # fmt: skip
+        d.update(state)
+        if d["theta"] is None:
+            d["theta"] = d["alpha"]
+        for k, v in d.items():
+            if not config_mod._is_number(v) or not math.isfinite(float(v)):
+                raise ValueError(f"options['state'][{k!r}] must be a finite number, got {v!r}")
+        if not 0.0 <= d["throttle"] <= 1.0:
+            raise ValueError(f"options['state']['throttle'] must be in [0, 1], got {d['throttle']}")
+        if d["V"] <= 0:
+            raise ValueError(f"options['state']['V'] must be > 0 m/s, got {d['V']}")
+        return InitialCondition(scenario="custom", **{k: float(v) for k, v in d.items()})
+
+
+def _unit(deflection: float, lo: float, hi: float) -> float:
+    """Deflection -> action scale ([-1, 1], 0 -> 0), the inverse of the action map."""
+    a = deflection / hi if deflection >= 0 else -deflection / lo
+    return min(1.0, max(-1.0, a))
+
+
+def _full_state(ic: InitialCondition, thrust: float, engine_a0: float) -> np.ndarray:
+    """FullModel.state for one aircraft without numpy broadcasting (resets are frequent)."""
+    x = np.zeros(FS.N)
+    ca, sa, cb, sb = math.cos(ic.alpha), math.sin(ic.alpha), math.cos(ic.beta), math.sin(ic.beta)
+    x[FS.ALT] = ic.altitude
+    x[FS.U] = ic.V * ca * cb
+    x[FS.V] = ic.V * sb
+    x[FS.W] = ic.V * sa * cb
+    x[FS.Q0 : FS.Q3 + 1] = frames.quaternion_from_euler_scalar.py_func(ic.phi, ic.theta, ic.psi)
+    x[FS.P], x[FS.Q], x[FS.R] = ic.p, ic.q, ic.r
+    x[FS.XI], x[FS.ETA], x[FS.ZETA] = ic.xi, ic.eta, ic.zeta
+    x[FS.ENG1] = thrust / engine_a0
+    return x
+
+
+def episode_metrics(ep: np.ndarray, g: np.ndarray, code: int, n_act: int) -> dict:
+    t = float(ep[EP.T])
+    return {
+        "recovered": bool(code == END.SUCCESS),
+        "time_to_recover_s": float(ep[EP.T_RECOVER]) if code == END.SUCCESS else float("nan"),
+        "altitude_loss_m": float(ep[EP.ALT0] - ep[EP.ALT_MIN]),
+        "peak_alpha_deg": math.degrees(ep[EP.PEAK_ALPHA]),
+        "nz_min": float(ep[EP.NZ_MIN]),
+        "nz_max": float(ep[EP.NZ_MAX]),
+        "control_activity": float(ep[EP.ACTIVITY]) / max(t, 1e-9) / n_act,
+        "duration_s": t,
+        "termination_reason": END_NAMES[code],
+    }
+
+
+def check_scenario(value: Any) -> str:
+    """A scenario option: a name or the path of a scenario YAML file."""
+    if not isinstance(value, (str, os.PathLike)) or not os.fspath(value):
+        raise config_mod.ConfigError(
+            "options['scenario'] must be a scenario name or the path of a scenario YAML file, "
+            f"got {value!r}"
+        )
+    return os.fspath(value)
+
+
+def check_curriculum(value: Any) -> float:
+    if (not config_mod._is_number(value) or not math.isfinite(float(value))
+            or not 0.0 <= value <= 1.0):  # fmt: skip
+        raise config_mod.ConfigError(
+            f"options['curriculum'] must be a number in [0, 1], got {value!r}"
+        )
+    return float(value)
+
+
+def reset_options(options: Any, allowed: tuple[str, ...], variant: str,
+                  equilibrium: Any) -> dict:  # fmt: skip
+    """The checked reset ``options`` of the single and the vector env, before anything
+    changes: a dict of the ``allowed`` keys; "scenario" becomes (name, Sampler),
+    "curriculum" a float in [0, 1]; other keys are left to the caller."""
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise ValueError(f"reset options must be a dict, got {type(options).__name__}")
+    options = dict(options)
+    unknown = set(options) - set(allowed)
+    if unknown:
+        raise ValueError(
+            f"reset options: unknown keys {sorted(unknown)}; allowed {', '.join(allowed)}"
+        )
+    if "scenario" in options:
+        name = check_scenario(options["scenario"])
+        options["scenario"] = (name, Sampler(name, variant, equilibrium))
+    if "curriculum" in options:
+        options["curriculum"] = check_curriculum(options["curriculum"])
+    return options
