@@ -139,7 +139,7 @@ _BOOLS = ("surface_lag", "engine_lag")
 MAX_REWARD_WEIGHT = 1e6
 
 
-def _is_number(v: Any) -> bool:
+def is_number(v: Any) -> bool:
     """A real number, Python or numpy scalar (``np.float32(30)``), but not a bool."""
     return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
 
@@ -218,7 +218,7 @@ def validate(cfg: dict) -> None:  # noqa: C901 (one check per configuration key)
     for key, (lo, hi) in _NUMBER_RANGES.items():
         head, _, sub = key.partition(".")
         v = cfg[head][sub] if sub else cfg[head]
-        if not _is_number(v) or not math.isfinite(v) or not (lo <= v <= hi):
+        if not is_number(v) or not math.isfinite(v) or not (lo <= v <= hi):
             raise ConfigError(f"{key} must be a number in [{lo}, {hi}], got {v!r}")
     for key, choices in _CHOICES.items():
         if cfg[key] not in choices:
@@ -259,7 +259,7 @@ def _check_weights(name: str, weights: Mapping) -> None:
     for term, w in weights.items():
         if term not in REWARD_TERMS:
             raise ConfigError(f"{name}: unknown reward term {term!r}; allowed: {REWARD_TERMS}")
-        if not _is_number(w) or not math.isfinite(w) or not 0 <= w <= MAX_REWARD_WEIGHT:
+        if not is_number(w) or not math.isfinite(w) or not 0 <= w <= MAX_REWARD_WEIGHT:
             raise ConfigError(
                 f"{name}.{term} must be a number in [0, {MAX_REWARD_WEIGHT:g}], got {w!r}"
             )

@@ -204,14 +204,17 @@ class Setup:
         return {"params": params, "model": model, "key": key, "bias": bias, "par": par,
                 "tab": tab}  # fmt: skip
 
-    def write_row(self, env, i: int, d: dict, ic: InitialCondition) -> dict:
-        """Write an episode's draws into row ``i`` of ``env``'s buffer; returns the
+    def write_row(
+        self, par: np.ndarray, tab: np.ndarray, pt_row: np.ndarray, d: dict, ic: InitialCondition
+    ) -> dict:
+        """Write an episode's draws into one aircraft's rows of the env's buffer (its
+        parameters ``par``, tables ``tab`` and perturbation state ``pt_row``); returns the
         info["perturbation"] of the episode."""
-        env._PAR[i] = d["par"]
+        par[:] = d["par"]
         if d["tab"] is not None:
             sc = self.scalers[d["model"]]
             vmax = int(self.si[core.SI.TAB_VMAX])
-            row = env._TAB[i]
+            row = tab
             sc.write(d["tab"], row[: len(sc.vals)], row[vmax : vmax + len(sc.dvals)])
         # the row in a list first, then one copy (numpy is slow on single elements)
         T = pert.atm.T
@@ -238,7 +241,7 @@ class Setup:
         pt[core.PT.SPEED_MIN] = (
             self.speed_min_factor * self.stall_speeds[d["model"]] * pert.stall_factor(d["params"])
         )
-        env._PT[i] = pt
+        pt_row[:] = pt
         return info
 
     def add_wind(self, x: np.ndarray) -> None:
@@ -357,7 +360,7 @@ class Setup:
         if d["theta"] is None:
             d["theta"] = d["alpha"]
         for k, v in d.items():
-            if not config_mod._is_number(v) or not math.isfinite(float(v)):
+            if not config_mod.is_number(v) or not math.isfinite(float(v)):
                 raise ValueError(f"options['state'][{k!r}] must be a finite number, got {v!r}")
         if not 0.0 <= d["throttle"] <= 1.0:
             raise ValueError(f"options['state']['throttle'] must be in [0, 1], got {d['throttle']}")
@@ -413,7 +416,7 @@ def check_scenario(value: Any) -> str:
 
 
 def check_curriculum(value: Any) -> float:
-    if (not config_mod._is_number(value) or not math.isfinite(float(value))
+    if (not config_mod.is_number(value) or not math.isfinite(float(value))
             or not 0.0 <= value <= 1.0):  # fmt: skip
         raise config_mod.ConfigError(
             f"options['curriculum'] must be a number in [0, 1], got {value!r}"

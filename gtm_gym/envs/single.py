@@ -138,7 +138,7 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
         else:
             x, u, a = s.build(ic, draw["par"])
             s.add_wind(x)
-            self._perturbation = s.write_row(self, 0, draw, ic)
+            self._perturbation = s.write_row(self._PAR[0], self._TAB[0], self._PT[0], draw, ic)
         self._X[0] = x
         self._U[0] = u
         self._A_prev[0] = a

@@ -209,7 +209,9 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
                 if s.perturbed:
                     x, u, a = s.build(ic, draws[i]["par"])
                     s.add_wind(x)
-                    self._pinfo[i] = s.write_row(self, i, draws[i], ic)
+                    self._pinfo[i] = s.write_row(
+                        self._PAR[i], self._TAB[i], self._PT[i], draws[i], ic
+                    )
                 else:
                     x, u, a = s.build(ic)
                 self._X[i] = x
