@@ -9,6 +9,7 @@ import numpy as np
 
 from gtm_gym.envs import core
 from gtm_gym.envs.layout import CF, G_NAMES, TERM_NAMES
+from gtm_gym.envs.setup import Setup
 from gtm_gym.envs.views import COMMAND_NAMES, read_only
 
 
@@ -32,6 +33,27 @@ class PackedState:
     #: names of the ``flight`` and ``reward_terms`` entries (keys of info["flight"] / ...)
     flight_names = G_NAMES
     reward_term_names = TERM_NAMES
+
+    # set by the env's __init__ (_setup) and by _allocate / _bind (the rest)
+    _setup: Setup
+    _n_rows: int
+    _buf: np.ndarray
+    _OBS: np.ndarray
+    _CODE: np.ndarray
+    _X: np.ndarray
+    _U: np.ndarray
+    _A: np.ndarray
+    _A_prev: np.ndarray
+    _EP: np.ndarray
+    _G: np.ndarray
+    _REW: np.ndarray
+    _TERMS: np.ndarray
+    _PT: np.ndarray
+    _PAR: np.ndarray
+    _TAB: np.ndarray
+    _HIST: np.ndarray
+    _step_args: tuple
+    _public: tuple[np.ndarray, ...]
 
     def _allocate(self, n: int) -> None:
         s = self._setup

@@ -21,6 +21,7 @@ import numpy as np
 
 try:
     from stable_baselines3.common.vec_env import VecEnv
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvStepReturn
 except ImportError as e:  # pragma: no cover - exercised only without the extra
     raise ImportError("gtm_gym.envs.sb3 needs Stable-Baselines3: pip install gtm-gym[train]") from e
 
@@ -58,19 +59,20 @@ class SB3VecEnv(VecEnv):
             # avoids gymnasium's VectorEnv.reset refusing a list of seeds.
             consecutive = all(sd == seeds[0] + i for i, sd in enumerate(seeds))
             seed = int(seeds[0]) if consecutive else [int(sd) for sd in seeds]
-        obs, _ = self.venv.reset(seed=seed, options=opts)
+        # (gymnasium types the seed as int | None; the native vector env also takes a list)
+        obs, _ = self.venv.reset(seed=seed, options=opts)  # type: ignore[arg-type]
         self._reset_seeds()
         self._reset_options()
         return np.asarray(obs, dtype=np.float32)
 
     def step_async(self, actions: np.ndarray) -> None:
         actions = np.asarray(actions)
-        want = (self.num_envs, *self.action_space.shape)
+        want = (self.num_envs, *(self.action_space.shape or ()))
         if actions.shape != want:  # never reshaped: (4, 8) or (32,) for 8 envs is a bug
             raise ValueError(f"actions must have shape {want}, got {actions.shape}")
         self._actions = actions
 
-    def step_wait(self):
+    def step_wait(self) -> VecEnvStepReturn:
         if self._actions is None:
             raise RuntimeError("step_wait() called without step_async()")
         actions = self._actions
@@ -94,12 +96,12 @@ class SB3VecEnv(VecEnv):
                 final_obs = obs
                 metrics = vinfos.get("episode_metrics", {})
                 obs, _ = self.venv.reset(options={"reset_mask": dones.copy()})
-            for i in np.flatnonzero(dones):
-                info = infos[i]
-                info["terminal_observation"] = np.asarray(final_obs[i], dtype=np.float32)
-                info["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+            for j in np.flatnonzero(dones):
+                info = infos[j]
+                info["terminal_observation"] = np.asarray(final_obs[j], dtype=np.float32)
+                info["TimeLimit.truncated"] = bool(truncated[j] and not terminated[j])
                 if metrics:
-                    info["episode_metrics"] = {k: v[i] for k, v in metrics.items()}
+                    info["episode_metrics"] = {k: v[j] for k, v in metrics.items()}
         return (
             np.asarray(obs, dtype=np.float32),
             np.asarray(rewards, dtype=np.float32),
@@ -111,30 +113,38 @@ class SB3VecEnv(VecEnv):
         self.venv.close()
 
     # ---------------------------------------------------------- attributes
-    def _indices(self, indices) -> list[int]:
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
         if indices is None:
             return list(range(self.num_envs))
         if isinstance(indices, int):
             return [indices]
         return list(indices)
 
-    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         # One underlying object serves every env: the same value for each index.
         value = getattr(self.venv, attr_name)
         return [value for _ in self._indices(indices)]
 
-    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         if indices is not None and sorted(self._indices(indices)) != list(range(self.num_envs)):
             raise NotImplementedError(
                 "SB3VecEnv.set_attr: the native vector env holds one value for all envs"
             )
         setattr(self.venv, attr_name, value)
 
-    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs):
+    def env_method(
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:
         result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
         return [result for _ in self._indices(indices)]
 
-    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+    def env_is_wrapped(
+        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
+    ) -> list[bool]:
         return [False] * len(self._indices(indices))
 
     def get_images(self) -> Sequence[np.ndarray | None]:

@@ -7,6 +7,7 @@ from __future__ import annotations
 import functools
 import math
 import os
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -55,7 +56,7 @@ def _params(name: str) -> Parameters:
 
 
 @functools.lru_cache(maxsize=16)
-def _aero(name: str, blend_width_rad: float):
+def _aero(name: str, blend_width_rad: float):  # an AeroModel, or a LongitudinalAeroModel
     if name == REPORT_LONGITUDINAL:
         return aero_pkg.load_longitudinal(blend_width_rad=blend_width_rad)
     return aero_pkg.load(name, blend_width_rad=blend_width_rad)
@@ -98,7 +99,9 @@ def _top_equilibrium(aero_name: str, params_name: str, blend_width_rad: float, e
 class Setup:
     """Everything both the single and the vector env derive from a configuration."""
 
-    def __init__(self, variant: str, config, kwargs: dict) -> None:
+    def __init__(
+        self, variant: str, config: str | os.PathLike | Mapping | None, kwargs: Mapping[str, Any]
+    ) -> None:
         self.variant = variant
         self.kind = FULL if variant == "full" else LONGITUDINAL
         self.cfg = cfg = config_mod.resolve(config, kwargs)
@@ -162,12 +165,15 @@ class Setup:
         """The perturbation arguments (validated by config.resolve), see gtm_gym.envs.
         perturbation."""
         self.wind = pert.wind_constants(cfg["wind"])
-        self.wind_ned = None if self.wind is None else tuple(self.wind[:3].tolist())
+        self.wind_ned: tuple[float, float, float] | None = None
+        if self.wind is not None:
+            wn, we, wd = self.wind[:3].tolist()
+            self.wind_ned = (wn, we, wd)
         self.turbulence = pert.turbulence_spec(cfg["turbulence"])
         self.sensor = pert.sensor_spec(cfg["sensor_noise"])
         self.delay = int(cfg["observation_delay_steps"])
         self.ranges = pert.randomize_ranges(cfg["randomize"])
-        aero_random = bool(self.ranges) and any(k.startswith("aero_") for k in self.ranges)
+        aero_random = any(k.startswith("aero_") for k in self.ranges or ())
         self.per_table = len(self.models) > 1 or aero_random
         self.perturbed = (
             self.wind is not None or self.turbulence is not None or self.sensor is not None
@@ -246,7 +252,7 @@ class Setup:
 
     def add_wind(self, x: np.ndarray) -> None:
         """Initial conditions are relative to the air: add the steady wind at the start."""
-        if self.wind is None:
+        if self.wind_ned is None:
             return
         wn, we, wd = self.wind_ned
         if self.kind == FULL:
@@ -303,10 +309,12 @@ class Setup:
             )  # fmt: skip
             for d in (lo, lo + 1)
         ]
-        if any(r is None for r in rows):
+        below, above = rows
+        if below is None or above is None:
             raise ValueError(f"no high-alpha equilibrium near eta = {math.degrees(eta):.1f} deg")
         w = math.degrees(eta) - lo
-        return tuple((1.0 - w) * a + w * b for a, b in zip(rows[0], rows[1], strict=True))
+        (a0, v0, g0), (a1, v1, g1) = below, above
+        return ((1.0 - w) * a0 + w * a1, (1.0 - w) * v0 + w * v1, (1.0 - w) * g0 + w * g1)
 
     def build(self, ic: InitialCondition, par: np.ndarray | None = None
               ) -> tuple[np.ndarray, list, list]:  # fmt: skip
@@ -353,9 +361,11 @@ class Setup:
             raise ValueError(
                 f"options['state']: unknown keys {sorted(unknown)}; allowed {STATE_KEYS}"
             )
-        d = {"V": 35.0, "alpha": 0.05, "beta": 0.0, "phi": 0.0, "theta": None, "psi": 0.0,
-             "p": 0.0, "q": 0.0, "r": 0.0, "altitude": 1000.0, "xi": 0.0, "eta": 0.0,
-             "zeta": 0.0, "throttle": 0.3}  # fmt: skip
+        d: dict[str, Any] = {
+            "V": 35.0, "alpha": 0.05, "beta": 0.0, "phi": 0.0, "theta": None, "psi": 0.0,
+            "p": 0.0, "q": 0.0, "r": 0.0, "altitude": 1000.0, "xi": 0.0, "eta": 0.0,
+            "zeta": 0.0, "throttle": 0.3,
+        }  # fmt: skip
         d.update(state)
         if d["theta"] is None:
             d["theta"] = d["alpha"]

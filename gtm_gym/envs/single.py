@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import copy
-from typing import Any
+import os
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -25,6 +27,9 @@ from gtm_gym.envs.setup import (
 )
 from gtm_gym.envs.views import EpisodeStatus
 
+if TYPE_CHECKING:  # imported by render() only (it loads the drawing code)
+    from gtm_gym.envs.render import Renderer
+
 _RUNNING, _TIME_LIMIT = int(END.RUNNING), int(END.TIME_LIMIT)
 
 
@@ -33,7 +38,7 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
     variant = "full"
 
-    def __init__(self, config=None, **kwargs: Any) -> None:
+    def __init__(self, config: str | os.PathLike | Mapping | None = None, **kwargs: Any) -> None:
         self._setup = s = Setup(self.variant, config, kwargs)
         self.config = s.cfg
         self.render_mode = s.cfg["render_mode"]
@@ -51,7 +56,7 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
         self._act_shape = (s.n_act,)
         self._scenario_name = s.cfg["scenario"]
         self._ic: InitialCondition | None = None
-        self._renderer = None
+        self._renderer: Renderer | None = None
         self._minimal = s.cfg["info"] == "minimal"
         self._prng: np.random.Generator | None = None  # perturbation draws (if any)
         self._perturbation: dict = {}
@@ -69,7 +74,9 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
         return EpisodeStatus(float(ep[EP.T]), int(ep[EP.STEPS]), self._setup.max_steps, self._ic)
 
     # --------------------------------------------------------------- gym API
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(
+        self, *, seed: int | None = None, options: dict | None = None
+    ) -> tuple[np.ndarray, dict]:
         # options are checked before anything changes, and a reset that fails anyway (no
         # valid draw, a state outside the envelope) leaves the env exactly as it was
         s = self._setup
@@ -84,7 +91,7 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
             self._restore(snap)
             raise
 
-    def _reset(self, seed: int | None, options: dict):
+    def _reset(self, seed: int | None, options: dict) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
         s = self._setup
         if "scenario" in options:
@@ -116,7 +123,7 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
             info["perturbation"] = self._perturbation
         return self._OBS[0].copy(), info
 
-    def _draw_start(self, draw) -> InitialCondition:
+    def _draw_start(self, draw: dict | None) -> InitialCondition:
         """Draw initial conditions until one is valid and start from it (see MAX_DRAWS)."""
         tries = 0
         while True:
@@ -129,6 +136,7 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
                     f"scenario {self._scenario_name!r}: no valid draw in {MAX_DRAWS}"
                 )
             if self._setup.perturbed and tries % STATE_DRAWS_PER_PERTURBATION == 0:
+                assert self._prng is not None  # drawn by _reset whenever the env is perturbed
                 draw = self._setup.draw(self._prng)  # this aircraft cannot fly it: another one
 
     def _start(self, ic: InitialCondition, draw: dict | None = None) -> int:
@@ -147,7 +155,9 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
         self._observe(self._row0, self._code0)
         return int(self._code0[0])
 
-    def step(self, action):
+    def step(
+        self, action: np.ndarray | Sequence[float]
+    ) -> tuple[np.ndarray, float, bool, bool, dict]:
         if self._needs_reset:
             raise RuntimeError("call reset() before step() (the episode has ended or not started)")
         shape = np.shape(action)
@@ -225,30 +235,21 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
         curriculum = check_curriculum(state["curriculum"])
         if not isinstance(state["needs_reset"], (bool, np.bool_)):
             raise ValueError(f"set_state: needs_reset must be a bool, got {state['needs_reset']!r}")
-        rngs = []
-        for key in ("rng", "prng"):
-            if key == "prng" and state[key] is None:
-                rngs.append(None)
-                continue
-            g = np.random.default_rng()
-            try:
-                g.bit_generator.state = state[key]
-            except (TypeError, ValueError, KeyError) as e:
-                raise ValueError(f"set_state: {key} is not a generator state: {e}") from e
-            rngs.append(g)
+        rng = _generator("rng", state["rng"])
+        prng = None if state["prng"] is None else _generator("prng", state["prng"])
         if not isinstance(state["perturbation"], dict):
             raise ValueError("set_state: perturbation must be a dict (from get_state())")
         # all checked: write
         for key, value in arrays.items():
             getattr(self, f"_{key}")[...] = value
         self._sampler, self._scenario_name, self._curriculum = sampler, name, curriculum
-        self.np_random.bit_generator.state = rngs[0].bit_generator.state
+        self.np_random.bit_generator.state = rng.bit_generator.state
         self._needs_reset = bool(state["needs_reset"])
-        self._prng = rngs[1]
+        self._prng = prng
         self._perturbation = copy.deepcopy(state["perturbation"])
 
     # -------------------------------------------------------------- rendering
-    def render(self):
+    def render(self) -> np.ndarray | None:
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode=...")
             return None
@@ -262,6 +263,16 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+def _generator(key: str, state: Any) -> np.random.Generator:
+    """A generator in the bit-generator ``state`` of ``set_state``'s entry ``key``."""
+    g = np.random.default_rng()
+    try:
+        g.bit_generator.state = state
+    except (TypeError, ValueError, KeyError) as e:
+        raise ValueError(f"set_state: {key} is not a generator state: {e}") from e
+    return g
 
 
 class GTMStallRecoveryLongitudinalEnv(GTMStallRecoveryEnv):

@@ -4,10 +4,12 @@ stepped in one compiled call (``gym.make_vec``)."""
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import numpy.typing as npt
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
@@ -31,7 +33,7 @@ _RUNNING = int(END.RUNNING)
 PARALLEL_MIN_ENVS = 256
 
 
-def _stack(infos: list[dict], rows, n: int) -> dict:
+def _stack(infos: list[dict], rows: Iterable[int], n: int) -> dict:
     """Per-aircraft perturbation infos as the vector env's arrays (rows not listed: NaN /
     empty). Each group of numbers (a dict entry, e.g. the parameters) becomes one
     (keys, n) array whose rows are the entries: one numpy call per group and step rather
@@ -90,7 +92,7 @@ def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
     raise config_mod.ConfigError(f"autoreset_mode must be one of {allowed}, got {mode!r}")
 
 
-def _reset_mask(mask, n: int) -> np.ndarray | None:
+def _reset_mask(mask: Any, n: int) -> np.ndarray | None:
     """``options["reset_mask"]`` checked as Gymnasium's SyncVectorEnv checks it."""
     if mask is None:
         return None
@@ -137,7 +139,8 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
     variant = "full"
 
-    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, config=None,
+    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None,
+                 config: str | os.PathLike | Mapping | None = None,
                  parallel: bool | None = None,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
                  **kwargs: Any) -> None:  # fmt: skip
@@ -195,7 +198,7 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
             tuple(self._ics),
         )
 
-    def _reset_rows(self, rows) -> None:
+    def _reset_rows(self, rows: npt.ArrayLike) -> None:
         """New episodes for envs ``rows``, each drawn from its own generator (redrawn until
         valid, as the single env does) and observed in one compiled call per round."""
         s = self._setup
@@ -233,7 +236,9 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
                         draws[i] = s.draw(self._prngs[i])
         raise RuntimeError(f"no valid draw in {MAX_DRAWS}")
 
-    def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict | None = None
+    ) -> tuple[np.ndarray, dict]:
         """Reset every env, or with ``options={"reset_mask": mask}`` only the masked ones.
 
         ``seed``: an int s seeds env i with s + i; a list gives one seed (or None) per env.
@@ -268,7 +273,7 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
             raise
 
     def _reset(self, seeds: list | None, mask: np.ndarray | None, sampler: Sampler,
-               curriculum: float):  # fmt: skip
+               curriculum: float) -> tuple[np.ndarray, dict]:  # fmt: skip
         first = seeds[0] if seeds else None
         super().reset(seed=first if isinstance(first, int) else None)
         rows = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
@@ -291,7 +296,9 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
             infos["_perturbation"][rows] = True
         return self._OBS.copy(), infos
 
-    def step(self, actions):
+    def step(
+        self, actions: npt.ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
         if not self._started:
             raise RuntimeError("call reset() before step()")
         s = self._setup
