@@ -431,13 +431,13 @@ def test_bad_state_option(state):
 
 # ---------------------------------------------------------------------------- scenarios
 _IC_KEYS = {  # draw key -> (initial_condition key, degrees?)
-    "V_mps": ("V", False), "alpha_deg": ("alpha", True), "beta_deg": ("beta", True),
-    "phi_deg": ("phi", True), "theta_deg": ("theta", True), "p_dps": ("p", True),
-    "q_dps": ("q", True), "r_dps": ("r", True), "xi_deg": ("xi", True),
-    "eta_deg": ("eta", True), "zeta_deg": ("zeta", True), "throttle": ("throttle", False),
-    "altitude_m": ("altitude", False),
+    "V_mps": ("V_mps", False), "alpha_deg": ("alpha_rad", True), "beta_deg": ("beta_rad", True),
+    "phi_deg": ("phi_rad", True), "theta_deg": ("theta_rad", True), "p_dps": ("p_rad_s", True),
+    "q_dps": ("q_rad_s", True), "r_dps": ("r_rad_s", True), "xi_deg": ("xi_rad", True),
+    "eta_deg": ("eta_rad", True), "zeta_deg": ("zeta_rad", True),
+    "throttle": ("throttle", False), "altitude_m": ("altitude_m", False),
 }  # fmt: skip
-_LATERAL = {"beta", "phi", "p", "r", "xi", "zeta"}
+_LATERAL = {"beta_rad", "phi_rad", "p_rad_s", "r_rad_s", "xi_rad", "zeta_rad"}
 
 
 def _check_draw(ic: dict, variant: str) -> None:
@@ -460,11 +460,11 @@ def _check_draw(ic: dict, variant: str) -> None:
         assert lo - 1e-9 <= value <= hi + 1e-9, (ic["scenario"], key, value, spec)
     if "bank_abs_deg" in draw and variant == "full":
         lo, hi = draw["bank_abs_deg"]
-        assert lo - 1e-9 <= abs(math.degrees(ic["phi"])) <= hi + 1e-9
-        assert -math.pi <= ic["phi"] <= math.pi
+        assert lo - 1e-9 <= abs(math.degrees(ic["phi_rad"])) <= hi + 1e-9
+        assert -math.pi <= ic["phi_rad"] <= math.pi
     if "gamma_deg" in draw:
         lo, hi = draw["gamma_deg"]
-        assert lo - 1e-9 <= math.degrees(ic["theta"] - ic["alpha"]) <= hi + 1e-9
+        assert lo - 1e-9 <= math.degrees(ic["theta_rad"] - ic["alpha_rad"]) <= hi + 1e-9
 
 
 @pytest.mark.parametrize(
@@ -500,9 +500,9 @@ def test_scenario_option_and_curriculum(env_id):
     assert info["scenario"] == "stall"
     _, info = env.reset(options={"scenario": "nose_high", "curriculum": 0.0})
     ic = info["initial_condition"]
-    assert ic["theta"] == math.radians(25.0) and ic["q"] == 0.0 and ic["phi"] == 0.0
+    assert ic["theta_rad"] == math.radians(25.0) and ic["q_rad_s"] == 0.0 and ic["phi_rad"] == 0.0
     _, info = env.reset(options={"curriculum": 1.0})
-    assert 25.0 <= math.degrees(info["initial_condition"]["theta"]) <= 60.0
+    assert 25.0 <= math.degrees(info["initial_condition"]["theta_rad"]) <= 60.0
     with pytest.raises(ValueError, match="unknown"):
         env.reset(options={"difficulty": 1.0})
     with pytest.raises(ValueError, match="curriculum"):
@@ -515,7 +515,7 @@ def test_curriculum_argument():
     env = gym.make(FULL_ID, scenario="nose_high", curriculum=0.0)
     for seed in range(5):
         _, info = env.reset(seed=seed)
-        assert info["initial_condition"]["theta"] == math.radians(25.0)
+        assert info["initial_condition"]["theta_rad"] == math.radians(25.0)
 
 
 # ------------------------------------------------------------------------------ rewards

@@ -128,9 +128,10 @@ def test_failed_vector_reset_when_no_draw_is_valid_restores_everything():
             from gtm_gym.envs.scenarios import InitialCondition
 
             rng.random()
-            return InitialCondition(scenario="bad", V=35.0, alpha=2.0, beta=0.0, phi=0.0,
-                                    theta=2.0, psi=0.0, p=0.0, q=0.0, r=0.0, altitude=1000.0,
-                                    xi=0.0, eta=0.0, zeta=0.0, throttle=0.3)  # fmt: skip
+            return InitialCondition(scenario="bad", V_mps=35.0, alpha_rad=2.0, beta_rad=0.0,
+                                    phi_rad=0.0, theta_rad=2.0, psi_rad=0.0, p_rad_s=0.0,
+                                    q_rad_s=0.0, r_rad_s=0.0, altitude_m=1000.0, xi_rad=0.0,
+                                    eta_rad=0.0, zeta_rad=0.0, throttle=0.3)  # fmt: skip
 
     u._sampler = _Bad()
     with pytest.raises(RuntimeError, match="no valid draw"):

@@ -80,8 +80,10 @@ ${dense_weights}.
     Drawn by the scenario (``scenario``; YAML files in ``gtm_gym/envs/scenarios``) from the
     environment's generator; redrawn until it lies inside the model's valid envelope and
     the failure limits. ``reset(options={"scenario": name, "state": {...}, "curriculum": c})``
-    switches scenario, starts from an exact state (keys V, alpha, beta, phi, theta, psi, p,
-    q, r in SI/rad, altitude m, xi, eta, zeta rad, throttle 0..1) or scales severity (0..1).
+    switches scenario, starts from an exact state (the ``info["flight"]`` names: V_mps,
+    alpha_rad, beta_rad, phi_rad, theta_rad, psi_rad, p_rad_s, q_rad_s, r_rad_s, altitude_m,
+    xi_rad, eta_rad, zeta_rad, and throttle 0..1; angles also as ``_deg``, rates as ``_dps``;
+    :mod:`gtm_gym.envs.state_keys`) or scales severity (0..1).
 
     ## Episode End
     Terminated on success: alpha < ${alpha_max_deg} deg, |bank| < ${bank_max_deg} deg,

@@ -173,27 +173,48 @@ def _uniform(rng: np.random.Generator, spec, mild, curriculum: float) -> float:
     return float(spec)
 
 
+def _alias(canonical: str) -> property:
+    return property(lambda self: getattr(self, canonical), doc=f"``{canonical}`` (read-only alias)")
+
+
 @dataclass
 class InitialCondition:
-    """Physical initial state (SI units, rad) and held controls."""
+    """Physical initial state (SI units, rad) and held controls, named in the one key scheme
+    (:data:`gtm_gym.envs.state_keys.START_STATE_KEYS`: the names ``info["flight"]`` uses).
+    The short names of earlier versions (``ic.V``, ``ic.alpha``, ...) read the same fields."""
 
-    V: float
-    alpha: float
-    beta: float
-    phi: float
-    theta: float
-    psi: float
-    p: float
-    q: float
-    r: float
-    altitude: float
-    xi: float
-    eta: float
-    zeta: float
+    V_mps: float
+    alpha_rad: float
+    beta_rad: float
+    phi_rad: float
+    theta_rad: float
+    psi_rad: float
+    p_rad_s: float
+    q_rad_s: float
+    r_rad_s: float
+    altitude_m: float
+    xi_rad: float
+    eta_rad: float
+    zeta_rad: float
     throttle: float
     scenario: str
+    # the short names of earlier versions (state_keys.SHORT_STATE_KEYS), read-only
+    V = _alias("V_mps")
+    alpha = _alias("alpha_rad")
+    beta = _alias("beta_rad")
+    phi = _alias("phi_rad")
+    theta = _alias("theta_rad")
+    psi = _alias("psi_rad")
+    p = _alias("p_rad_s")
+    q = _alias("q_rad_s")
+    r = _alias("r_rad_s")
+    altitude = _alias("altitude_m")
+    xi = _alias("xi_rad")
+    eta = _alias("eta_rad")
+    zeta = _alias("zeta_rad")
 
     def as_dict(self) -> dict:
+        """The fields by name (the reset's ``info["initial_condition"]``)."""
         return dict(self.__dict__)
 
 
@@ -256,22 +277,23 @@ class Sampler:
             phi = rad(d["bank_abs_deg"]) * d.get("bank_sign", 1.0)
             phi = math.atan2(math.sin(phi), math.cos(phi))
         ic = InitialCondition(
-            V=V,
-            alpha=alpha,
-            beta=rad(d["beta_deg"]),
-            phi=phi,
-            theta=theta,
-            psi=rad(d["psi_deg"]),
-            p=rad(d["p_dps"]),
-            q=rad(d["q_dps"]),
-            r=rad(d["r_dps"]),
-            altitude=d["altitude_m"],
-            xi=rad(d["xi_deg"]),
-            eta=rad(d["eta_deg"]),
-            zeta=rad(d["zeta_deg"]),
+            V_mps=V,
+            alpha_rad=alpha,
+            beta_rad=rad(d["beta_deg"]),
+            phi_rad=phi,
+            theta_rad=theta,
+            psi_rad=rad(d["psi_deg"]),
+            p_rad_s=rad(d["p_dps"]),
+            q_rad_s=rad(d["q_dps"]),
+            r_rad_s=rad(d["r_dps"]),
+            altitude_m=d["altitude_m"],
+            xi_rad=rad(d["xi_deg"]),
+            eta_rad=rad(d["eta_deg"]),
+            zeta_rad=rad(d["zeta_deg"]),
             throttle=d["throttle"],
             scenario=sc.name,
         )
         if longitudinal:
-            ic.beta = ic.phi = ic.psi = ic.p = ic.r = ic.xi = ic.zeta = 0.0
+            ic.beta_rad = ic.phi_rad = ic.psi_rad = ic.p_rad_s = ic.r_rad_s = 0.0
+            ic.xi_rad = ic.zeta_rad = 0.0
         return ic

@@ -33,9 +33,11 @@ from gtm_gym.envs.layout import (
     G,
 )
 from gtm_gym.envs.scenarios import InitialCondition, Sampler
+from gtm_gym.envs.state_keys import START_STATE_KEYS, canonical_state
 
-STATE_KEYS = ("V", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "altitude", "xi",
-              "eta", "zeta", "throttle")  # fmt: skip
+#: The keys of a start state (``reset(options={"state": ...})``, ``info["initial_condition"]``):
+#: the one scheme of :mod:`gtm_gym.envs.state_keys`, which also lists the accepted aliases.
+STATE_KEYS = START_STATE_KEYS
 assert len(G_NAMES) == G.N and len(TERM_NAMES) == layout.TERM.N
 _RUNNING, _TIME_LIMIT = int(END.RUNNING), int(END.TIME_LIMIT)
 # Redraws of an initial state before a reset gives up. The 2018 fit rejects about 93 % of spiral
@@ -226,7 +228,7 @@ class Setup:
         T = pert.atm.T
         pt = [0.0] * core.PT.N
         pt[T.KEY] = d["key"]
-        pt[T.H_REF] = ic.altitude
+        pt[T.H_REF] = ic.altitude_m
         pt[T.GON : T.GON + pert.MAX_GUSTS] = [-1.0] * pert.MAX_GUSTS
         info: dict = {}
         if d["params"]:
@@ -234,7 +236,7 @@ class Setup:
         if len(self.models) > 1:
             info["aero"] = self.aero_names[d["model"]]
         if self.turbulence is not None:
-            tv = pert.turbulence_values(self.turbulence, ic.altitude, float(d["par"][P.B]))
+            tv = pert.turbulence_values(self.turbulence, ic.altitude_m, float(d["par"][P.B]))
             pt[T.SU], pt[T.SV], pt[T.SW] = tv["sigma_u_mps"], tv["sigma_v_mps"], tv["sigma_w_mps"]
             pt[T.LU], pt[T.LV], pt[T.LW] = tv["length_u_m"], tv["length_v_m"], tv["length_w_m"]
             pt[T.SP] = tv["sigma_p_rad_s"]
@@ -333,50 +335,53 @@ class Setup:
             engine_a0 = float(par[P.ENG_A0])
         if self.kind == FULL:
             x = _full_state(ic, thrust, engine_a0)
-            u = [ic.xi, ic.eta, ic.zeta, thrust]
+            u = [ic.xi_rad, ic.eta_rad, ic.zeta_rad, thrust]
             a = [
-                _unit(ic.xi, p.xi_min_rad, p.xi_max_rad),
-                _unit(ic.eta, p.eta_min_rad, p.eta_max_rad),
-                _unit(ic.zeta, p.zeta_min_rad, p.zeta_max_rad),
+                _unit(ic.xi_rad, p.xi_min_rad, p.xi_max_rad),
+                _unit(ic.eta_rad, p.eta_min_rad, p.eta_max_rad),
+                _unit(ic.zeta_rad, p.zeta_min_rad, p.zeta_max_rad),
             ]
         else:
             x = np.zeros(LS.N)
-            x[LS.V] = ic.V
-            x[LS.GAMMA] = ic.theta - ic.alpha
-            x[LS.Q] = ic.q
-            x[LS.THETA] = ic.theta
-            x[LS.ALT] = ic.altitude
-            x[LS.ETA] = ic.eta
+            x[LS.V] = ic.V_mps
+            x[LS.GAMMA] = ic.theta_rad - ic.alpha_rad
+            x[LS.Q] = ic.q_rad_s
+            x[LS.THETA] = ic.theta_rad
+            x[LS.ALT] = ic.altitude_m
+            x[LS.ETA] = ic.eta_rad
             x[LS.ENG1] = thrust / engine_a0
-            u = [ic.eta, thrust]
-            a = [_unit(ic.eta, p.eta_min_rad, p.eta_max_rad)]
+            u = [ic.eta_rad, thrust]
+            a = [_unit(ic.eta_rad, p.eta_min_rad, p.eta_max_rad)]
         a.append(min(1.0, max(-1.0, 2.0 * ic.throttle - 1.0)))
         return x, u, a
 
     def initial_condition_from(self, state: dict) -> InitialCondition:
-        if not isinstance(state, dict):
-            raise ValueError(f"options['state'] must be a dict of {STATE_KEYS}")
-        unknown = set(state) - set(STATE_KEYS)
-        if unknown:
-            raise ValueError(
-                f"options['state']: unknown keys {sorted(unknown)}; allowed {STATE_KEYS}"
-            )
-        d: dict[str, Any] = {
-            "V": 35.0, "alpha": 0.05, "beta": 0.0, "phi": 0.0, "theta": None, "psi": 0.0,
-            "p": 0.0, "q": 0.0, "r": 0.0, "altitude": 1000.0, "xi": 0.0, "eta": 0.0,
-            "zeta": 0.0, "throttle": 0.3,
-        }  # fmt: skip
-        d.update(state)
-        if d["theta"] is None:
-            d["theta"] = d["alpha"]
-        for k, v in d.items():
-            if not config_mod.is_number(v) or not math.isfinite(float(v)):
-                raise ValueError(f"options['state'][{k!r}] must be a finite number, got {v!r}")
+        """The start state of ``reset(options={"state": ...})``: keys of the one scheme
+        (:mod:`gtm_gym.envs.state_keys`: ``V_mps``, ``alpha_rad`` or ``alpha_deg``, ...; the
+        short names ``V``, ``alpha``, ... as aliases), unset ones from a wings-level default."""
+        given = canonical_state(state)
+        d: dict[str, float] = {
+            "V_mps": 35.0,
+            "alpha_rad": 0.05,
+            "beta_rad": 0.0,
+            "phi_rad": 0.0,
+            "theta_rad": given.get("alpha_rad", 0.05),
+            "psi_rad": 0.0,
+            "p_rad_s": 0.0,
+            "q_rad_s": 0.0,
+            "r_rad_s": 0.0,
+            "altitude_m": 1000.0,
+            "xi_rad": 0.0,
+            "eta_rad": 0.0,
+            "zeta_rad": 0.0,
+            "throttle": 0.3,
+        }
+        d.update(given)
         if not 0.0 <= d["throttle"] <= 1.0:
             raise ValueError(f"options['state']['throttle'] must be in [0, 1], got {d['throttle']}")
-        if d["V"] <= 0:
-            raise ValueError(f"options['state']['V'] must be > 0 m/s, got {d['V']}")
-        return InitialCondition(scenario="custom", **{k: float(v) for k, v in d.items()})
+        if d["V_mps"] <= 0:
+            raise ValueError(f"options['state']['V_mps'] must be > 0 m/s, got {d['V_mps']}")
+        return InitialCondition(scenario="custom", **d)
 
 
 def _unit(deflection: float, lo: float, hi: float) -> float:
@@ -388,14 +393,21 @@ def _unit(deflection: float, lo: float, hi: float) -> float:
 def _full_state(ic: InitialCondition, thrust: float, engine_a0: float) -> np.ndarray:
     """FullModel.state for one aircraft without numpy broadcasting (resets are frequent)."""
     x = np.zeros(FS.N)
-    ca, sa, cb, sb = math.cos(ic.alpha), math.sin(ic.alpha), math.cos(ic.beta), math.sin(ic.beta)
-    x[FS.ALT] = ic.altitude
-    x[FS.U] = ic.V * ca * cb
-    x[FS.V] = ic.V * sb
-    x[FS.W] = ic.V * sa * cb
-    x[FS.Q0 : FS.Q3 + 1] = frames.quaternion_from_euler_scalar.py_func(ic.phi, ic.theta, ic.psi)
-    x[FS.P], x[FS.Q], x[FS.R] = ic.p, ic.q, ic.r
-    x[FS.XI], x[FS.ETA], x[FS.ZETA] = ic.xi, ic.eta, ic.zeta
+    ca, sa, cb, sb = (
+        math.cos(ic.alpha_rad),
+        math.sin(ic.alpha_rad),
+        math.cos(ic.beta_rad),
+        math.sin(ic.beta_rad),
+    )
+    x[FS.ALT] = ic.altitude_m
+    x[FS.U] = ic.V_mps * ca * cb
+    x[FS.V] = ic.V_mps * sb
+    x[FS.W] = ic.V_mps * sa * cb
+    x[FS.Q0 : FS.Q3 + 1] = frames.quaternion_from_euler_scalar.py_func(
+        ic.phi_rad, ic.theta_rad, ic.psi_rad
+    )
+    x[FS.P], x[FS.Q], x[FS.R] = ic.p_rad_s, ic.q_rad_s, ic.r_rad_s
+    x[FS.XI], x[FS.ETA], x[FS.ZETA] = ic.xi_rad, ic.eta_rad, ic.zeta_rad
     x[FS.ENG1] = thrust / engine_a0
     return x
 
