@@ -512,3 +512,186 @@ def stall_factor(d: dict[str, float]) -> float:
     if not d:
         return 1.0
     return math.sqrt(d.get("mass", 1.0) / (d.get("air_density", 1.0) * d.get("aero_static_Z", 1.0)))
+
+
+# ------------------------------------------------------------------ batched episode draws
+class EpisodeDraws:
+    """The per-episode perturbation draws of a configuration, batched over the aircraft
+    that reset: random numbers from each aircraft's own generator (numpy, in the order of
+    :func:`draw_parameters`, the model choice, the generator key and the sensor biases),
+    everything derived from them in one compiled call per reset round
+    (:mod:`gtm_gym.envs.perturbation_kernels`), the inverse inertias in one numpy call.
+
+    The numbers are those of the Python reference (:func:`apply_parameters`,
+    :class:`TableScaler`, :func:`turbulence_values`, :func:`stall_factor`), bit for bit.
+    Each aircraft's draws live in a record row (:meth:`new_records`, layout
+    :class:`~gtm_gym.envs.perturbation_kernels.I`) from which the reset's
+    ``info["perturbation"]`` is built (:meth:`info`, :meth:`stacked_info`).
+    """
+
+    def __init__(self, models: Sequence, model_names: Sequence[str], kind: int,
+                 ranges: dict[str, tuple[float, float]] | None, classes: Sequence[np.ndarray],
+                 stall_speeds: Sequence[float], speed_min_factor: float,
+                 wind: np.ndarray | None, turbulence: tuple[str, Any] | None,
+                 sensor: np.ndarray | None, per_table: bool, tab_vmax: int) -> None:  # fmt: skip
+        from gtm_gym.aero.model import RATE_JACOBIAN_LAYOUT
+        from gtm_gym.envs import perturbation_kernels as pk
+        from gtm_gym.envs.layout import FULL
+
+        self._pk = pk
+        self.model_names = tuple(model_names)
+        self.n_models = len(models)
+        self.kind = kind
+        draw = ParameterDraw(ranges)
+        self.param_keys = tuple(draw.keys)
+        self.n_par = len(self.param_keys)
+        self.low, self.span = draw.low.astype(np.float64), draw.span.astype(np.float64)
+        col = {k: j for j, k in enumerate(self.param_keys)}
+        self.pcol = np.full(pk.N_PCOL, -1, dtype=np.int64)
+        for slot, key in (
+            (pk.C_MASS, "mass"), (pk.C_RHO, "air_density"), (pk.C_CGX, "cg_x_m"),
+            (pk.C_CGZ, "cg_z_m"), (pk.C_IX, "inertia_x"), (pk.C_IY, "inertia_y"),
+            (pk.C_IZ, "inertia_z"), (pk.C_SERVO_W, "servo_bandwidth"),
+            (pk.C_SERVO_RATE, "servo_rate_limit"), (pk.C_LAG, "engine_lag"),
+            (pk.C_THRUST, "thrust_max"), (pk.C_STATIC_Z, "aero_static_Z"),
+        ):  # fmt: skip
+            self.pcol[slot] = col.get(key, -1)
+        self.par_nom = np.array([q.par for q in models], dtype=np.float64)
+        self.speed_nom = np.array([speed_min_factor * v for v in stall_speeds])
+        # the aero tables of each model, padded, and which drawn value scales each entry
+        self.per_table = bool(per_table)
+        self.tab_vmax = int(tab_vmax)
+        nv = [len(q.aero.vals) for q in models]
+        nd = [len(q.dvals) for q in models]
+        nc = [int(q.aero.ints[3]) for q in models]
+        ndc = [int(q.dints[3]) for q in models]
+        self.vals_m = np.zeros((self.n_models, max(nv)))
+        self.dvals_m = np.zeros((self.n_models, max(nd)))
+        self.cls_m = np.zeros((self.n_models, max(v // c for v, c in zip(nv, nc, strict=True))),
+                              dtype=np.int64)  # fmt: skip
+        self.tcol_m = np.full((self.n_models, len(AERO_CLASSES), max(nc)), -1, dtype=np.int64)
+        self.dcol_m = np.full((self.n_models, max(ndc)), -1, dtype=np.int64)
+        for m, (q, cls) in enumerate(zip(models, classes, strict=True)):
+            self.vals_m[m, : nv[m]] = q.aero.vals
+            self.dvals_m[m, : nd[m]] = q.dvals
+            self.cls_m[m, : len(cls)] = cls
+            for o, out in enumerate(_canonical(o) for o in q.aero.table.outputs):
+                for c, cname in enumerate(AERO_CLASSES):
+                    self.tcol_m[m, c, o] = col.get(f"aero_{cname}_{out}", -1)
+            for j, (_, out) in enumerate(RATE_JACOBIAN_LAYOUT):
+                self.dcol_m[m, j] = col.get(f"aero_damping_{out}", -1)
+        self.nvals_m, self.ndvals_m = np.array(nv), np.array(nd)
+        self.ncols_m, self.ndcols_m = np.array(nc), np.array(ndc)
+        # the starts
+        self.full_wind = wind is not None and kind == FULL
+        self.long_wind = None if wind is None or kind == FULL else tuple(wind[:3].tolist())
+        self.wind_ned = np.zeros(3) if wind is None else np.array(wind[:3], dtype=np.float64)
+        self.turb_kind, self.turb = 0, np.zeros(6)
+        if turbulence is not None:
+            k, v = turbulence
+            self.turb_kind = 1 if k == "w20" else 2
+            self.turb = np.array([v] if k == "w20" else list(v), dtype=np.float64)
+        self.sensor = sensor is not None
+        self.bias_sd = np.zeros(12) if sensor is None else np.array(sensor[1], dtype=np.float64)
+        self.keyed = turbulence is not None or sensor is not None
+        self.n_noise = len(self.bias_sd)
+        self.t0 = int(pk.I.PARAMS) + self.n_par
+        self.b0 = self.t0 + pk.N_TURB
+        self.width = self.b0 + self.n_noise
+        self.turb_names = (*TURBULENCE_KEYS, "sigma_p_rad_s")
+
+    def new_records(self, n: int) -> np.ndarray:
+        """Zeroed records for ``n`` aircraft."""
+        return np.zeros((n, self.width))
+
+    def draw(self, rngs: Sequence[np.random.Generator], rows: Sequence[int], rec: np.ndarray,
+             PAR: np.ndarray, TAB: np.ndarray) -> None:  # fmt: skip
+        """New aircraft for ``rows``: draws from ``rngs[i]`` for row i, written into the
+        records, the parameter rows and (per-aircraft tables) the table rows."""
+        rows_a = np.asarray(rows, dtype=np.int64)
+        m = rows_a.size
+        k_par = self.n_par
+        u = np.empty((m, k_par))
+        model = np.zeros(m, dtype=np.int64)
+        z = np.empty((m, self.n_noise)) if self.sensor else np.empty((0, 0))
+        n_models, keyed, sensor, n_noise = self.n_models, self.keyed, self.sensor, self.n_noise
+        for r, i in enumerate(rows_a.tolist()):
+            g = rngs[i]
+            if k_par:
+                g.random(out=u[r])
+            if n_models > 1:
+                model[r] = g.integers(n_models)
+            rec[i, 1] = g.integers(0, 2**52) if keyed else 0
+            if sensor:
+                z[r] = g.standard_normal(n_noise)
+        self._pk.write_draws(
+            rows_a, model, u, z, self.low, self.span, self.pcol, self.par_nom, self.speed_nom,
+            self.vals_m, self.nvals_m, self.dvals_m, self.ndvals_m, self.ncols_m, self.ndcols_m,
+            self.cls_m, self.tcol_m, self.dcol_m, self.tab_vmax, self.per_table, sensor,
+            self.bias_sd, rec, PAR, TAB,
+        )  # fmt: skip
+        if k_par:  # the inverse inertias, all rows in one (per-matrix identical) numpy call
+            j0, ji = int(P.J), int(P.JINV)
+            J = PAR[rows_a, j0 : j0 + 9].reshape(m, 3, 3)
+            PAR[rows_a, ji : ji + 9] = np.linalg.inv(J).reshape(m, 9)
+
+    def start(self, rows: Sequence[int], altitudes: Sequence[float], rec: np.ndarray,
+              X: np.ndarray, PAR: np.ndarray, PTB: np.ndarray) -> None:  # fmt: skip
+        """Episode starts of ``rows`` (states already in ``X``, relative to the air) from
+        the initial altitudes: the steady wind added to the velocity, the perturbation rows
+        and the turbulence values of the records."""
+        rows_a = np.asarray(rows, dtype=np.int64)
+        if self.long_wind is not None:  # Python's math.hypot (not libm's): in Python
+            from gtm_gym.dynamics.kernels import LS
+
+            wn, _, wd = self.long_wind
+            for i in rows_a.tolist():
+                x = X[i]
+                v, gam = float(x[LS.V]), float(x[LS.GAMMA])
+                vx = v * math.cos(gam) + wn
+                vz = v * math.sin(gam) - wd
+                x[LS.V] = math.hypot(vx, vz)
+                x[LS.GAMMA] = math.atan2(vz, vx)
+        self._pk.write_starts(
+            rows_a, np.asarray(altitudes, dtype=np.float64), self.n_par, self.full_wind,
+            self.wind_ned, self.turb_kind, self.turb, self.sensor, rec, X, PAR, PTB,
+        )  # fmt: skip
+
+    def info(self, row: np.ndarray) -> dict:
+        """``info["perturbation"]`` of one aircraft's record (Python floats)."""
+        out: dict = {}
+        v = row.tolist()
+        if self.n_par:
+            out["parameters"] = dict(zip(self.param_keys, v[3 : self.t0], strict=True))
+        if self.n_models > 1:
+            out["aero"] = self.model_names[int(v[0])]
+        if self.turb_kind:
+            out["turbulence"] = dict(zip(self.turb_names, v[self.t0 : self.b0], strict=True))
+        if self.sensor:
+            from gtm_gym.envs.core import NOISE_CHANNELS
+
+            out["sensor_bias"] = dict(zip(NOISE_CHANNELS, v[self.b0 :], strict=True))
+        return out
+
+    def stacked_info(self, rec: np.ndarray, rows: Sequence[int], n: int) -> dict:
+        """The vector env's ``info["perturbation"]`` for ``rows`` of ``n`` aircraft: per
+        group one (entries, n) block, NaN (names: "") where a row is not listed."""
+        rows_a = np.asarray(rows, dtype=np.int64)
+        out: dict = {}
+        if not rows_a.size:
+            return out
+        block = np.full((self.width, n), np.nan)
+        block[:, rows_a] = rec[rows_a].T
+        if self.n_par:
+            out["parameters"] = dict(zip(self.param_keys, block[3 : self.t0], strict=True))
+        if self.n_models > 1:
+            col = np.full(n, "", dtype=object)
+            col[rows_a] = np.array(self.model_names, dtype=object)[rec[rows_a, 0].astype(int)]
+            out["aero"] = col
+        if self.turb_kind:
+            out["turbulence"] = dict(zip(self.turb_names, block[self.t0 : self.b0], strict=True))
+        if self.sensor:
+            from gtm_gym.envs.core import NOISE_CHANNELS
+
+            out["sensor_bias"] = dict(zip(NOISE_CHANNELS, block[self.b0 :], strict=True))
+        return out
