@@ -538,7 +538,6 @@ class EpisodeDraws:
         from gtm_gym.envs import perturbation_kernels as pk
         from gtm_gym.envs.layout import FULL
 
-        self._pk = pk
         self.model_names = tuple(model_names)
         self.n_models = len(models)
         self.kind = kind
@@ -624,7 +623,9 @@ class EpisodeDraws:
             rec[i, 1] = g.integers(0, 2**52) if keyed else 0
             if sensor:
                 z[r] = g.standard_normal(n_noise)
-        self._pk.write_draws(
+        from gtm_gym.envs.perturbation_kernels import write_draws
+
+        write_draws(
             rows_a, model, u, z, self.low, self.span, self.pcol, self.par_nom, self.speed_nom,
             self.vals_m, self.nvals_m, self.dvals_m, self.ndvals_m, self.ncols_m, self.ndcols_m,
             self.cls_m, self.tcol_m, self.dcol_m, self.tab_vmax, self.per_table, sensor,
@@ -652,7 +653,9 @@ class EpisodeDraws:
                 vz = v * math.sin(gam) - wd
                 x[LS.V] = math.hypot(vx, vz)
                 x[LS.GAMMA] = math.atan2(vz, vx)
-        self._pk.write_starts(
+        from gtm_gym.envs.perturbation_kernels import write_starts
+
+        write_starts(
             rows_a, np.asarray(altitudes, dtype=np.float64), self.n_par, self.full_wind,
             self.wind_ned, self.turb_kind, self.turb, self.sensor, rec, X, PAR, PTB,
         )  # fmt: skip
