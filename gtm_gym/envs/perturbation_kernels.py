@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 from enum import IntEnum
 
+import numpy as np
 from numba import njit
 
 from gtm_gym.dynamics.atmosphere import MAX_GUSTS, T
@@ -77,6 +78,7 @@ def write_draws(rows, model, u, z, low, span, pcol, par_nom, speed_nom, vals_m, 
     """
     n_par = low.shape[0]
     b0 = I.PARAMS + n_par + N_TURB
+    fac = np.empty((3, max(tcol_m.shape[2], dcol_m.shape[1])))
     for k in range(rows.shape[0]):
         i = rows[k]
         m = model[k]
@@ -122,14 +124,25 @@ def write_draws(rows, model, u, z, low, span, pcol, par_nom, speed_nom, vals_m, 
         if per_table:  # perturbation.TableScaler.write
             t = TAB[i]
             nc = ncols_m[m]
-            for q in range(nvals_m[m]):
-                col = q % nc
-                c = tcol_m[m, cls_m[m, q // nc], col]
-                t[q] = vals_m[m, q] * (v[c] if c >= 0 else 1.0)
+            for c in range(3):  # the factor of each class and column
+                for col in range(nc):
+                    j = tcol_m[m, c, col]
+                    fac[c, col] = v[j] if j >= 0 else 1.0
+            q = 0
+            for mono in range(nvals_m[m] // nc):
+                c = cls_m[m, mono]
+                for col in range(nc):
+                    t[q] = vals_m[m, q] * fac[c, col]
+                    q += 1
             nd = ndcols_m[m]
-            for q in range(ndvals_m[m]):
-                c = dcol_m[m, q % nd]
-                t[vmax + q] = dvals_m[m, q] * (v[c] if c >= 0 else 1.0)
+            for col in range(nd):
+                j = dcol_m[m, col]
+                fac[0, col] = v[j] if j >= 0 else 1.0
+            q = 0
+            for _ in range(ndvals_m[m] // nd):
+                for col in range(nd):
+                    t[vmax + q] = dvals_m[m, q] * fac[0, col]
+                    q += 1
 
 
 @njit(cache=True, nogil=True)
