@@ -16,6 +16,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from gtm_gym.dynamics import atmosphere as atm
 from gtm_gym.dynamics.atmosphere import MAX_GUSTS, WC
@@ -603,7 +604,7 @@ class EpisodeDraws:
         """Zeroed records for ``n`` aircraft."""
         return np.zeros((n, self.width))
 
-    def draw(self, rngs: Sequence[np.random.Generator], rows: Sequence[int], rec: np.ndarray,
+    def draw(self, rngs: Sequence[np.random.Generator], rows: npt.ArrayLike, rec: np.ndarray,
              PAR: np.ndarray, TAB: np.ndarray) -> None:  # fmt: skip
         """New aircraft for ``rows``: draws from ``rngs[i]`` for row i, written into the
         records, the parameter rows and (per-aircraft tables) the table rows."""
@@ -636,7 +637,7 @@ class EpisodeDraws:
             J = PAR[rows_a, j0 : j0 + 9].reshape(m, 3, 3)
             PAR[rows_a, ji : ji + 9] = np.linalg.inv(J).reshape(m, 9)
 
-    def start(self, rows: Sequence[int], altitudes: Sequence[float], rec: np.ndarray,
+    def start(self, rows: npt.ArrayLike, altitudes: npt.ArrayLike, rec: np.ndarray,
               X: np.ndarray, PAR: np.ndarray, PTB: np.ndarray) -> None:  # fmt: skip
         """Episode starts of ``rows`` (states already in ``X``, relative to the air) from
         the initial altitudes: the steady wind added to the velocity, the perturbation rows
@@ -676,7 +677,7 @@ class EpisodeDraws:
             out["sensor_bias"] = dict(zip(NOISE_CHANNELS, v[self.b0 :], strict=True))
         return out
 
-    def stacked_info(self, rec: np.ndarray, rows: Sequence[int], n: int) -> dict:
+    def stacked_info(self, rec: np.ndarray, rows: npt.ArrayLike, n: int) -> dict:
         """The vector env's ``info["perturbation"]`` for ``rows`` of ``n`` aircraft: per
         group one (entries, n) block, NaN (names: "") where a row is not listed."""
         rows_a = np.asarray(rows, dtype=np.int64)

@@ -64,6 +64,63 @@ def _get(v, c, default):
     return v[c] if c >= 0 else default
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _apply_parameters(p, v, pcol):
+    """:func:`gtm_gym.envs.perturbation.apply_parameters` on row ``p`` (the nominal
+    values), operation for operation, inverse inertia excepted; returns
+    :func:`~gtm_gym.envs.perturbation.stall_factor`."""
+    p[P.M] *= _get(v, pcol[C_MASS], 1.0)
+    p[P.RHO] *= _get(v, pcol[C_RHO], 1.0)
+    p[P.DCG] += _get(v, pcol[C_CGX], 0.0)
+    p[P.DCG + 2] += _get(v, pcol[C_CGZ], 0.0)
+    k0 = math.sqrt(_get(v, pcol[C_IX], 1.0))
+    k1 = math.sqrt(_get(v, pcol[C_IY], 1.0))
+    k2 = math.sqrt(_get(v, pcol[C_IZ], 1.0))
+    for a in range(3):
+        ka = k0 if a == 0 else (k1 if a == 1 else k2)
+        for c in range(3):
+            kc = k0 if c == 0 else (k1 if c == 1 else k2)
+            p[P.J + 3 * a + c] = p[P.J + 3 * a + c] * (ka * kc)
+    p[P.SERVO_W] *= _get(v, pcol[C_SERVO_W], 1.0)
+    p[P.SERVO_RATE] *= _get(v, pcol[C_SERVO_RATE], 1.0)
+    lag = _get(v, pcol[C_LAG], 1.0)
+    p[P.ENG_A1] /= lag
+    p[P.ENG_B1] /= lag
+    p[P.ENG_A0] /= lag * lag
+    p[P.ENG_B0] /= lag * lag
+    p[P.T_MAX] *= _get(v, pcol[C_THRUST], 1.0)
+    return math.sqrt(
+        _get(v, pcol[C_MASS], 1.0) / (_get(v, pcol[C_RHO], 1.0) * _get(v, pcol[C_STATIC_Z], 1.0))
+    )
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _scale_tables(t, m, v, vals_m, nvals_m, dvals_m, ndvals_m, ncols_m, ndcols_m, cls_m, tcol_m,
+                  dcol_m, vmax, fac):  # fmt: skip
+    """:meth:`gtm_gym.envs.perturbation.TableScaler.write` of model ``m`` into row ``t``:
+    each entry times the drawn factor of its monomial's class and its column."""
+    nc = ncols_m[m]
+    for c in range(3):
+        for col in range(nc):
+            j = tcol_m[m, c, col]
+            fac[c, col] = v[j] if j >= 0 else 1.0
+    q = 0
+    for mono in range(nvals_m[m] // nc):
+        c = cls_m[m, mono]
+        for col in range(nc):
+            t[q] = vals_m[m, q] * fac[c, col]
+            q += 1
+    nd = ndcols_m[m]
+    for col in range(nd):
+        j = dcol_m[m, col]
+        fac[0, col] = v[j] if j >= 0 else 1.0
+    q = 0
+    for _ in range(ndvals_m[m] // nd):
+        for col in range(nd):
+            t[vmax + q] = dvals_m[m, q] * fac[0, col]
+            q += 1
+
+
 @njit(cache=True, nogil=True)
 def write_draws(rows, model, u, z, low, span, pcol, par_nom, speed_nom, vals_m, nvals_m,
                 dvals_m, ndvals_m, ncols_m, ndcols_m, cls_m, tcol_m, dcol_m, vmax, per_table,
@@ -90,59 +147,15 @@ def write_draws(rows, model, u, z, low, span, pcol, par_nom, speed_nom, vals_m, 
         p = PAR[i]
         for j in range(p.shape[0]):
             p[j] = par_nom[m, j]
-        stall = 1.0
-        if n_par > 0:  # perturbation.apply_parameters, operation for operation
-            p[P.M] *= _get(v, pcol[C_MASS], 1.0)
-            p[P.RHO] *= _get(v, pcol[C_RHO], 1.0)
-            p[P.DCG] += _get(v, pcol[C_CGX], 0.0)
-            p[P.DCG + 2] += _get(v, pcol[C_CGZ], 0.0)
-            k0 = math.sqrt(_get(v, pcol[C_IX], 1.0))
-            k1 = math.sqrt(_get(v, pcol[C_IY], 1.0))
-            k2 = math.sqrt(_get(v, pcol[C_IZ], 1.0))
-            for a in range(3):
-                ka = k0 if a == 0 else (k1 if a == 1 else k2)
-                for c in range(3):
-                    kc = k0 if c == 0 else (k1 if c == 1 else k2)
-                    p[P.J + 3 * a + c] = p[P.J + 3 * a + c] * (ka * kc)
-            p[P.SERVO_W] *= _get(v, pcol[C_SERVO_W], 1.0)
-            p[P.SERVO_RATE] *= _get(v, pcol[C_SERVO_RATE], 1.0)
-            lag = _get(v, pcol[C_LAG], 1.0)
-            p[P.ENG_A1] /= lag
-            p[P.ENG_B1] /= lag
-            p[P.ENG_A0] /= lag * lag
-            p[P.ENG_B0] /= lag * lag
-            p[P.T_MAX] *= _get(v, pcol[C_THRUST], 1.0)
-            # perturbation.stall_factor
-            stall = math.sqrt(
-                _get(v, pcol[C_MASS], 1.0)
-                / (_get(v, pcol[C_RHO], 1.0) * _get(v, pcol[C_STATIC_Z], 1.0))
-            )
+        # no draws: the nominal row as it is (apply_parameters copies it)
+        stall = _apply_parameters(p, v, pcol) if n_par > 0 else 1.0
         r[I.SPEED_MIN] = speed_nom[m] * stall
         if sensor:
             for j in range(N_NOISE):
                 r[b0 + j] = z[k, j] * bias_sd[j]
-        if per_table:  # perturbation.TableScaler.write
-            t = TAB[i]
-            nc = ncols_m[m]
-            for c in range(3):  # the factor of each class and column
-                for col in range(nc):
-                    j = tcol_m[m, c, col]
-                    fac[c, col] = v[j] if j >= 0 else 1.0
-            q = 0
-            for mono in range(nvals_m[m] // nc):
-                c = cls_m[m, mono]
-                for col in range(nc):
-                    t[q] = vals_m[m, q] * fac[c, col]
-                    q += 1
-            nd = ndcols_m[m]
-            for col in range(nd):
-                j = dcol_m[m, col]
-                fac[0, col] = v[j] if j >= 0 else 1.0
-            q = 0
-            for _ in range(ndvals_m[m] // nd):
-                for col in range(nd):
-                    t[vmax + q] = dvals_m[m, q] * fac[0, col]
-                    q += 1
+        if per_table:
+            _scale_tables(TAB[i], m, v, vals_m, nvals_m, dvals_m, ndvals_m, ncols_m, ndcols_m,
+                          cls_m, tcol_m, dcol_m, vmax, fac)  # fmt: skip
 
 
 @njit(cache=True, nogil=True)

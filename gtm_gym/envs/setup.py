@@ -162,6 +162,12 @@ class Setup:
             models=tuple((q.aero.ints, q.aero.vals, q.dints, q.dvals, q.aero.alpha0)
                          for q in self.models) if self.per_table else (),
         )  # fmt: skip
+        # the per-episode perturbation draws, batched over the resetting aircraft
+        self.episodes = pert.EpisodeDraws(
+            self.models, names, self.kind, self.ranges, self.classes, self.stall_speeds,
+            self.speed_min_factor, self.wind, self.turbulence, self.sensor, self.per_table,
+            int(self.si[core.SI.TAB_VMAX]),
+        )  # fmt: skip
 
     def _robustness(self, cfg: dict, n_obs: int) -> None:
         """The perturbation arguments (validated by config.resolve), see gtm_gym.envs.
@@ -187,84 +193,7 @@ class Setup:
         self.classes = [
             pert.monomial_classes(q.aero.ints, q.aero.table.variables) for q in self.models
         ]
-        self.param_draw = pert.ParameterDraw(self.ranges)
         self.speed_min_factor = cfg["success"]["speed_min_factor"]
-        self.scalers = [
-            pert.TableScaler(q, c, q.aero.table.outputs)
-            for q, c in zip(self.models, self.classes, strict=True)
-        ]
-
-    # ------------------------------------------------------------ perturbations
-    def draw(self, rng: np.random.Generator) -> dict:
-        """One episode's perturbation draws (in a fixed order from ``rng``)."""
-        params = self.param_draw(rng)
-        model = int(rng.integers(len(self.models))) if len(self.models) > 1 else 0
-        key = int(rng.integers(0, 2**52)) if (self.turbulence or self.sensor is not None) else 0
-        bias = (
-            rng.standard_normal(core.N_NOISE) * self.sensor[1]
-            if self.sensor is not None
-            else np.zeros(core.N_NOISE)
-        )
-        q = self.models[model]
-        par = pert.apply_parameters(q.par, params)
-        # the aero scale factors; the scaled tables are written straight into the row
-        tab = self.scalers[model].factors(params) if self.per_table else None
-        return {"params": params, "model": model, "key": key, "bias": bias, "par": par,
-                "tab": tab}  # fmt: skip
-
-    def write_row(
-        self, par: np.ndarray, tab: np.ndarray, pt_row: np.ndarray, d: dict, ic: InitialCondition
-    ) -> dict:
-        """Write an episode's draws into one aircraft's rows of the env's buffer (its
-        parameters ``par``, tables ``tab`` and perturbation state ``pt_row``); returns the
-        info["perturbation"] of the episode."""
-        par[:] = d["par"]
-        if d["tab"] is not None:
-            sc = self.scalers[d["model"]]
-            vmax = int(self.si[core.SI.TAB_VMAX])
-            row = tab
-            sc.write(d["tab"], row[: len(sc.vals)], row[vmax : vmax + len(sc.dvals)])
-        # the row in a list first, then one copy (numpy is slow on single elements)
-        T = pert.atm.T
-        pt = [0.0] * core.PT.N
-        pt[T.KEY] = d["key"]
-        pt[T.H_REF] = ic.altitude_m
-        pt[T.GON : T.GON + pert.MAX_GUSTS] = [-1.0] * pert.MAX_GUSTS
-        info: dict = {}
-        if d["params"]:
-            info["parameters"] = dict(d["params"])
-        if len(self.models) > 1:
-            info["aero"] = self.aero_names[d["model"]]
-        if self.turbulence is not None:
-            tv = pert.turbulence_values(self.turbulence, ic.altitude_m, float(d["par"][P.B]))
-            pt[T.SU], pt[T.SV], pt[T.SW] = tv["sigma_u_mps"], tv["sigma_v_mps"], tv["sigma_w_mps"]
-            pt[T.LU], pt[T.LV], pt[T.LW] = tv["length_u_m"], tv["length_v_m"], tv["length_w_m"]
-            pt[T.SP] = tv["sigma_p_rad_s"]
-            info["turbulence"] = tv
-        if self.sensor is not None:
-            bias = d["bias"].tolist()
-            pt[core.PT.BIAS : core.PT.BIAS + core.N_NOISE] = bias
-            info["sensor_bias"] = dict(zip(core.NOISE_CHANNELS, bias, strict=True))
-        pt[core.PT.MODEL] = d["model"]
-        pt[core.PT.SPEED_MIN] = (
-            self.speed_min_factor * self.stall_speeds[d["model"]] * pert.stall_factor(d["params"])
-        )
-        pt_row[:] = pt
-        return info
-
-    def add_wind(self, x: np.ndarray) -> None:
-        """Initial conditions are relative to the air: add the steady wind at the start."""
-        if self.wind_ned is None:
-            return
-        wn, we, wd = self.wind_ned
-        if self.kind == FULL:
-            R = frames.dcm_from_quaternion(x[FS.Q0 : FS.Q3 + 1])
-            x[FS.U : FS.W + 1] += R.T @ np.array([wn, we, wd])
-        else:
-            vx = x[LS.V] * math.cos(x[LS.GAMMA]) + wn
-            vz = x[LS.V] * math.sin(x[LS.GAMMA]) - wd
-            x[LS.V] = math.hypot(vx, vz)
-            x[LS.GAMMA] = math.atan2(vz, vx)
 
     def _cfg_array(self, obs_mode: int) -> np.ndarray:
         cfg = self.cfg

@@ -60,6 +60,7 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
         self._minimal = s.cfg["info"] == "minimal"
         self._prng: np.random.Generator | None = None  # perturbation draws (if any)
         self._perturbation: dict = {}
+        self._pinfo = s.episodes.new_records(1)  # the episode's draws (EpisodeDraws)
 
     _SINGLE = True
 
@@ -98,21 +99,20 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
             self._scenario_name, self._sampler = options["scenario"]
         if "curriculum" in options:
             self._curriculum = options["curriculum"]
-        draw = None
         if s.perturbed:
             if seed is not None or self._prng is None:
                 self._prng = pert.generator(seed)
-            draw = s.draw(self._prng)
+            self._draw_aircraft()
         if "state" in options:
             ic = options["state"]
-            code = self._start(ic, draw)
+            code = self._start(ic)
             if code != END.RUNNING:
                 raise ValueError(
                     "options['state'] starts outside the valid envelope or limits: "
                     f"{END_NAMES[code]}"
                 )
         else:
-            ic = self._draw_start(draw)
+            ic = self._draw_start()
         self._needs_reset = False
         if self._minimal:
             return self._OBS[0].copy(), {}
@@ -123,12 +123,17 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
             info["perturbation"] = self._perturbation
         return self._OBS[0].copy(), info
 
-    def _draw_start(self, draw: dict | None) -> InitialCondition:
+    def _draw_aircraft(self) -> None:
+        """This episode's perturbation draws (parameters, tables, model, key, biases)."""
+        assert self._prng is not None  # set by _reset whenever the env is perturbed
+        self._setup.episodes.draw([self._prng], self._row0, self._pinfo, self._PAR, self._TAB)
+
+    def _draw_start(self) -> InitialCondition:
         """Draw initial conditions until one is valid and start from it (see MAX_DRAWS)."""
         tries = 0
         while True:
             ic = self._sampler.sample(self.np_random, self._curriculum)
-            if self._start(ic, draw) == END.RUNNING:
+            if self._start(ic) == END.RUNNING:
                 return ic
             tries += 1
             if tries >= MAX_DRAWS:
@@ -136,20 +141,18 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
                     f"scenario {self._scenario_name!r}: no valid draw in {MAX_DRAWS}"
                 )
             if self._setup.perturbed and tries % STATE_DRAWS_PER_PERTURBATION == 0:
-                assert self._prng is not None  # drawn by _reset whenever the env is perturbed
-                draw = self._setup.draw(self._prng)  # this aircraft cannot fly it: another one
+                self._draw_aircraft()  # this aircraft cannot fly it: another one
 
-    def _start(self, ic: InitialCondition, draw: dict | None = None) -> int:
+    def _start(self, ic: InitialCondition) -> int:
         s = self._setup
-        if draw is None:
-            x, u, a = s.build(ic)
-        else:
-            x, u, a = s.build(ic, draw["par"])
-            s.add_wind(x)
-            self._perturbation = s.write_row(self._PAR[0], self._TAB[0], self._PT[0], draw, ic)
+        x, u, a = s.build(ic, self._PAR[0]) if s.perturbed else s.build(ic)
         self._X[0] = x
         self._U[0] = u
         self._A_prev[0] = a
+        if s.perturbed:  # the wind, the perturbation row, the episode's info
+            s.episodes.start(self._row0, (ic.altitude_m,), self._pinfo, self._X, self._PAR,
+                             self._PT)  # fmt: skip
+            self._perturbation = s.episodes.info(self._pinfo[0])
         self._ic = ic
         self._TERMS[:] = 0.0
         self._observe(self._row0, self._code0)

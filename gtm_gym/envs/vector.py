@@ -4,7 +4,7 @@ stepped in one compiled call (``gym.make_vec``)."""
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -15,7 +15,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from gtm_gym.envs import config as config_mod
-from gtm_gym.envs import core
+from gtm_gym.envs import core, threads
 from gtm_gym.envs import perturbation as pert
 from gtm_gym.envs.layout import END, END_NAMES, EP, G_NAMES, TERM_NAMES
 from gtm_gym.envs.packed import PackedState
@@ -31,52 +31,6 @@ from gtm_gym.envs.views import EpisodeStatus, read_only
 
 _RUNNING = int(END.RUNNING)
 PARALLEL_MIN_ENVS = 256
-
-
-def _stack(infos: list[dict], rows: Iterable[int], n: int) -> dict:
-    """Per-aircraft perturbation infos as the vector env's arrays (rows not listed: NaN /
-    empty). Each group of numbers (a dict entry, e.g. the parameters) becomes one
-    (keys, n) array whose rows are the entries: one numpy call per group and step rather
-    than one per aircraft and key (which cost more than the compiled step)."""
-    rows = list(rows)
-    out: dict = {}
-    if not rows:
-        return out
-    first = infos[rows[0]]
-    if any(infos[i].keys() != first.keys() for i in rows):
-        return _stack_general(infos, rows, n)
-    for key, value in first.items():
-        if isinstance(value, dict):
-            names = tuple(value)
-            if any(tuple(infos[i][key]) != names for i in rows):
-                return _stack_general(infos, rows, n)
-            block = np.full((len(names), n), np.nan)
-            block[:, rows] = np.array([list(infos[i][key].values()) for i in rows]).T
-            out[key] = dict(zip(names, block, strict=True))
-        else:
-            col = np.full(n, "", dtype=object)
-            for i in rows:
-                col[i] = infos[i][key]
-            out[key] = col
-    return out
-
-
-def _stack_general(infos: list[dict], rows: list, n: int) -> dict:
-    """:func:`_stack` for rows whose infos differ in their keys."""
-    out: dict = {}
-    for i in rows:
-        for key, value in infos[i].items():
-            if isinstance(value, dict):
-                d = out.setdefault(key, {})
-                for k, v in value.items():
-                    if k not in d:
-                        d[k] = np.full(n, np.nan)
-                    d[k][i] = v
-            else:
-                if key not in out:
-                    out[key] = np.full(n, "", dtype=object)
-                out[key][i] = value
-    return out
 
 
 def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
@@ -166,7 +120,7 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
         self._allocate(n)  # with a scratch row per aircraft for the threads
         self._rngs = [seeding.np_random(None)[0] for _ in range(n)]
         self._prngs = [pert.generator(None) for _ in range(n)] if s.perturbed else []
-        self._pinfo: list[dict] = [{} for _ in range(n)]
+        self._pinfo = s.episodes.new_records(n)  # the episodes' draws (EpisodeDraws)
         self._ics: list[InitialCondition | None] = [None] * n  # current episodes' draws
         self._sampler = Sampler(s.cfg["scenario"], self.variant, s.equilibrium)
         self._curriculum = s.cfg["curriculum"]
@@ -180,6 +134,8 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
         # otherwise idle machine, and hurt next to a learner on the same cores
         if parallel is None:
             parallel = n >= PARALLEL_MIN_ENVS and (os.cpu_count() or 1) > 1
+        if parallel:  # idle workers sleep instead of spinning between steps (envs.threads)
+            threads.start_thread_pool()
         self._step_fn = core.env_step_parallel if parallel else core.env_step
 
     @property
@@ -203,24 +159,22 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
         valid, as the single env does) and observed in one compiled call per round."""
         s = self._setup
         pending = np.asarray(rows, dtype=np.int64)
-        draws = {i: s.draw(self._prngs[i]) for i in pending.tolist()} if s.perturbed else {}
+        ep, perturbed = s.episodes, s.perturbed
+        if perturbed:  # the aircraft: one batched call (EpisodeDraws)
+            ep.draw(self._prngs, pending, self._pinfo, self._PAR, self._TAB)
         failed = dict.fromkeys(pending.tolist(), 0)
         for _ in range(MAX_DRAWS):
             ics = []
             for i in pending.tolist():
                 ic = self._sampler.sample(self._rngs[i], self._curriculum)
-                if s.perturbed:
-                    x, u, a = s.build(ic, draws[i]["par"])
-                    s.add_wind(x)
-                    self._pinfo[i] = s.write_row(
-                        self._PAR[i], self._TAB[i], self._PT[i], draws[i], ic
-                    )
-                else:
-                    x, u, a = s.build(ic)
+                x, u, a = s.build(ic, self._PAR[i]) if perturbed else s.build(ic)
                 self._X[i] = x
                 self._U[i] = u
                 self._A_prev[i] = a
                 ics.append(ic)
+            if perturbed:  # wind, perturbation rows, turbulence at the start altitudes
+                ep.start(pending, [ic.altitude_m for ic in ics], self._pinfo, self._X, self._PAR,
+                         self._PT)  # fmt: skip
             codes = np.empty(pending.size, dtype=np.int64)
             self._observe(pending, codes)
             for i, ic, code in zip(pending.tolist(), ics, codes.tolist(), strict=True):
@@ -229,12 +183,19 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
             pending = pending[codes != _RUNNING]
             if not pending.size:
                 return
-            if s.perturbed:  # as the single env: a new aircraft after every 100 failed states
+            if perturbed:  # as the single env: a new aircraft after every 100 failed states
+                redraw = []
                 for i in pending.tolist():
                     failed[i] += 1
                     if failed[i] % STATE_DRAWS_PER_PERTURBATION == 0:
-                        draws[i] = s.draw(self._prngs[i])
+                        redraw.append(i)
+                if redraw:
+                    ep.draw(self._prngs, redraw, self._pinfo, self._PAR, self._TAB)
         raise RuntimeError(f"no valid draw in {MAX_DRAWS}")
+
+    def _drawn(self, rows: npt.ArrayLike) -> dict:
+        """info["perturbation"] of the episodes of ``rows`` (per-aircraft arrays)."""
+        return self._setup.episodes.stacked_info(self._pinfo, rows, self.num_envs)
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict | None = None
@@ -291,7 +252,7 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
         self._started = True
         infos: dict = {}
         if self._setup.perturbed:
-            infos["perturbation"] = _stack(self._pinfo, rows, self.num_envs)
+            infos["perturbation"] = self._drawn(rows)
             infos["_perturbation"] = np.zeros(self.num_envs, dtype=bool)
             infos["_perturbation"][rows] = True
         return self._OBS.copy(), infos
@@ -346,7 +307,7 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
         ended = terminated | truncated
         done = np.flatnonzero(ended)
         if restart is not None and s.perturbed:  # the draws of the episodes started here
-            infos["perturbation"] = _stack(self._pinfo, restart, self.num_envs)
+            infos["perturbation"] = self._drawn(restart)
             infos["_perturbation"] = np.zeros(self.num_envs, dtype=bool)
             infos["_perturbation"][restart] = True
         if done.size:
@@ -358,7 +319,7 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
                 infos["_final_info"] = ended.copy()
                 self._reset_rows(done)
                 if s.perturbed:  # the new episodes' draws
-                    infos["perturbation"] = _stack(self._pinfo, done, self.num_envs)
+                    infos["perturbation"] = self._drawn(done)
                     infos["_perturbation"] = ended.copy()
             else:
                 infos.update(last)
