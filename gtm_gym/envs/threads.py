@@ -36,7 +36,10 @@ def _pool_running() -> bool:
 def start_thread_pool() -> bool:
     """Start numba's thread pool with passive waiting; True if this call set the policy
     (False: the pool was running already, or the user chose a wait policy)."""
-    if _pool_running() or any(k in os.environ for k in WAIT_VARIABLES):
+    if _pool_running():
+        return False
+    if any(k in os.environ for k in WAIT_VARIABLES):
+        numba.get_num_threads()  # the user's policy
         return False
     os.environ["OMP_WAIT_POLICY"] = "PASSIVE"
     try:
