@@ -17,7 +17,7 @@ from gtm_gym.dynamics import atmosphere as atm
 from gtm_gym.dynamics import frames
 from gtm_gym.dynamics.kernels import FS, LS
 from gtm_gym.dynamics.parameters import P
-from gtm_gym.envs import core, layout
+from gtm_gym.envs import ConfigError, core, layout
 from gtm_gym.envs import perturbation as pert
 from gtm_gym.envs import perturbation_kernels as pk
 
@@ -193,3 +193,13 @@ def test_compiled_dryden_forms_equal_the_python_ones():
             assert pk.dryden_scales(h, w20) == atm.dryden_scales(h, w20)
             v = atm.dryden_scales(h, w20)
             assert pk.sigma_p(v[2], v[5], 2.09) == atm.sigma_p(v[2], v[5], 2.09)
+
+
+def test_aero_factors_on_the_section_iii_fit_are_refused_at_construction():
+    """The report's longitudinal fit has no rate-derivative table to scale: a clear error
+    naming randomize at construction (it used to fail inside the first reset)."""
+    with pytest.raises(ConfigError, match="randomize"):
+        gym.make(LONG_ID, aero="report-longitudinal", randomize="strong")
+    env = gym.make(LONG_ID, aero="report-longitudinal", randomize={"mass": [0.9, 1.1]})
+    _, info = env.reset(seed=0)
+    assert set(info["perturbation"]["parameters"]) == {"mass"}

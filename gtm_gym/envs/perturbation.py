@@ -578,6 +578,13 @@ class EpisodeDraws:
             for o, out in enumerate(_canonical(o) for o in q.aero.table.outputs):
                 for c, cname in enumerate(AERO_CLASSES):
                     self.tcol_m[m, c, o] = col.get(f"aero_{cname}_{out}", -1)
+            if ndc[m] < len(RATE_JACOBIAN_LAYOUT):  # no rate-derivative table (Section III fit)
+                if self.per_table:
+                    raise ConfigError(
+                        f"randomize: the aero_* scale factors need a 6-DoF table; aero="
+                        f"{model_names[m]!r} has none (use cunis2018 or cunis2019)"
+                    )
+                continue
             for j, (_, out) in enumerate(RATE_JACOBIAN_LAYOUT):
                 self.dcol_m[m, j] = col.get(f"aero_damping_{out}", -1)
         self.nvals_m, self.ndvals_m = np.array(nv), np.array(nd)
