@@ -7,7 +7,6 @@ worker sleeps, 0 with passive waiting, 300000 by default."""
 
 from __future__ import annotations
 
-import ctypes
 import os
 import subprocess
 import sys
@@ -30,16 +29,12 @@ print("LAYER", numba.threading_layer(), flush=True)
 print("ENV", os.environ.get("OMP_WAIT_POLICY"), os.environ.get("GOMP_SPINCOUNT"), flush=True)
 from gtm_gym.envs import threads
 print("AGAIN", threads.start_thread_pool(), flush=True)
+lib = ctypes.CDLL("libgomp.so.1")  # the one numba loaded
+print("DISPLAY", hasattr(lib, "omp_display_env"), flush=True)
 sys.stderr.flush()
-ctypes.CDLL("libgomp.so.1").omp_display_env(1)  # verbose: GOMP_SPINCOUNT too
+if hasattr(lib, "omp_display_env"):
+    lib.omp_display_env(1)  # verbose: GOMP_SPINCOUNT too
 """
-
-
-def _libgomp_display() -> bool:
-    try:
-        return hasattr(ctypes.CDLL("libgomp.so.1"), "omp_display_env")
-    except OSError:
-        return False
 
 
 def _run(env: dict) -> tuple[dict, str]:
@@ -50,13 +45,13 @@ def _run(env: dict) -> tuple[dict, str]:
     out = {line.split()[0]: line.split()[1:] for line in res.stdout.splitlines() if line}
     if out["LAYER"] != ["omp"]:
         pytest.skip(f"numba's threading layer here is {out['LAYER']}, not OpenMP")
+    if out["DISPLAY"] != ["True"]:
+        pytest.skip("this libgomp has no omp_display_env (OpenMP 5.1)")
     return out, res.stderr
 
 
-pytestmark = pytest.mark.skipif(
-    not (sys.platform == "linux" and _libgomp_display()),
-    reason="needs GNU libgomp with omp_display_env (OpenMP 5.1)",
-)
+# (checked in the child: in this process another libgomp may be loaded, e.g. torch's)
+pytestmark = pytest.mark.skipif(sys.platform != "linux", reason="GNU libgomp: Linux")
 
 
 def test_parallel_vector_env_starts_the_pool_with_passive_waiting():
