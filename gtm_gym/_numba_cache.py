@@ -18,6 +18,9 @@ _KERNEL_MODULES = (
     "dynamics/kernels.py",
     "dynamics/atmosphere.py",
     "envs/core.py",
+    "envs/observation.py",
+    "envs/reward.py",
+    "envs/termination.py",
     "dynamics/parameters.py",
 )
 

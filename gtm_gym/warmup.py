@@ -18,6 +18,9 @@ KERNEL_MODULES = (
     "gtm_gym.dynamics.frames",
     "gtm_gym.dynamics.kernels",
     "gtm_gym.envs.core",
+    "gtm_gym.envs.observation",
+    "gtm_gym.envs.reward",
+    "gtm_gym.envs.termination",
 )
 IDS = ("GTMStallRecovery-v0", "GTMStallRecoveryLongitudinal-v0")
 

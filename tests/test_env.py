@@ -602,13 +602,14 @@ def test_non_finite_state_ends_with_zero_observation_and_only_the_failure_term()
 
 
 def test_outcome_flags_diverged_quantities():
-    from gtm_gym.envs import core
+    from gtm_gym.envs.layout import END, G
+    from gtm_gym.envs.termination import outcome
 
     env = gym.make(FULL_ID).unwrapped
     env.reset(seed=0)
     g, x, cfg = env._G[0].copy(), env._X[0].copy(), env._setup.cfg_array
-    assert core._outcome(g, x, cfg) == core.END.RUNNING
-    g[core.G.P] = 1e30  # finite in float64, inf in the float32 observation
-    assert core._outcome(g, x, cfg) == core.END.NON_FINITE
-    g[core.G.P] = np.nan
-    assert core._outcome(g, x, cfg) == core.END.NON_FINITE
+    assert outcome(g, x, cfg) == END.RUNNING
+    g[G.P] = 1e30  # finite in float64, inf in the float32 observation
+    assert outcome(g, x, cfg) == END.NON_FINITE
+    g[G.P] = np.nan
+    assert outcome(g, x, cfg) == END.NON_FINITE

@@ -5,6 +5,12 @@ steps) and computes everything the Env needs, so that the Python side of a
 step is a handful of array operations. The single Env is this batch with one
 aircraft; the vector env uses it directly.
 
+The step of one aircraft (:func:`_step_one`) composes the physics
+(:mod:`gtm_gym.dynamics.kernels`), the end of the episode
+(:mod:`gtm_gym.envs.termination`), the reward (:mod:`gtm_gym.envs.reward`) and the
+observation (:mod:`gtm_gym.envs.observation`); this module holds the action map, the
+flight quantities, the packed arguments and the kernels the envs call.
+
 Every per-aircraft quantity lives in flat float64 arrays with named slots:
 
 - ``G`` (:class:`G`): the flight quantities the reward, termination and
@@ -40,21 +46,15 @@ from gtm_gym.dynamics.kernels import (
     long_step_wind,
 )
 from gtm_gym.dynamics.parameters import P
-from gtm_gym.envs.layout import (
-    ACTION_DELTA,
-    ALT_SCALE,
-    CF,
-    DIVERGED,
-    END,
-    EP,
-    FULL,
-    OBS_SENSOR,
-    TERM,
-    V_OFFSET,
-    V_SCALE,
-    VS_SCALE,
-    G,
+from gtm_gym.envs.layout import ACTION_DELTA, CF, END, EP, FULL, TERM, G
+from gtm_gym.envs.observation import (  # noqa: F401  (NOISE_CHANNELS: re-exported)
+    N_NOISE,
+    NOISE_CHANNELS,
+    emit_observation,
+    write_observation,
 )
+from gtm_gym.envs.reward import control_effort_rate, reward_terms, update_peaks
+from gtm_gym.envs.termination import in_data, outcome, step_end
 
 # The slot enums, their names and the observation layout: gtm_gym.envs.layout.
 OUT_SIZE = int(FO.N)  # scratch for model outputs (>= LO.N)
@@ -63,12 +63,6 @@ OUT_SIZE = int(FO.N)  # scratch for model outputs (>= LO.N)
 @njit(cache=True, nogil=True, inline="always")
 def _clip(x, lo, hi):
     return lo if x < lo else (hi if x > hi else x)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _to_unit(x, lo, hi):
-    """Inverse of the action map: deflection -> [-1, 1] with 0 -> 0."""
-    return x / hi if x >= 0.0 else -x / lo
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -211,96 +205,6 @@ def flight_quantities_air(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf
 
 
 @njit(cache=True, nogil=True)
-def write_observation(kind, g, ep, par, cfg, obs):
-    """The observation (float32) of one aircraft, layout :data:`OBS_LAYOUT`."""
-    sensor = cfg[CF.OBS_MODE] == OBS_SENSOR
-    thrust = 2.0 * (g[G.THRUST] - par[P.T_IDLE]) / (par[P.T_MAX] - par[P.T_IDLE]) - 1.0
-    eta = _to_unit(g[G.ETA], par[P.ETA_MIN], par[P.ETA_MAX])
-    k = 0
-    obs[k] = (g[G.V] - V_OFFSET) / V_SCALE
-    k += 1
-    if not sensor:
-        obs[k] = g[G.ALPHA]
-        k += 1
-        if kind == FULL:
-            obs[k] = g[G.BETA]
-            k += 1
-        obs[k] = g[G.GAMMA]
-        k += 1
-    if kind == FULL:
-        obs[k] = math.sin(g[G.PHI])
-        obs[k + 1] = math.cos(g[G.PHI])
-        k += 2
-    obs[k] = math.sin(g[G.THETA])
-    obs[k + 1] = math.cos(g[G.THETA])
-    k += 2
-    if kind == FULL:
-        obs[k] = g[G.P]
-        obs[k + 1] = g[G.Q]
-        obs[k + 2] = g[G.R]
-        k += 3
-    else:
-        obs[k] = g[G.Q]
-        k += 1
-    obs[k] = (g[G.ALT] - ep[EP.ALT0]) / ALT_SCALE
-    obs[k + 1] = g[G.VS] / VS_SCALE
-    obs[k + 2] = g[G.NZ] - 1.0
-    k += 3
-    if kind == FULL:
-        obs[k] = _to_unit(g[G.XI], par[P.XI_MIN], par[P.XI_MAX])
-        obs[k + 1] = eta
-        obs[k + 2] = _to_unit(g[G.ZETA], par[P.ZETA_MIN], par[P.ZETA_MAX])
-        k += 3
-    else:
-        obs[k] = eta
-        k += 1
-    obs[k] = thrust
-
-
-@njit(cache=True, nogil=True)
-def _outcome(g, x, cfg):
-    """Failure code of a state (0 if none), checked in a fixed order."""
-    for k in range(x.shape[0]):
-        if not math.isfinite(x[k]):
-            return END.NON_FINITE
-    for k in range(G.N):
-        # a diverged integration can stay finite in float64 yet overflow the float32 observation
-        if not math.isfinite(g[k]) or abs(g[k]) > DIVERGED:
-            return END.NON_FINITE
-    if g[G.ALT] < cfg[CF.F_ALT_FLOOR]:
-        return END.ALTITUDE_FLOOR
-    if not (cfg[CF.E_ALPHA_MIN] <= g[G.ALPHA] <= cfg[CF.E_ALPHA_MAX]):
-        return END.ENVELOPE_ALPHA
-    if abs(g[G.BETA]) > cfg[CF.E_BETA]:
-        return END.ENVELOPE_BETA
-    if abs(g[G.PHAT]) > cfg[CF.E_PHAT]:
-        return END.ENVELOPE_PHAT
-    if abs(g[G.QHAT]) > cfg[CF.E_QHAT]:
-        return END.ENVELOPE_QHAT
-    if abs(g[G.RHAT]) > cfg[CF.E_RHAT]:
-        return END.ENVELOPE_RHAT
-    if g[G.NZ] < cfg[CF.F_NZ_MIN] or g[G.NZ] > cfg[CF.F_NZ_MAX]:
-        return END.LOAD_FACTOR
-    if g[G.V] > cfg[CF.F_OVERSPEED]:
-        return END.OVERSPEED
-    return END.RUNNING
-
-
-@njit(cache=True, nogil=True)
-def recovered_now(g, cfg, speed_min):
-    """The success conditions (without the hold time)."""
-    rate = max(abs(g[G.P]), abs(g[G.Q]), abs(g[G.R]))
-    return (
-        g[G.ALPHA] < cfg[CF.S_ALPHA]
-        and g[G.THETA] < cfg[CF.S_PITCH]
-        and abs(g[G.PHI]) < cfg[CF.S_BANK]
-        and g[G.GAMMA] > cfg[CF.S_GAMMA]
-        and rate < cfg[CF.S_RATE]
-        and g[G.V] >= speed_min
-    )
-
-
-@njit(cache=True, nogil=True)
 def start_episode(g, ep):
     """Reset the accumulators from the first flight quantities."""
     ep[EP.T] = 0.0
@@ -322,55 +226,11 @@ class PT(IntEnum):
     SPEED_MIN = T.N  # success speed (stall speed x factor of this aircraft)
     MODEL = T.N + 1  # index of this episode's aero table
     HIST_K = T.N + 2  # observation ring counter (delay)
-    BIAS = T.N + 3  # 12 sensor biases, channels NOISE_CHANNELS
-    N = T.N + 15
+    BIAS = T.N + 3  # N_NOISE (12) sensor biases, channels NOISE_CHANNELS
+    N = T.N + 3 + N_NOISE
 
 
-# sensor channels (names of info["flight"], physical units) and their flight-quantity slots
-NOISE_CHANNELS = (
-    "airspeed_mps", "alpha_rad", "beta_rad", "gamma_rad", "phi_rad", "theta_rad", "p_rad_s",
-    "q_rad_s", "r_rad_s", "altitude_m", "vertical_speed_mps", "nz_g",
-)  # fmt: skip
-_NOISE_G = (
-    int(G.V), int(G.ALPHA), int(G.BETA), int(G.GAMMA), int(G.PHI), int(G.THETA), int(G.P),
-    int(G.Q), int(G.R), int(G.ALT), int(G.VS), int(G.NZ),
-)  # fmt: skip
-N_NOISE = len(_NOISE_G)
 _N_T, _N_PT = int(T.N), int(PT.N)
-
-
-@njit(cache=True, nogil=True)
-def _emit_observation(kind, g, ep, par, cfg, obs, pt, hist, noise, delay, noise_sd, gn, start):
-    """The observation through the sensors: noise and bias on a copy of the flight
-    quantities (``g`` stays true), then ``delay`` agent steps of a ring of observations
-    (filled with the first one at an episode start)."""
-    src = g
-    if noise:
-        for k in range(g.shape[0]):
-            gn[k] = g[k]
-        for c in range(0, N_NOISE, 2):
-            n1, n2 = atm.normal_pair(pt, T.KEY, T.CTR)
-            gn[_NOISE_G[c]] += pt[PT.BIAS + c] + noise_sd[c] * n1
-            gn[_NOISE_G[c + 1]] += pt[PT.BIAS + c + 1] + noise_sd[c + 1] * n2
-        src = gn
-    write_observation(kind, src, ep, par, cfg, obs)
-    if delay > 0:
-        m = obs.shape[0]
-        d1 = delay + 1
-        if start:
-            for j in range(d1):
-                for k in range(m):
-                    hist[j * m + k] = obs[k]
-            pt[PT.HIST_K] = 0.0
-        else:
-            kk = int(pt[PT.HIST_K]) + 1
-            o = (kk % d1) * m
-            for k in range(m):
-                hist[o + k] = obs[k]
-            o = ((kk + 1) % d1) * m
-            for k in range(m):
-                obs[k] = hist[o + k]
-            pt[PT.HIST_K] = float(kk)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -420,10 +280,22 @@ def _redo_to_crossing(kind, x, xs, u, par, ints, vals, dints, dvals, alpha0, bw,
                            j + 1)  # fmt: skip
         _quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
                     g, out, wk, xa, wind, wc, t, (j + 1.0) / n_sub)  # fmt: skip
-        code = _outcome(g, x, cfg)
+        code = outcome(g, x, cfg)
         if code != END.RUNNING or stopped:
             break
     return code, stopped
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _observation(kind, g, ep, par, cfg, obs, pt, hist, noise, delay, noise_sd, gn, start):
+    """The observation of one aircraft, through the sensors when they are modelled."""
+    if noise or delay > 0:
+        pt[PT.HIST_K] = emit_observation(
+            kind, g, ep, par, cfg, obs, pt[:_N_T], pt[PT.BIAS : PT.BIAS + N_NOISE], hist,
+            pt[PT.HIST_K], noise, delay, noise_sd, gn, start,
+        )  # fmt: skip
+    else:
+        write_observation(kind, g, ep, par, cfg, obs)
 
 
 @njit(cache=True, nogil=True)
@@ -433,9 +305,7 @@ def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, b
     """Aircraft ``i`` of :func:`env_step` (commands already set from the actions); ``par``,
     the tables and ``pt`` are this aircraft's, ``fl`` the perturbation flags."""
     wind, turb, noise, delay = fl
-    n_act = A.shape[1]
     dt = cfg[CF.DT_AGENT]
-    w = cfg[CF.W0 : CF.W0 + TERM.N]
     x = X[i]
     u = U[i]
     ep = EPS[i]
@@ -454,7 +324,7 @@ def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, b
                 out, wk, xa, wind, wc, t, 1.0)  # fmt: skip
     ep[EP.T] += dt
     ep[EP.STEPS] += 1.0
-    code = _outcome(g, x, cfg)
+    code = outcome(g, x, cfg)
     if (code != END.RUNNING and n_sub > 1) or stopped:
         # a limit was crossed during the step (or the integrator stopped before a runaway):
         # redo it one physics step at a time and end the episode at the first state past
@@ -469,77 +339,21 @@ def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, b
         # the integrator stopped before a runaway at a state inside every limit: it cannot go
         # on, and there is no limit to name (rare: benchmarks/fuzz.py counts it)
         code = END.NON_FINITE
-    # accumulators
-    # a state outside the data's envelope (or diverged) is extrapolation: keep it out of the
-    # episode's peaks and altitude loss (a runaway step can show thousands of g)
-    valid = (
-        code == END.RUNNING
-        or code == END.SUCCESS
-        or code == END.TIME_LIMIT
-        or (code == END.ALTITUDE_FLOOR or code == END.LOAD_FACTOR or code == END.OVERSPEED)
-    )
-    alt_drop = max(0.0, ep[EP.ALT_MIN] - g[G.ALT]) if valid else 0.0
-    if valid:
-        ep[EP.ALT_MIN] = min(ep[EP.ALT_MIN], g[G.ALT])
-        ep[EP.PEAK_ALPHA] = max(ep[EP.PEAK_ALPHA], g[G.ALPHA])
-        ep[EP.NZ_MIN] = min(ep[EP.NZ_MIN], g[G.NZ])
-        ep[EP.NZ_MAX] = max(ep[EP.NZ_MAX], g[G.NZ])
-    effort = 0.0
-    rate = 0.0
-    for j in range(n_act):
-        effort += A[i, j] * A[i, j]
-        d = A[i, j] - A_prev[i, j]
-        rate += d * d
-        ep[EP.ACTIVITY] += abs(d)
+    # the episode's peaks (not of a state outside the data's envelope, or diverged), the
+    # actions' effort and rate, then the success hold and the time limit
+    alt_drop = update_peaks(ep, g, in_data(code))
+    effort, rate = control_effort_rate(A[i], A_prev[i])
+    for j in range(A.shape[1]):
+        ep[EP.ACTIVITY] += abs(A[i, j] - A_prev[i, j])
         A_prev[i, j] = A[i, j]
-    effort /= n_act
-    rate /= n_act
-    if code == END.RUNNING:
-        if recovered_now(g, cfg, pt[PT.SPEED_MIN]):
-            ep[EP.HOLD] += dt
-            if ep[EP.HOLD] >= cfg[CF.S_HOLD] - 1e-9:
-                code = END.SUCCESS
-                ep[EP.T_RECOVER] = ep[EP.T] - ep[EP.HOLD]
-        else:
-            ep[EP.HOLD] = 0.0
-    if code == END.RUNNING and ep[EP.STEPS] >= cfg[CF.MAX_STEPS]:
-        code = END.TIME_LIMIT
-    terms = TERMS[i]
-    if code == END.NON_FINITE:
-        for k in range(TERM.N):
-            terms[k] = 0.0
-    else:
-        nz = g[G.NZ]
-        terms[TERM.ALPHA] = (
-            -w[TERM.ALPHA] * dt * max(0.0, g[G.ALPHA] - cfg[CF.S_ALPHA]) / (math.pi / 18.0)
-        )
-        terms[TERM.FLIGHT_PATH] = (
-            -w[TERM.FLIGHT_PATH] * dt * max(0.0, cfg[CF.S_GAMMA] - g[G.GAMMA]) / (math.pi / 6.0)
-        )
-        terms[TERM.ATTITUDE] = -w[TERM.ATTITUDE] * dt * abs(g[G.PHI]) / math.pi
-        terms[TERM.ALTITUDE] = -w[TERM.ALTITUDE] * min(alt_drop, ALT_SCALE) / ALT_SCALE
-        # penalised from 0.5 g inside the failure limits, so the agent feels them coming;
-        # capped at 5 g of excess so that a diverging step cannot make a huge reward
-        excess = max(0.0, nz - cfg[CF.F_NZ_MAX] + 0.5) + max(0.0, cfg[CF.F_NZ_MIN] + 0.5 - nz)
-        terms[TERM.LOAD] = -w[TERM.LOAD] * dt * min(excess, 5.0)
-        terms[TERM.EFFORT] = -w[TERM.EFFORT] * dt * effort
-        terms[TERM.RATE] = -w[TERM.RATE] * rate
-    terms[TERM.SUCCESS] = w[TERM.SUCCESS] if code == END.SUCCESS else 0.0
-    failed = code != END.RUNNING and code != END.SUCCESS and code != END.TIME_LIMIT
-    terms[TERM.FAILURE] = -w[TERM.FAILURE] if failed else 0.0
-    total = 0.0
-    for k in range(TERM.N):
-        total += terms[k]
-    REW[i] = total
+    code = step_end(code, g, ep, cfg, pt[PT.SPEED_MIN])
+    REW[i] = reward_terms(code, g, alt_drop, effort, rate, cfg, TERMS[i])
     CODE[i] = code
     if code == END.NON_FINITE:
         for k in range(OBS.shape[1]):
             OBS[i, k] = 0.0  # the observation stays finite; the episode ends here
-    elif noise or delay > 0:
-        _emit_observation(kind, g, ep, par, cfg, OBS[i], pt, hist, noise, delay, noise_sd, gn,
-                          False)  # fmt: skip
     else:
-        write_observation(kind, g, ep, par, cfg, OBS[i])
+        _observation(kind, g, ep, par, cfg, OBS[i], pt, hist, noise, delay, noise_sd, gn, False)
 
 
 _N_G_SCR, _N_XA_SCR = int(G.N), int(FS.N)
@@ -855,9 +669,6 @@ def observe(si, sf, buf, OBS, rows, start, codes):
                               eng_ideal, g, out, wk)  # fmt: skip
         if start:
             start_episode(g, EPS[i])
-        codes[k] = _outcome(g, X[i], cfg)
-        if noise or delay > 0:
-            _emit_observation(kind, g, EPS[i], p_i, cfg, OBS[i], pt, HIST[i], noise, delay,
-                              noise_sd, gn, start)  # fmt: skip
-        else:
-            write_observation(kind, g, EPS[i], p_i, cfg, OBS[i])
+        codes[k] = outcome(g, X[i], cfg)
+        _observation(kind, g, EPS[i], p_i, cfg, OBS[i], pt, HIST[i], noise, delay, noise_sd, gn,
+                     start)  # fmt: skip
