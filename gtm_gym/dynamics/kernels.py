@@ -80,10 +80,34 @@ class FO(IntEnum):
 
 
 FO_NAMES = (
-    "V", "alpha", "beta", "gamma", "chi", "mu", "phi", "theta", "psi",
-    "p", "q", "r", "phat", "qhat", "rhat", "altitude", "nz",
-        "X", "Y", "Z", "L", "M", "N", "thrust_n", "xi", "eta", "zeta",
-)  # fmt: skip
+    "V",
+    "alpha",
+    "beta",
+    "gamma",
+    "chi",
+    "mu",
+    "phi",
+    "theta",
+    "psi",
+    "p",
+    "q",
+    "r",
+    "phat",
+    "qhat",
+    "rhat",
+    "altitude",
+    "nz",
+    "X",
+    "Y",
+    "Z",
+    "L",
+    "M",
+    "N",
+    "thrust_n",
+    "xi",
+    "eta",
+    "zeta",
+)
 
 
 class LO(IntEnum):
@@ -94,9 +118,21 @@ class LO(IntEnum):
 
 
 LO_NAMES = (
-    "V", "alpha", "gamma", "theta", "q", "qhat", "altitude", "x", "nz",
-    "lift_n", "drag_n", "M", "thrust_n", "eta",
-)  # fmt: skip
+    "V",
+    "alpha",
+    "gamma",
+    "theta",
+    "q",
+    "qhat",
+    "altitude",
+    "x",
+    "nz",
+    "lift_n",
+    "drag_n",
+    "M",
+    "thrust_n",
+    "eta",
+)
 
 
 # Integration methods
@@ -258,8 +294,9 @@ def full_rate_jacobian(x, par, dints, dvals, alpha0, bw, jac, jv, wk):
     x8 = wk[_WK_X8 : _WK_X8 + 8]
     dC = wk[_WK_DC : _WK_DC + 9]
     # same state as that call: its power table is reused (the tables share a stride)
-    eval_coefficients_powers(dints, dvals, x8[0], alpha0, bw, dC, wk[_WK_PW:],
-                             wk[_WK_TMP : _WK_TMP + 9])  # fmt: skip
+    eval_coefficients_powers(
+        dints, dvals, x8[0], alpha0, bw, dC, wk[_WK_PW:], wk[_WK_TMP : _WK_TMP + 9]
+    )
     qS = 0.5 * par[P.RHO] * V * V * par[P.S]
     b, c, m = par[P.B], par[P.C], par[P.M]
     dx, dy, dz = par[P.DCG], par[P.DCG + 1], par[P.DCG + 2]
@@ -393,8 +430,9 @@ def long_air_state(x, wc, t, f, xa):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _full_rhs_wind(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, moving, wc, t, f,
-                   xdot, wk, xa):  # fmt: skip
+def _full_rhs_wind(
+    x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, moving, wc, t, f, xdot, wk, xa
+):
     """:func:`full_rhs`, in moving air if ``moving`` (the forces at the air-relative state,
     written to ``xa``; the gust at fraction ``f`` of the agent step), else ``wc, t, xa``
     are not read."""
@@ -484,8 +522,9 @@ def _rk4_stage_input(x, st, stage, n, dt, y):
 
 
 @njit(cache=True, nogil=True)
-def full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
-              dt, n_sub, method, st):  # fmt: skip
+def full_step(
+    x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal, dt, n_sub, method, st
+):
     """Advance one full state ``x`` (in place) by ``n_sub`` substeps of ``dt`` in still air.
 
     ``st`` is scratch of at least ``STEP_SCRATCH`` floats.
@@ -494,14 +533,53 @@ def full_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_i
     the last state before it (see ``RATE_BAIL_RAD_S``), or the non-finite result of a
     non-finite state or command.
     """
-    return full_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal,
-                          eng_ideal, dt, n_sub, method, st, False, st, st, 0,
-                          n_sub)  # fmt: skip
+    return full_step_wind(
+        x,
+        u,
+        par,
+        ints,
+        vals,
+        dints,
+        dvals,
+        alpha0,
+        bw,
+        surf_ideal,
+        eng_ideal,
+        dt,
+        n_sub,
+        method,
+        st,
+        False,
+        st,
+        st,
+        0,
+        n_sub,
+    )
 
 
 @njit(cache=True, nogil=True)
-def full_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
-                   dt, n_sub, method, st, moving, wc, t, j0, j1):  # fmt: skip
+def full_step_wind(
+    x,
+    u,
+    par,
+    ints,
+    vals,
+    dints,
+    dvals,
+    alpha0,
+    bw,
+    surf_ideal,
+    eng_ideal,
+    dt,
+    n_sub,
+    method,
+    st,
+    moving,
+    wc,
+    t,
+    j0,
+    j1,
+):
     """:func:`full_step`, in moving air if ``moving``: wind constants ``wc`` (:class:`WC`)
     and the aircraft's atmosphere state ``t`` (:class:`T`); the gust goes linearly from G0
     to G1 over the ``n_sub`` substeps (held within each, at its middle). The one
@@ -542,19 +620,49 @@ def full_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, 
             # stages in a loop: one call site, so the inlined rhs is compiled once for RK4
             for stage in range(4):
                 _rk4_stage_input(x, st, stage, n, h, y)
-                _full_rhs_wind(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal,
-                               moving, wc, t, f, st[stage * n : (stage + 1) * n], wk,
-                               xa)  # fmt: skip
+                _full_rhs_wind(
+                    y,
+                    u,
+                    par,
+                    ints,
+                    vals,
+                    alpha0,
+                    bw,
+                    surf_ideal,
+                    eng_ideal,
+                    moving,
+                    wc,
+                    t,
+                    f,
+                    st[stage * n : (stage + 1) * n],
+                    wk,
+                    xa,
+                )
             for i in range(n):
                 x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         else:
             # ROS2 with W = I - gamma dt J, J nonzero only in the body-rate columns
-            _full_rhs_wind(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, moving,
-                           wc, t, f, k1, wk, xa)  # fmt: skip
+            _full_rhs_wind(
+                x,
+                u,
+                par,
+                ints,
+                vals,
+                alpha0,
+                bw,
+                surf_ideal,
+                eng_ideal,
+                moving,
+                wc,
+                t,
+                f,
+                k1,
+                wk,
+                xa,
+            )
             # the aero part of the Jacobian at the state the forces saw (air-relative in
             # moving air; W-method: any approximation keeps the order)
-            full_rate_jacobian(xa if moving else x, par, dints, dvals, alpha0, bw, jac, jv,
-                               wk)  # fmt: skip
+            full_rate_jacobian(xa if moving else x, par, dints, dvals, alpha0, bw, jac, jv, wk)
             for i in range(9):
                 jac[i] = -gh * jac[i]
             jac[0] += 1.0
@@ -564,8 +672,24 @@ def full_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, 
             _solve_w(x, wmat, jv, gh, k1)
             for i in range(n):
                 y[i] = x[i] + h * k1[i]
-            _full_rhs_wind(y, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, moving,
-                           wc, t, f, k2, wk, xa)  # fmt: skip
+            _full_rhs_wind(
+                y,
+                u,
+                par,
+                ints,
+                vals,
+                alpha0,
+                bw,
+                surf_ideal,
+                eng_ideal,
+                moving,
+                wc,
+                t,
+                f,
+                k2,
+                wk,
+                xa,
+            )
             for i in range(n):
                 k2[i] -= 2.0 * k1[i]
             _solve_w(x, wmat, jv, gh, k2)
@@ -729,8 +853,7 @@ def long_rhs(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, 
 
 
 @njit(cache=True, nogil=True, inline="always")
-def long_motion(x, u, par, surf_ideal, eng_ideal, lift, drag, M, T, alpha, moving, gamma_air,
-                xdot):  # fmt: skip
+def long_motion(x, u, par, surf_ideal, eng_ideal, lift, drag, M, T, alpha, moving, gamma_air, xdot):
     """The motion of :func:`long_rhs` for given aero forces. In moving air (``moving``)
     lift and drag act across and along the air-relative velocity (flight-path angle
     ``gamma_air``), resolved on the inertial flight path, and the thrust along the body x
@@ -756,9 +879,13 @@ def long_motion(x, u, par, surf_ideal, eng_ideal, lift, drag, M, T, alpha, movin
         xdot[LS.ETA] = 0.0
     else:
         xdot[LS.ETA] = _surface_rate(
-            u[LC.ETA], x[LS.ETA], par[P.ETA_MIN], par[P.ETA_MAX], par[P.SERVO_W],
+            u[LC.ETA],
+            x[LS.ETA],
+            par[P.ETA_MIN],
+            par[P.ETA_MAX],
+            par[P.SERVO_W],
             par[P.SERVO_RATE],
-        )  # fmt: skip
+        )
     if eng_ideal:
         xdot[LS.ENG1] = 0.0
         xdot[LS.ENG2] = 0.0
@@ -767,8 +894,25 @@ def long_motion(x, u, par, surf_ideal, eng_ideal, lift, drag, M, T, alpha, movin
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _long_rhs_wind(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, moving,
-                   wc, t, f, xdot, wk, xa):  # fmt: skip
+def _long_rhs_wind(
+    x,
+    u,
+    par,
+    ints,
+    vals,
+    alpha0,
+    bw,
+    six_dof,
+    surf_ideal,
+    eng_ideal,
+    moving,
+    wc,
+    t,
+    f,
+    xdot,
+    wk,
+    xa,
+):
     """:func:`long_rhs`, in moving air if ``moving`` (see :func:`_full_rhs_wind`)."""
     xf = x
     if moving:
@@ -777,8 +921,9 @@ def _long_rhs_wind(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_i
     lift, drag, M, T, alpha, eta, qhat, CZ = long_forces(
         xf, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, wk
     )
-    long_motion(x, u, par, surf_ideal, eng_ideal, lift, drag, M, T, alpha, moving,
-                xf[LS.GAMMA], xdot)  # fmt: skip
+    long_motion(
+        x, u, par, surf_ideal, eng_ideal, lift, drag, M, T, alpha, moving, xf[LS.GAMMA], xdot
+    )
 
 
 @njit(cache=True, nogil=True)
@@ -799,8 +944,9 @@ def long_pitch_jacobian(x, par, dints, dvals, alpha0, bw, six_dof, jq, wk):
     x8 = wk[_WK_X8 : _WK_X8 + 8]
     dC = wk[_WK_DC : _WK_DC + 9]
     # the power table of that call is reused (the tables share a stride)
-    eval_coefficients_powers(dints, dvals, x8[0], alpha0, bw, dC, wk[_WK_PW:],
-                             wk[_WK_TMP : _WK_TMP + 9])  # fmt: skip
+    eval_coefficients_powers(
+        dints, dvals, x8[0], alpha0, bw, dC, wk[_WK_PW:], wk[_WK_TMP : _WK_TMP + 9]
+    )
     qS = 0.5 * par[P.RHO] * V * V * par[P.S]
     c, m = par[P.C], par[P.M]
     scale = qS * c / (2.0 * V)
@@ -824,17 +970,74 @@ def _solve_w_long(jq, w, gh, k):
 
 
 @njit(cache=True, nogil=True)
-def long_step(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
-              dt, n_sub, method, st):  # fmt: skip
+def long_step(
+    x,
+    u,
+    par,
+    ints,
+    vals,
+    dints,
+    dvals,
+    alpha0,
+    bw,
+    six_dof,
+    surf_ideal,
+    eng_ideal,
+    dt,
+    n_sub,
+    method,
+    st,
+):
     """Advance one longitudinal state in place in still air (see :func:`full_step`)."""
-    return long_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
-                          eng_ideal, dt, n_sub, method, st, False, st, st, 0,
-                          n_sub)  # fmt: skip
+    return long_step_wind(
+        x,
+        u,
+        par,
+        ints,
+        vals,
+        dints,
+        dvals,
+        alpha0,
+        bw,
+        six_dof,
+        surf_ideal,
+        eng_ideal,
+        dt,
+        n_sub,
+        method,
+        st,
+        False,
+        st,
+        st,
+        0,
+        n_sub,
+    )
 
 
 @njit(cache=True, nogil=True)
-def long_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
-                   eng_ideal, dt, n_sub, method, st, moving, wc, t, j0, j1):  # fmt: skip
+def long_step_wind(
+    x,
+    u,
+    par,
+    ints,
+    vals,
+    dints,
+    dvals,
+    alpha0,
+    bw,
+    six_dof,
+    surf_ideal,
+    eng_ideal,
+    dt,
+    n_sub,
+    method,
+    st,
+    moving,
+    wc,
+    t,
+    j0,
+    j1,
+):
     """:func:`long_step`, in moving air if ``moving`` (see :func:`full_step_wind`)."""
     n = LS.N
     k1 = st[0:n]
@@ -863,22 +1066,71 @@ def long_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, sur
         if method == RK4:
             for stage in range(4):  # one call site (see full_step_wind)
                 _rk4_stage_input(x, st, stage, n, h, y)
-                _long_rhs_wind(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
-                               eng_ideal, moving, wc, t, f, st[stage * n : (stage + 1) * n],
-                               wk, xa)  # fmt: skip
+                _long_rhs_wind(
+                    y,
+                    u,
+                    par,
+                    ints,
+                    vals,
+                    alpha0,
+                    bw,
+                    six_dof,
+                    surf_ideal,
+                    eng_ideal,
+                    moving,
+                    wc,
+                    t,
+                    f,
+                    st[stage * n : (stage + 1) * n],
+                    wk,
+                    xa,
+                )
             for i in range(n):
                 x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         else:
-            _long_rhs_wind(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
-                           moving, wc, t, f, k1, wk, xa)  # fmt: skip
-            long_pitch_jacobian(xa if moving else x, par, dints, dvals, alpha0, bw, six_dof,
-                                jq, wk)  # fmt: skip
+            _long_rhs_wind(
+                x,
+                u,
+                par,
+                ints,
+                vals,
+                alpha0,
+                bw,
+                six_dof,
+                surf_ideal,
+                eng_ideal,
+                moving,
+                wc,
+                t,
+                f,
+                k1,
+                wk,
+                xa,
+            )
+            long_pitch_jacobian(xa if moving else x, par, dints, dvals, alpha0, bw, six_dof, jq, wk)
             w = 1.0 / (1.0 - gh * jq[2])
             _solve_w_long(jq, w, gh, k1)
             for i in range(n):
                 y[i] = x[i] + h * k1[i]
-            _long_rhs_wind(y, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
-                           moving, wc, t, f, k2, wk, xa)  # fmt: skip
+            _long_rhs_wind(
+                y,
+                u,
+                par,
+                ints,
+                vals,
+                alpha0,
+                bw,
+                six_dof,
+                surf_ideal,
+                eng_ideal,
+                moving,
+                wc,
+                t,
+                f,
+                k2,
+                wk,
+                xa,
+            )
             for i in range(n):
                 k2[i] -= 2.0 * k1[i]
             _solve_w_long(jq, w, gh, k2)
@@ -929,21 +1181,68 @@ def long_outputs(x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ide
 
 # ------------------------------------------------------------------ batches
 @njit(cache=True, nogil=True)
-def full_step_batch(X, U, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
-                    dt, n_sub, method):  # fmt: skip
+def full_step_batch(
+    X, U, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal, dt, n_sub, method
+):
     st = np.empty(STEP_SCRATCH)
     for i in range(X.shape[0]):
-        full_step(X[i], U[i], par, ints, vals, dints, dvals, alpha0, bw, surf_ideal, eng_ideal,
-                  dt, n_sub, method, st)  # fmt: skip
+        full_step(
+            X[i],
+            U[i],
+            par,
+            ints,
+            vals,
+            dints,
+            dvals,
+            alpha0,
+            bw,
+            surf_ideal,
+            eng_ideal,
+            dt,
+            n_sub,
+            method,
+            st,
+        )
 
 
 @njit(cache=True, nogil=True)
-def long_step_batch(X, U, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
-                    eng_ideal, dt, n_sub, method):  # fmt: skip
+def long_step_batch(
+    X,
+    U,
+    par,
+    ints,
+    vals,
+    dints,
+    dvals,
+    alpha0,
+    bw,
+    six_dof,
+    surf_ideal,
+    eng_ideal,
+    dt,
+    n_sub,
+    method,
+):
     st = np.empty(STEP_SCRATCH)
     for i in range(X.shape[0]):
-        long_step(X[i], U[i], par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
-                  eng_ideal, dt, n_sub, method, st)  # fmt: skip
+        long_step(
+            X[i],
+            U[i],
+            par,
+            ints,
+            vals,
+            dints,
+            dvals,
+            alpha0,
+            bw,
+            six_dof,
+            surf_ideal,
+            eng_ideal,
+            dt,
+            n_sub,
+            method,
+            st,
+        )
 
 
 @njit(cache=True, nogil=True)
@@ -964,13 +1263,13 @@ def full_outputs_batch(X, U, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal,
 def long_rhs_batch(X, U, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, XD):
     wk = np.empty(WORK_SIZE)
     for i in range(X.shape[0]):
-        long_rhs(X[i], U[i], par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, XD[i],
-                 wk)  # fmt: skip
+        long_rhs(X[i], U[i], par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, XD[i], wk)
 
 
 @njit(cache=True, nogil=True)
 def long_outputs_batch(X, U, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, OUT):
     wk = np.empty(WORK_SIZE)
     for i in range(X.shape[0]):
-        long_outputs(X[i], U[i], par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
-                     OUT[i], wk)  # fmt: skip
+        long_outputs(
+            X[i], U[i], par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, OUT[i], wk
+        )

@@ -90,10 +90,10 @@ def apply_actions(kind, A, U, PAR, cfg):
             if delta:
                 U[i, FC.XI] = _clip(U[i, FC.XI] + A[i, 0] * rs, par[P.XI_MIN], par[P.XI_MAX])
                 U[i, FC.ETA] = _clip(U[i, FC.ETA] + A[i, 1] * rs, par[P.ETA_MIN], par[P.ETA_MAX])
-                U[i, FC.ZETA] = _clip(U[i, FC.ZETA] + A[i, 2] * rs, par[P.ZETA_MIN],
-                                      par[P.ZETA_MAX])  # fmt: skip
-                U[i, FC.THRUST] = _clip(U[i, FC.THRUST] + A[i, 3] * rt, par[P.T_IDLE],
-                                        par[P.T_MAX])  # fmt: skip
+                U[i, FC.ZETA] = _clip(
+                    U[i, FC.ZETA] + A[i, 2] * rs, par[P.ZETA_MIN], par[P.ZETA_MAX]
+                )
+                U[i, FC.THRUST] = _clip(U[i, FC.THRUST] + A[i, 3] * rt, par[P.T_IDLE], par[P.T_MAX])
             else:
                 U[i, FC.XI] = _from_unit(A[i, 0], par[P.XI_MIN], par[P.XI_MAX])
                 U[i, FC.ETA] = _from_unit(A[i, 1], par[P.ETA_MIN], par[P.ETA_MAX])
@@ -103,16 +103,16 @@ def apply_actions(kind, A, U, PAR, cfg):
             lo, hi = par[P.ETA_MIN], par[P.ETA_MAX]
             if delta:
                 U[i, LC.ETA] = _clip(U[i, LC.ETA] + A[i, 0] * rs, lo, hi)
-                U[i, LC.THRUST] = _clip(U[i, LC.THRUST] + A[i, 1] * rt, par[P.T_IDLE],
-                                        par[P.T_MAX])  # fmt: skip
+                U[i, LC.THRUST] = _clip(U[i, LC.THRUST] + A[i, 1] * rt, par[P.T_IDLE], par[P.T_MAX])
             else:
                 U[i, LC.ETA] = _from_unit(A[i, 0], lo, hi)
                 U[i, LC.THRUST] = _throttle_to_thrust(A[i, 1], par)
 
 
 @njit(cache=True, nogil=True)
-def flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
-                      g, out, wk):  # fmt: skip
+def flight_quantities(
+    kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, g, out, wk
+):
     """Fill ``g`` (:class:`G`) from a state; ``out`` is scratch for the model outputs."""
     if kind == FULL:
         full_outputs(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, out, wk)
@@ -170,15 +170,34 @@ def flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ide
 
 
 @njit(cache=True, nogil=True)
-def flight_quantities_air(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
-                          eng_ideal, wc, t, g, out, wk, xa, f=1.0):  # fmt: skip
+def flight_quantities_air(
+    kind,
+    x,
+    u,
+    par,
+    ints,
+    vals,
+    alpha0,
+    bw,
+    six_dof,
+    surf_ideal,
+    eng_ideal,
+    wc,
+    t,
+    g,
+    out,
+    wk,
+    xa,
+    f=1.0,
+):
     """:func:`flight_quantities` in moving air (gust at fraction ``f`` of the step, G0 + f
     (G1 - G0); 1: its end): the aero quantities of the air-relative state, the rates, gamma
     and vertical speed inertial."""
     if kind == FULL:
         wu, wv, ww = atm.full_air_state(x, wc, t, f, xa)
-        flight_quantities(kind, xa, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
-                          eng_ideal, g, out, wk)  # fmt: skip
+        flight_quantities(
+            kind, xa, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, g, out, wk
+        )
         g[G.P] = x[FS.P]
         g[G.Q] = x[FS.Q]
         g[G.R] = x[FS.R]
@@ -193,8 +212,9 @@ def flight_quantities_air(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf
     else:
         wu, ww = atm.long_air_state(x, wc, t, f, xa)
         wv = 0.0
-        flight_quantities(kind, xa, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
-                          eng_ideal, g, out, wk)  # fmt: skip
+        flight_quantities(
+            kind, xa, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, g, out, wk
+        )
         g[G.Q] = x[LS.Q]
         g[G.GAMMA] = x[LS.GAMMA]
         g[G.VS] = x[LS.V] * math.sin(x[LS.GAMMA])
@@ -234,39 +254,163 @@ _N_T, _N_PT = int(T.N), int(PT.N)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _physics(kind, x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
-             eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, j0, j1):  # fmt: skip
+def _physics(
+    kind,
+    x,
+    u,
+    par,
+    ints,
+    vals,
+    dints,
+    dvals,
+    alpha0,
+    bw,
+    six_dof,
+    surf_ideal,
+    eng_ideal,
+    dt_phys,
+    n_sub,
+    method,
+    st,
+    wind,
+    wc,
+    t,
+    j0,
+    j1,
+):
     """Physics steps ``j0`` to ``j1 - 1`` of an agent step's ``n_sub``, in still or moving
     air; True if the integrator stopped before a runaway (see ``kernels.STOPPED``)."""
     # one integrator for still and moving air, with its runaway catch
     if kind == FULL:
-        r = full_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal,
-                           eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, j0,
-                           j1)  # fmt: skip
+        r = full_step_wind(
+            x,
+            u,
+            par,
+            ints,
+            vals,
+            dints,
+            dvals,
+            alpha0,
+            bw,
+            surf_ideal,
+            eng_ideal,
+            dt_phys,
+            n_sub,
+            method,
+            st,
+            wind,
+            wc,
+            t,
+            j0,
+            j1,
+        )
     else:
-        r = long_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-                           surf_ideal, eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, j0,
-                           j1)  # fmt: skip
+        r = long_step_wind(
+            x,
+            u,
+            par,
+            ints,
+            vals,
+            dints,
+            dvals,
+            alpha0,
+            bw,
+            six_dof,
+            surf_ideal,
+            eng_ideal,
+            dt_phys,
+            n_sub,
+            method,
+            st,
+            wind,
+            wc,
+            t,
+            j0,
+            j1,
+        )
     return r != 0
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, g,
-                out, wk, xa, wind, wc, t, f):  # fmt: skip
+def _quantities(
+    kind,
+    x,
+    u,
+    par,
+    ints,
+    vals,
+    alpha0,
+    bw,
+    six_dof,
+    surf_ideal,
+    eng_ideal,
+    g,
+    out,
+    wk,
+    xa,
+    wind,
+    wc,
+    t,
+    f,
+):
     """Flight quantities of ``x`` into ``g``, in still or moving air (gust at fraction
     ``f`` of the agent step)."""
     if wind:
-        flight_quantities_air(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
-                              eng_ideal, wc, t, g, out, wk, xa, f)  # fmt: skip
+        flight_quantities_air(
+            kind,
+            x,
+            u,
+            par,
+            ints,
+            vals,
+            alpha0,
+            bw,
+            six_dof,
+            surf_ideal,
+            eng_ideal,
+            wc,
+            t,
+            g,
+            out,
+            wk,
+            xa,
+            f,
+        )
     else:
-        flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
-                          eng_ideal, g, out, wk)  # fmt: skip
+        flight_quantities(
+            kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, g, out, wk
+        )
 
 
 @njit(cache=True, nogil=True)
-def _redo_to_crossing(kind, x, xs, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-                      surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, st, g, out, wk, xa,
-                      wind, wc, t):  # fmt: skip
+def _redo_to_crossing(
+    kind,
+    x,
+    xs,
+    u,
+    par,
+    ints,
+    vals,
+    dints,
+    dvals,
+    alpha0,
+    bw,
+    six_dof,
+    surf_ideal,
+    eng_ideal,
+    dt_phys,
+    n_sub,
+    method,
+    cfg,
+    st,
+    g,
+    out,
+    wk,
+    xa,
+    wind,
+    wc,
+    t,
+):
     """Redo an agent step from its start ``xs`` one physics step at a time, checking the
     limits after each; stop at the first state past one (or where the integrator stops).
     Returns (outcome code, stopped); ``x`` and ``g`` are that state's."""
@@ -275,11 +419,51 @@ def _redo_to_crossing(kind, x, xs, u, par, ints, vals, dints, dvals, alpha0, bw,
     code = END.RUNNING
     stopped = False
     for j in range(n_sub):
-        stopped = _physics(kind, x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-                           surf_ideal, eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, j,
-                           j + 1)  # fmt: skip
-        _quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
-                    g, out, wk, xa, wind, wc, t, (j + 1.0) / n_sub)  # fmt: skip
+        stopped = _physics(
+            kind,
+            x,
+            u,
+            par,
+            ints,
+            vals,
+            dints,
+            dvals,
+            alpha0,
+            bw,
+            six_dof,
+            surf_ideal,
+            eng_ideal,
+            dt_phys,
+            n_sub,
+            method,
+            st,
+            wind,
+            wc,
+            t,
+            j,
+            j + 1,
+        )
+        _quantities(
+            kind,
+            x,
+            u,
+            par,
+            ints,
+            vals,
+            alpha0,
+            bw,
+            six_dof,
+            surf_ideal,
+            eng_ideal,
+            g,
+            out,
+            wk,
+            xa,
+            wind,
+            wc,
+            t,
+            (j + 1.0) / n_sub,
+        )
         code = outcome(g, x, cfg)
         if code != END.RUNNING or stopped:
             break
@@ -291,17 +475,65 @@ def _observation(kind, g, ep, par, cfg, obs, pt, hist, noise, delay, noise_sd, g
     """The observation of one aircraft, through the sensors when they are modelled."""
     if noise or delay > 0:
         pt[PT.HIST_K] = emit_observation(
-            kind, g, ep, par, cfg, obs, pt[:_N_T], pt[PT.BIAS : PT.BIAS + N_NOISE], hist,
-            pt[PT.HIST_K], noise, delay, noise_sd, gn, start,
-        )  # fmt: skip
+            kind,
+            g,
+            ep,
+            par,
+            cfg,
+            obs,
+            pt[:_N_T],
+            pt[PT.BIAS : PT.BIAS + N_NOISE],
+            hist,
+            pt[PT.HIST_K],
+            noise,
+            delay,
+            noise_sd,
+            gn,
+            start,
+        )
     else:
         write_observation(kind, g, ep, par, cfg, obs)
 
 
 @njit(cache=True, nogil=True)
-def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-              surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
-              CODE, st, out, wk, gn, xa, pt, hist, fl, wc, noise_sd):  # fmt: skip
+def _step_one(
+    i,
+    kind,
+    X,
+    U,
+    A,
+    A_prev,
+    par,
+    ints,
+    vals,
+    dints,
+    dvals,
+    alpha0,
+    bw,
+    six_dof,
+    surf_ideal,
+    eng_ideal,
+    dt_phys,
+    n_sub,
+    method,
+    cfg,
+    EPS,
+    GQ,
+    OBS,
+    REW,
+    TERMS,
+    CODE,
+    st,
+    out,
+    wk,
+    gn,
+    xa,
+    pt,
+    hist,
+    fl,
+    wc,
+    noise_sd,
+):
     """Aircraft ``i`` of :func:`env_step` (commands already set from the actions); ``par``,
     the tables and ``pt`` are this aircraft's, ``fl`` the perturbation flags."""
     wind, turb, noise, delay = fl
@@ -317,11 +549,51 @@ def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, b
     if wind:
         # the gust knots of this step: the field moves past at the last airspeed
         atm.gusts_advance(t, wc, g[G.V] * dt, ep[EP.T] + dt, turb, par[P.B])
-    stopped = _physics(kind, x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-                       surf_ideal, eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, 0,
-                       n_sub)  # fmt: skip
-    _quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, g,
-                out, wk, xa, wind, wc, t, 1.0)  # fmt: skip
+    stopped = _physics(
+        kind,
+        x,
+        u,
+        par,
+        ints,
+        vals,
+        dints,
+        dvals,
+        alpha0,
+        bw,
+        six_dof,
+        surf_ideal,
+        eng_ideal,
+        dt_phys,
+        n_sub,
+        method,
+        st,
+        wind,
+        wc,
+        t,
+        0,
+        n_sub,
+    )
+    _quantities(
+        kind,
+        x,
+        u,
+        par,
+        ints,
+        vals,
+        alpha0,
+        bw,
+        six_dof,
+        surf_ideal,
+        eng_ideal,
+        g,
+        out,
+        wk,
+        xa,
+        wind,
+        wc,
+        t,
+        1.0,
+    )
     ep[EP.T] += dt
     ep[EP.STEPS] += 1.0
     code = outcome(g, x, cfg)
@@ -331,10 +603,34 @@ def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, b
         # a limit, so that the terminal observation, reward and peaks are those of the
         # crossing, not of the flight after it (rare: once per failed episode; the same
         # physics steps, bit for bit)
-        code, stopped = _redo_to_crossing(kind, x, xs, u, par, ints, vals, dints, dvals,
-                                          alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
-                                          n_sub, method, cfg, st, g, out, wk, xa, wind, wc,
-                                          t)  # fmt: skip
+        code, stopped = _redo_to_crossing(
+            kind,
+            x,
+            xs,
+            u,
+            par,
+            ints,
+            vals,
+            dints,
+            dvals,
+            alpha0,
+            bw,
+            six_dof,
+            surf_ideal,
+            eng_ideal,
+            dt_phys,
+            n_sub,
+            method,
+            cfg,
+            st,
+            g,
+            out,
+            wk,
+            xa,
+            wind,
+            wc,
+            t,
+        )
     if stopped and code == END.RUNNING:
         # the integrator stopped before a runaway at a state inside every limit: it cannot go
         # on, and there is no limit to name (rare: benchmarks/fuzz.py counts it)
@@ -420,13 +716,30 @@ class SF(IntEnum):
     N = 3 + WC.N + N_NOISE + MAX_MODELS
 
 
-def pack_constants(kind: int, par: np.ndarray, ints: np.ndarray, vals: np.ndarray,
-                   dints: np.ndarray, dvals: np.ndarray, alpha0: float, blend_width: float,
-                   six_dof: bool, surf_ideal: bool, eng_ideal: bool, dt_phys: float,
-                   n_sub: int, method: int, cfg: np.ndarray, *, wind: np.ndarray | None = None,
-                   turbulent: bool = False, noise_sd: np.ndarray | None = None,
-                   delay: int = 0, n_obs: int = 0,
-                   models: tuple = ()) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def pack_constants(
+    kind: int,
+    par: np.ndarray,
+    ints: np.ndarray,
+    vals: np.ndarray,
+    dints: np.ndarray,
+    dvals: np.ndarray,
+    alpha0: float,
+    blend_width: float,
+    six_dof: bool,
+    surf_ideal: bool,
+    eng_ideal: bool,
+    dt_phys: float,
+    n_sub: int,
+    method: int,
+    cfg: np.ndarray,
+    *,
+    wind: np.ndarray | None = None,
+    turbulent: bool = False,
+    noise_sd: np.ndarray | None = None,
+    delay: int = 0,
+    n_obs: int = 0,
+    models: tuple = (),
+) -> tuple[np.ndarray, np.ndarray]:
     """(si, sf) for the packed kernels: everything of a step that is fixed per env.
 
     ``wind``: :class:`WC` constants (moving air when given, or when ``turbulent``);
@@ -467,8 +780,9 @@ def pack_constants(kind: int, par: np.ndarray, ints: np.ndarray, vals: np.ndarra
     si = np.concatenate(parts)
     wc = np.zeros(WC.N) if wind is None else np.asarray(wind, np.float64)
     sd = np.zeros(N_NOISE) if noise_sd is None else np.asarray(noise_sd, np.float64)
-    sf = np.concatenate([[alpha0, blend_width, dt_phys], wc, sd, alpha0_m, par, vals, dvals,
-                         cfg]).astype(np.float64)  # fmt: skip
+    sf = np.concatenate(
+        [[alpha0, blend_width, dt_phys], wc, sd, alpha0_m, par, vals, dvals, cfg]
+    ).astype(np.float64)
     return si, sf
 
 
@@ -488,10 +802,22 @@ def _constants(si, sf):
     dvals = sf[o : o + n_dvals]
     cfg = sf[o + n_dvals :]
     return (
-        si[SI.KIND], par, ints, vals, dints, dvals, sf[SF.ALPHA0], sf[SF.BLEND],
-        si[SI.SIX_DOF] != 0, si[SI.SURF_IDEAL] != 0, si[SI.ENG_IDEAL] != 0, sf[SF.DT_PHYS],
-        si[SI.N_SUB], si[SI.METHOD], cfg,
-    )  # fmt: skip
+        si[SI.KIND],
+        par,
+        ints,
+        vals,
+        dints,
+        dvals,
+        sf[SF.ALPHA0],
+        sf[SF.BLEND],
+        si[SI.SIX_DOF] != 0,
+        si[SI.SURF_IDEAL] != 0,
+        si[SI.ENG_IDEAL] != 0,
+        sf[SF.DT_PHYS],
+        si[SI.N_SUB],
+        si[SI.METHOD],
+        cfg,
+    )
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -499,9 +825,11 @@ def _perturbation(si, sf):
     """(flags (wind, turbulence, noise, delay), per-aircraft tables, wind constants, noise)."""
     fl = (si[SI.WIND] != 0, si[SI.TURB] != 0, si[SI.NOISE] != 0, si[SI.DELAY])
     return (
-        fl, si[SI.PER_TABLE] != 0, sf[SF.WC0 : SF.WC0 + WC.N],
+        fl,
+        si[SI.PER_TABLE] != 0,
+        sf[SF.WC0 : SF.WC0 + WC.N],
         sf[SF.NOISE0 : SF.NOISE0 + N_NOISE],
-    )  # fmt: skip
+    )
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -512,10 +840,12 @@ def _tables(i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals, alpha0):
         d = SI.DIR + 6 * m
         vmax = si[SI.TAB_VMAX]
         return (
-            si[si[d] : si[d] + si[d + 1]], TAB[i, : si[d + 4]],
-            si[si[d + 2] : si[d + 2] + si[d + 3]], TAB[i, vmax : vmax + si[d + 5]],
+            si[si[d] : si[d] + si[d + 1]],
+            TAB[i, : si[d + 4]],
+            si[si[d + 2] : si[d + 2] + si[d + 3]],
+            TAB[i, vmax : vmax + si[d + 5]],
             sf[SF.ALPHA0_M + m],
-        )  # fmt: skip
+        )
     return ints, vals, dints, dvals, alpha0
 
 
@@ -561,11 +891,20 @@ def _state(si, buf, n):
     """(X, U, A, A_prev, EP, G, REW, TERMS, SCR, PT, PAR, TAB, HIST) views of ``buf``."""
     o = state_layout(si, n)
     return (
-        _block(buf, o, 0, n), _block(buf, o, 1, n), _block(buf, o, 2, n), _block(buf, o, 3, n),
-        _block(buf, o, 4, n), _block(buf, o, 5, n), buf[o[6] : o[7]], _block(buf, o, 7, n),
-        _block(buf, o, 8, n), _block(buf, o, 9, n), _block(buf, o, 10, n),
-        _block(buf, o, 11, n), _block(buf, o, 12, n),
-    )  # fmt: skip
+        _block(buf, o, 0, n),
+        _block(buf, o, 1, n),
+        _block(buf, o, 2, n),
+        _block(buf, o, 3, n),
+        _block(buf, o, 4, n),
+        _block(buf, o, 5, n),
+        buf[o[6] : o[7]],
+        _block(buf, o, 7, n),
+        _block(buf, o, 8, n),
+        _block(buf, o, 9, n),
+        _block(buf, o, 10, n),
+        _block(buf, o, 11, n),
+        _block(buf, o, 12, n),
+    )
 
 
 @njit(cache=True, nogil=True)
@@ -579,8 +918,23 @@ def env_step(si, sf, buf, OBS, CODE):
     (:class:`END`; TIME_LIMIT means truncated), the perturbation state. Only the
     first scratch row is used; nothing is allocated.
     """
-    (kind, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
-     n_sub, method, cfg) = _constants(si, sf)  # fmt: skip
+    (
+        kind,
+        par,
+        ints,
+        vals,
+        dints,
+        dvals,
+        alpha0,
+        bw,
+        six_dof,
+        surf_ideal,
+        eng_ideal,
+        dt_phys,
+        n_sub,
+        method,
+        cfg,
+    ) = _constants(si, sf)
     fl, per_table, wc, noise_sd = _perturbation(si, sf)
     n = CODE.shape[0]
     X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR, PTB, PAR, TAB, HIST = _state(si, buf, n)
@@ -589,11 +943,47 @@ def env_step(si, sf, buf, OBS, CODE):
     apply_actions(kind, A, U, PAR, cfg)
     st, out, wk, gn, xa = _scratch(SCR[0])
     for i in range(n):
-        ti, tv, tdi, tdv, ta0 = _tables(i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals,
-                                        alpha0)  # fmt: skip
-        _step_one(i, kind, X, U, A, A_prev, PAR[i], ti, tv, tdi, tdv, ta0, bw, six_dof,
-                  surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
-                  CODE, st, out, wk, gn, xa, PTB[i], HIST[i], fl, wc, noise_sd)  # fmt: skip
+        ti, tv, tdi, tdv, ta0 = _tables(
+            i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals, alpha0
+        )
+        _step_one(
+            i,
+            kind,
+            X,
+            U,
+            A,
+            A_prev,
+            PAR[i],
+            ti,
+            tv,
+            tdi,
+            tdv,
+            ta0,
+            bw,
+            six_dof,
+            surf_ideal,
+            eng_ideal,
+            dt_phys,
+            n_sub,
+            method,
+            cfg,
+            EPS,
+            GQ,
+            OBS,
+            REW,
+            TERMS,
+            CODE,
+            st,
+            out,
+            wk,
+            gn,
+            xa,
+            PTB[i],
+            HIST[i],
+            fl,
+            wc,
+            noise_sd,
+        )
     return 0
 
 
@@ -601,25 +991,91 @@ def env_step(si, sf, buf, OBS, CODE):
 def _step_row(i, si, sf, buf, OBS, CODE):
     """Aircraft ``i`` of :func:`env_step_parallel` with its own scratch row (a call, not
     inlined: numba's parallel analysis then never sees the nested tuples of views)."""
-    (kind, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
-     n_sub, method, cfg) = _constants(si, sf)  # fmt: skip
+    (
+        kind,
+        par,
+        ints,
+        vals,
+        dints,
+        dvals,
+        alpha0,
+        bw,
+        six_dof,
+        surf_ideal,
+        eng_ideal,
+        dt_phys,
+        n_sub,
+        method,
+        cfg,
+    ) = _constants(si, sf)
     fl, per_table, wc, noise_sd = _perturbation(si, sf)
     n = CODE.shape[0]
     X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR, PTB, PAR, TAB, HIST = _state(si, buf, n)
     st, out, wk, gn, xa = _scratch(SCR[i])  # threads never share scratch
-    ti, tv, tdi, tdv, ta0 = _tables(i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals,
-                                    alpha0)  # fmt: skip
-    _step_one(i, kind, X, U, A, A_prev, PAR[i], ti, tv, tdi, tdv, ta0, bw, six_dof,
-              surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
-              CODE, st, out, wk, gn, xa, PTB[i], HIST[i], fl, wc, noise_sd)  # fmt: skip
+    ti, tv, tdi, tdv, ta0 = _tables(
+        i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals, alpha0
+    )
+    _step_one(
+        i,
+        kind,
+        X,
+        U,
+        A,
+        A_prev,
+        PAR[i],
+        ti,
+        tv,
+        tdi,
+        tdv,
+        ta0,
+        bw,
+        six_dof,
+        surf_ideal,
+        eng_ideal,
+        dt_phys,
+        n_sub,
+        method,
+        cfg,
+        EPS,
+        GQ,
+        OBS,
+        REW,
+        TERMS,
+        CODE,
+        st,
+        out,
+        wk,
+        gn,
+        xa,
+        PTB[i],
+        HIST[i],
+        fl,
+        wc,
+        noise_sd,
+    )
 
 
 @njit(cache=True, nogil=True, parallel=True)
 def env_step_parallel(si, sf, buf, OBS, CODE):
     """:func:`env_step` with the aircraft spread over threads (each is independent,
     so the result is bit-identical to the serial call; a scratch row per aircraft)."""
-    (kind, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
-     n_sub, method, cfg) = _constants(si, sf)  # fmt: skip
+    (
+        kind,
+        par,
+        ints,
+        vals,
+        dints,
+        dvals,
+        alpha0,
+        bw,
+        six_dof,
+        surf_ideal,
+        eng_ideal,
+        dt_phys,
+        n_sub,
+        method,
+        cfg,
+    ) = _constants(si, sf)
     n = CODE.shape[0]
     X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR, PTB, PAR, TAB, HIST = _state(si, buf, n)
     if not _check_actions(A):
@@ -638,16 +1094,32 @@ def observe(si, sf, buf, OBS, rows, start, codes):
     in moving air, the turbulence drawn from its stationary distribution and the gusts
     set). ``codes[k]`` gets the outcome code of row ``rows[k]`` (used to validate draws).
     """
-    (kind, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
-     n_sub, method, cfg) = _constants(si, sf)  # fmt: skip
+    (
+        kind,
+        par,
+        ints,
+        vals,
+        dints,
+        dvals,
+        alpha0,
+        bw,
+        six_dof,
+        surf_ideal,
+        eng_ideal,
+        dt_phys,
+        n_sub,
+        method,
+        cfg,
+    ) = _constants(si, sf)
     fl, per_table, wc, noise_sd = _perturbation(si, sf)
     wind, turb, noise, delay = fl
     X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR, PTB, PAR, TAB, HIST = _state(si, buf, OBS.shape[0])
     st, out, wk, gn, xa = _scratch(SCR[0])
     for k in range(rows.shape[0]):
         i = rows[k]
-        ti, tv, tdi, tdv, ta0 = _tables(i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals,
-                                        alpha0)  # fmt: skip
+        ti, tv, tdi, tdv, ta0 = _tables(
+            i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals, alpha0
+        )
         g = GQ[i]
         p_i = PAR[i]
         pt = PTB[i]
@@ -662,13 +1134,32 @@ def observe(si, sf, buf, OBS, rows, start, codes):
                 atm.discrete_gusts(t, wc, 0.0)
                 for j in range(6):
                     t[T.G0 + j] = t[T.G1 + j]
-            flight_quantities_air(kind, X[i], U[i], p_i, ti, tv, ta0, bw, six_dof, surf_ideal,
-                                  eng_ideal, wc, t, g, out, wk, xa)  # fmt: skip
+            flight_quantities_air(
+                kind,
+                X[i],
+                U[i],
+                p_i,
+                ti,
+                tv,
+                ta0,
+                bw,
+                six_dof,
+                surf_ideal,
+                eng_ideal,
+                wc,
+                t,
+                g,
+                out,
+                wk,
+                xa,
+            )
         else:
-            flight_quantities(kind, X[i], U[i], p_i, ti, tv, ta0, bw, six_dof, surf_ideal,
-                              eng_ideal, g, out, wk)  # fmt: skip
+            flight_quantities(
+                kind, X[i], U[i], p_i, ti, tv, ta0, bw, six_dof, surf_ideal, eng_ideal, g, out, wk
+            )
         if start:
             start_episode(g, EPS[i])
         codes[k] = outcome(g, X[i], cfg)
-        _observation(kind, g, EPS[i], p_i, cfg, OBS[i], pt, HIST[i], noise, delay, noise_sd, gn,
-                     start)  # fmt: skip
+        _observation(
+            kind, g, EPS[i], p_i, cfg, OBS[i], pt, HIST[i], noise, delay, noise_sd, gn, start
+        )
