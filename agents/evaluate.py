@@ -162,8 +162,9 @@ def resolve_policy(policy, env_id: str, env_kwargs: dict | None = None, normaliz
     env = gym.make(env_id, **(env_kwargs or {}))
     obs_shape, act_shape = env.observation_space.shape, env.action_space.shape
     env.close()
-    loaded = load_policy(policy, normalize=normalize, observation_shape=obs_shape,
-                         action_shape=act_shape)  # fmt: skip
+    loaded = load_policy(
+        policy, normalize=normalize, observation_shape=obs_shape, action_shape=act_shape
+    )
     return loaded.predict, loaded.normalizer, loaded.description
 
 
@@ -249,8 +250,12 @@ def run_episodes(  # noqa: C901 (one lockstep loop over the episodes, its option
             opts = {"state": states[k]} if states is not None else None
             obs, info = env.reset(seed=seed, options=opts)
         except ValueError as e:  # a grid state outside the valid envelope
-            results[k] = {"recovered": False, "termination_reason": "invalid_start",
-                          "error": str(e), "seed": seed}  # fmt: skip
+            results[k] = {
+                "recovered": False,
+                "termination_reason": "invalid_start",
+                "error": str(e),
+                "seed": seed,
+            }
             first.append(np.zeros(env.observation_space.shape, np.float32))
             continue
         first.append(obs)
@@ -283,13 +288,20 @@ def run_episodes(  # noqa: C901 (one lockstep loop over the episodes, its option
                 _rec(k, envs[k])
             if term or trunc:
                 m = dict(info["episode_metrics"])
-                m.update(seed=int(seeds[k]) if seeds else 0, scenario=scenario,
-                         **{"return": float(returns[k])})  # fmt: skip
+                m.update(
+                    seed=int(seeds[k]) if seeds else 0,
+                    scenario=scenario,
+                    **{"return": float(returns[k])},
+                )
                 m.update(elevator[k].metrics())
                 if record:
                     t = np.asarray(traj[k])
-                    m["trajectory"] = {"t": t[:, 0], "altitude_m": t[:, 1],
-                                       "alpha_deg": t[:, 2], "V_mps": t[:, 3]}  # fmt: skip
+                    m["trajectory"] = {
+                        "t": t[:, 0],
+                        "altitude_m": t[:, 1],
+                        "alpha_deg": t[:, 2],
+                        "V_mps": t[:, 3],
+                    }
                 if k in rrd:
                     m["rrd"] = rrd[k]
                 results[k] = m
@@ -432,8 +444,16 @@ def recoverability_map(predict, normalizer, env_id, env_kwargs, n=8, V=30.0):
     states, idx = [], []
     for i, a in enumerate(alphas):
         for j, q in enumerate(qs):
-            states.append({"V": V, "alpha": math.radians(a), "theta": math.radians(a),
-                           "q": math.radians(q), "eta": 0.0, "throttle": 0.3})  # fmt: skip
+            states.append(
+                {
+                    "V": V,
+                    "alpha": math.radians(a),
+                    "theta": math.radians(a),
+                    "q": math.radians(q),
+                    "eta": 0.0,
+                    "throttle": 0.3,
+                }
+            )
             idx.append((i, j))
     kw = {k: v for k, v in (env_kwargs or {}).items() if k != "scenario"}
     res = run_episodes(predict, env_id, None, [0] * len(states), kw, normalizer, states=states)
@@ -454,8 +474,9 @@ def plot_map(alphas, qs, success, loss, path: Path) -> None:
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     ext = [qs[0], qs[-1], alphas[0], alphas[-1]]
-    im = axes[0].imshow(success, origin="lower", extent=ext, aspect="auto", vmin=0, vmax=1,
-                        cmap="RdYlGn")  # fmt: skip
+    im = axes[0].imshow(
+        success, origin="lower", extent=ext, aspect="auto", vmin=0, vmax=1, cmap="RdYlGn"
+    )
     axes[0].set_title("recovered")
     fig.colorbar(im, ax=axes[0])
     im = axes[1].imshow(loss, origin="lower", extent=ext, aspect="auto", cmap="viridis")
@@ -518,9 +539,17 @@ def load_suite(path: str | os.PathLike) -> dict:
     return suite
 
 
-def run_suite(policy, suite: dict, out: Path | None, plots: bool = True,
-              map_grid: int = 8, n_traj: int = 3, n_rerun: int = 0, normalize: bool = True,
-              resolved: tuple | None = None) -> dict:  # fmt: skip
+def run_suite(
+    policy,
+    suite: dict,
+    out: Path | None,
+    plots: bool = True,
+    map_grid: int = 8,
+    n_traj: int = 3,
+    n_rerun: int = 0,
+    normalize: bool = True,
+    resolved: tuple | None = None,
+) -> dict:
     """Evaluate every scenario of a suite; with ``out`` write results (and ``n_rerun``
     rerun recordings per scenario in ``out/recordings``). ``resolved``: the
     :func:`resolve_policy` triple of ``policy`` if already loaded."""
@@ -529,8 +558,9 @@ def run_suite(policy, suite: dict, out: Path | None, plots: bool = True,
     summaries, all_results, traj_runs = {}, {}, {}
     rerun_dir = out / "recordings" if (out is not None and n_rerun > 0) else None
     for name, seeds in suite["scenarios"].items():
-        res = run_episodes(predict, env_id, name, seeds, env_kwargs, norm,
-                           rerun_dir=rerun_dir, n_rerun=n_rerun)  # fmt: skip
+        res = run_episodes(
+            predict, env_id, name, seeds, env_kwargs, norm, rerun_dir=rerun_dir, n_rerun=n_rerun
+        )
         summaries[name] = summarize(res)
         all_results[name] = res
         s = summaries[name]
@@ -543,10 +573,16 @@ def run_suite(policy, suite: dict, out: Path | None, plots: bool = True,
             f"{_fmt(s['peak_load_factor_g'], '.2f')} g  failures {s['failures'] or '-'}"
         )
         if plots and n_traj:
-            traj_runs[name] = run_episodes(predict, env_id, name, seeds[:n_traj], env_kwargs,
-                                           norm, record=True)  # fmt: skip
-    report = {"policy": desc, "env_id": env_id, "env_kwargs": env_kwargs,
-              "summary": summaries, "episodes": all_results}  # fmt: skip
+            traj_runs[name] = run_episodes(
+                predict, env_id, name, seeds[:n_traj], env_kwargs, norm, record=True
+            )
+    report = {
+        "policy": desc,
+        "env_id": env_id,
+        "env_kwargs": env_kwargs,
+        "summary": summaries,
+        "episodes": all_results,
+    }
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         atomic_write_text(out / "results.json", json.dumps(report, indent=1, default=_json))
@@ -569,29 +605,44 @@ def _json(x):
 
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="gtm-eval", description=__doc__.splitlines()[0])
-    ap.add_argument("--policy", required=True,
-                    help="run dir, policy dir (model.zip + vecnormalize.pkl), model.zip "
-                         "or 'baseline'")  # fmt: skip
+    ap.add_argument(
+        "--policy",
+        required=True,
+        help="run dir, policy dir (model.zip + vecnormalize.pkl), model.zip or 'baseline'",
+    )
     ap.add_argument("--suite", required=True, help="benchmark YAML (configs/benchmarks/*.yaml)")
     ap.add_argument("--out", default=None, help="directory for results.json/.md and plots")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--map-grid", type=int, default=8, help="recoverability map size (0: off)")
-    ap.add_argument("--env-kwargs", nargs="+", action="extend", default=[],
-                    metavar="KEY=VALUE",
-                    help="environment arguments over the suite's env_kwargs (values parsed "
-                         "as YAML), e.g. --env-kwargs aero=cunis2019 failure.nz_max=3")  # fmt: skip
-    ap.add_argument("--record", type=int, default=1, metavar="N",
-                    help="rerun recordings of the first N episodes per scenario in "
-                         "OUT/recordings (needs --out and gtm-gym[rerun]; 0: off)")  # fmt: skip
+    ap.add_argument(
+        "--env-kwargs",
+        nargs="+",
+        action="extend",
+        default=[],
+        metavar="KEY=VALUE",
+        help="environment arguments over the suite's env_kwargs (values parsed "
+        "as YAML), e.g. --env-kwargs aero=cunis2019 failure.nz_max=3",
+    )
+    ap.add_argument(
+        "--record",
+        type=int,
+        default=1,
+        metavar="N",
+        help="rerun recordings of the first N episodes per scenario in "
+        "OUT/recordings (needs --out and gtm-gym[rerun]; 0: off)",
+    )
     ap.add_argument(
         "--scenarios",
         default=None,
         metavar="A,B",
         help="comma-separated subset of the suite's scenarios (default: all)",
     )
-    ap.add_argument("--no-normalize", action="store_true",
-                    help="evaluate a model that has no vecnormalize.pkl beside it on raw "
-                         "observations (otherwise refused)")  # fmt: skip
+    ap.add_argument(
+        "--no-normalize",
+        action="store_true",
+        help="evaluate a model that has no vecnormalize.pkl beside it on raw "
+        "observations (otherwise refused)",
+    )
     args = ap.parse_args(argv)
     # every argument, file and shape is checked here, before any episode runs (exit 2)
     if args.record < 0:
@@ -602,20 +653,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             import rerun  # noqa: F401
         except ImportError:
-            return _usage_error("--record needs rerun-sdk: pip install 'gtm-gym[rerun]' "
-                                "(or pass --record 0)")  # fmt: skip
+            return _usage_error(
+                "--record needs rerun-sdk: pip install 'gtm-gym[rerun]' (or pass --record 0)"
+            )
     try:
         suite = load_suite(args.suite)
         if args.scenarios is not None:
             suite["scenarios"] = select_scenarios(suite["scenarios"], args.scenarios)
-        suite["env_kwargs"] = merge_env_kwargs(suite.get("env_kwargs"),
-                                               parse_env_kwargs(args.env_kwargs))  # fmt: skip
+        suite["env_kwargs"] = merge_env_kwargs(
+            suite.get("env_kwargs"), parse_env_kwargs(args.env_kwargs)
+        )
         check_env(suite["env_id"], suite["env_kwargs"], suite["scenarios"])
     except (OSError, ValueError, yaml.YAMLError) as e:
         return _usage_error(str(e))
     try:
-        resolved = resolve_policy(args.policy, suite["env_id"], suite["env_kwargs"],
-                                  normalize=not args.no_normalize)  # fmt: skip
+        resolved = resolve_policy(
+            args.policy, suite["env_id"], suite["env_kwargs"], normalize=not args.no_normalize
+        )
     except PolicyLoadError as e:
         print(f"gtm-eval: error: {' '.join(str(e).split())}", file=sys.stderr)
         return EXIT_BAD_MODEL
@@ -625,8 +679,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             check_writable(out)
         except OSError as e:
             return _usage_error(str(e))
-    run_suite(args.policy, suite, out, plots=not args.no_plots, map_grid=args.map_grid,
-              n_rerun=args.record, resolved=resolved)  # fmt: skip
+    run_suite(
+        args.policy,
+        suite,
+        out,
+        plots=not args.no_plots,
+        map_grid=args.map_grid,
+        n_rerun=args.record,
+        resolved=resolved,
+    )
     return 0
 
 

@@ -138,8 +138,14 @@ def parse_hyperparams(hp: dict, algo: str, n_actions: int) -> dict:
         if isinstance(act, str):
             if act not in ACTIVATIONS:
                 raise ValueError(f"policy_kwargs.activation_fn must be one of {ACTIVATIONS}")
-            names = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU",
-                     "gelu": "GELU", "silu": "SiLU"}  # fmt: skip
+            names = {
+                "tanh": "Tanh",
+                "relu": "ReLU",
+                "elu": "ELU",
+                "leaky_relu": "LeakyReLU",
+                "gelu": "GELU",
+                "silu": "SiLU",
+            }
             pk["activation_fn"] = getattr(nn, names[act])
         hp["policy_kwargs"] = pk
     std = hp.pop("action_noise_std", None)
@@ -204,8 +210,9 @@ class _StopRequest:
         raise KeyboardInterrupt
 
 
-def make_eval_callback(cfg: dict, run_dir: Path, vecnorm, rows: list[dict], t0: float,
-                       stop: _StopRequest | None = None):  # fmt: skip
+def make_eval_callback(
+    cfg: dict, run_dir: Path, vecnorm, rows: list[dict], t0: float, stop: _StopRequest | None = None
+):
     from stable_baselines3.common.callbacks import BaseCallback
 
     from .evaluate import ObsNormalizer, run_episodes, summarize
@@ -259,9 +266,14 @@ def make_eval_callback(cfg: dict, run_dir: Path, vecnorm, rows: list[dict], t0: 
             for sc in scenarios:
                 res += run_episodes(
                     lambda o: self.model.predict(o, deterministic=True)[0],
-                    cfg["env_id"], sc, seeds, env_kwargs, norm,
-                    rerun_dir=latest, n_rerun=n_record,
-                )  # fmt: skip
+                    cfg["env_id"],
+                    sc,
+                    seeds,
+                    env_kwargs,
+                    norm,
+                    rerun_dir=latest,
+                    n_rerun=n_record,
+                )
             s = summarize(res)
             row = {
                 "timesteps": self.num_timesteps,
@@ -300,8 +312,9 @@ def build_env(cfg: dict):
 
     from gtm_gym.envs.sb3 import make_sb3_vec_env
 
-    venv = make_sb3_vec_env(cfg["env_id"], int(cfg["n_envs"]), int(cfg["seed"]),
-                            **cfg["env_kwargs"])  # fmt: skip
+    venv = make_sb3_vec_env(
+        cfg["env_id"], int(cfg["n_envs"]), int(cfg["seed"]), **cfg["env_kwargs"]
+    )
     venv = VecMonitor(venv)
     vecnorm = None
     if cfg["normalize"]:
@@ -312,20 +325,39 @@ def build_env(cfg: dict):
 def parse_args(argv):
     ap = argparse.ArgumentParser(prog="gtm-train", description=__doc__.splitlines()[0])
     ap.add_argument("--config", help="training YAML (configs/*.yaml)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="override a config key (dotted, value parsed as YAML)")  # fmt: skip
-    ap.add_argument("--env-kwargs", nargs="+", action="extend", default=[],
-                    metavar="KEY=VALUE",
-                    help="environment arguments over the config's env_kwargs (values parsed "
-                         "as YAML), e.g. --env-kwargs aero=cunis2019 scenario=stall")  # fmt: skip
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key (dotted, value parsed as YAML)",
+    )
+    ap.add_argument(
+        "--env-kwargs",
+        nargs="+",
+        action="extend",
+        default=[],
+        metavar="KEY=VALUE",
+        help="environment arguments over the config's env_kwargs (values parsed "
+        "as YAML), e.g. --env-kwargs aero=cunis2019 scenario=stall",
+    )
     ap.add_argument("--out", default="runs", help="parent directory of the run directory")
     ap.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its directory")
-    ap.add_argument("--engine", choices=("sb3", "rllib"), default="sb3",
-                    help="sb3 (default) or rllib: PPO on Ray RLlib (local, or RAY_ADDRESS), "
-                         "needs gtm-gym[rllib]")  # fmt: skip
-    ap.add_argument("--seeds", type=int, nargs="+", metavar="S",
-                    help="train one run per seed in local processes, then aggregate "
-                         "(IQM, bootstrap intervals, learning curves with bands)")  # fmt: skip
+    ap.add_argument(
+        "--engine",
+        choices=("sb3", "rllib"),
+        default="sb3",
+        help="sb3 (default) or rllib: PPO on Ray RLlib (local, or RAY_ADDRESS), "
+        "needs gtm-gym[rllib]",
+    )
+    ap.add_argument(
+        "--seeds",
+        type=int,
+        nargs="+",
+        metavar="S",
+        help="train one run per seed in local processes, then aggregate "
+        "(IQM, bootstrap intervals, learning curves with bands)",
+    )
     ap.add_argument("--jobs", type=int, default=1, help="with --seeds: runs at a time")
     ap.add_argument(
         "--num-env-runners",
@@ -391,8 +423,9 @@ def check_config(cfg: dict) -> None:
     if unknown:
         fail(f"unknown config keys {unknown}; allowed: {', '.join(sorted(DEFAULTS))}")
     name = cfg.get("name")
-    if name is not None and (not isinstance(name, str) or not name or "/" in name
-                             or "\\" in name or name in (".", "..")):  # fmt: skip
+    if name is not None and (
+        not isinstance(name, str) or not name or "/" in name or "\\" in name or name in (".", "..")
+    ):
         fail(f"name must be a folder name (no '/'), got {name!r}")
     if cfg["algo"] not in ALGOS:
         fail(f"algo must be one of {ALGOS}, got {cfg['algo']!r}")
@@ -416,8 +449,7 @@ def _check_eval(ev: Any) -> None:
         if key in ev and not _whole(ev[key], lo):
             fail(f"eval.{key} must be a whole number >= {lo}, got {ev[key]!r}")
     seeds = ev.get("seeds")
-    if seeds is not None and (not isinstance(seeds, list)
-                              or not all(_whole(x, 0) for x in seeds)):  # fmt: skip
+    if seeds is not None and (not isinstance(seeds, list) or not all(_whole(x, 0) for x in seeds)):
         fail(f"eval.seeds must be a list of whole numbers >= 0, got {seeds!r}")
     sc = ev.get("scenarios")
     if sc is not None and (not isinstance(sc, list) or not all(isinstance(x, str) for x in sc)):
@@ -444,8 +476,10 @@ class RunLock:
             return "?"
 
     def _refuse(self) -> NoReturn:
-        fail(f"run folder {self.path.parent} is in use by another gtm-train (pid "
-             f"{self._holder()}); wait for it or stop it")  # fmt: skip
+        fail(
+            f"run folder {self.path.parent} is in use by another gtm-train (pid "
+            f"{self._holder()}); wait for it or stop it"
+        )
 
     def acquire(self) -> None:
         if self.fd is not None:
@@ -525,8 +559,10 @@ def _main(args, argv, stop: _StopRequest) -> int:
             fail(f"--resume {run_dir}: no such run folder")
         cfg = _read_yaml(run_dir / "config.yaml", "run config")
         if args.engine == "sb3" and not (run_dir / "model.zip").is_file():
-            fail(f"--resume {run_dir}: no model.zip (the run was stopped before its first "
-                 "validation wrote a checkpoint)")  # fmt: skip
+            fail(
+                f"--resume {run_dir}: no model.zip (the run was stopped before its first "
+                "validation wrote a checkpoint)"
+            )
         cfg = apply_set(deep_merge(DEFAULTS, cfg), args.set)
     else:
         user = _read_yaml(Path(args.config), "config")
@@ -535,8 +571,9 @@ def _main(args, argv, stop: _StopRequest) -> int:
         run_dir = Path(args.out) / f"{cfg['name']}-{time.strftime('%Y%m%d-%H%M%S')}"
     check_config(cfg)
     try:
-        cfg["env_kwargs"] = merge_env_kwargs(cfg.get("env_kwargs"),
-                                             parse_env_kwargs(args.env_kwargs))  # fmt: skip
+        cfg["env_kwargs"] = merge_env_kwargs(
+            cfg.get("env_kwargs"), parse_env_kwargs(args.env_kwargs)
+        )
         check_env(cfg["env_id"], cfg["env_kwargs"], cfg["eval"].get("scenarios") or ())
     except ValueError as e:
         fail(str(e))
@@ -556,8 +593,7 @@ def _main(args, argv, stop: _StopRequest) -> int:
             except OSError as e:
                 if built is not None:
                     built[0].close()
-                fail(f"--out {args.out}: cannot create the run folder {run_dir}: "
-                     f"{e.strerror or e}")  # fmt: skip
+                fail(f"--out {args.out}: cannot create the run folder {run_dir}: {e.strerror or e}")
             lock = RunLock(run_dir)
         try:
             lock.acquire()  # (held already on resume: acquire is then a no-op)
@@ -605,15 +641,34 @@ def _build(cfg: dict, run_dir: Path, resume: bool):
                     fail(f"--resume {run_dir}: model.zip has no vecnormalize.pkl beside it")
                 venv = vecnorm = VecNormalize.load(str(vn_path), venv.venv)
                 vecnorm.training = True
-            model = algo_cls.load(str(run_dir / "model.zip"), env=venv, device=cfg["device"],
-                                  tensorboard_log=str(run_dir))  # fmt: skip
+            model = algo_cls.load(
+                str(run_dir / "model.zip"),
+                env=venv,
+                device=cfg["device"],
+                tensorboard_log=str(run_dir),
+            )
         else:
             hp = parse_hyperparams(cfg["hyperparams"], cfg["algo"], venv.action_space.shape[0])
             policy = hp.pop("policy", "MlpPolicy")
-            model = algo_cls(policy, venv, seed=int(cfg["seed"]), device=cfg["device"],
-                             tensorboard_log=str(run_dir), verbose=0, **hp)  # fmt: skip
-    except (ValueError, TypeError, AssertionError, KeyError, EOFError, OSError,
-            zipfile.BadZipFile, pickle.UnpicklingError) as e:  # fmt: skip
+            model = algo_cls(
+                policy,
+                venv,
+                seed=int(cfg["seed"]),
+                device=cfg["device"],
+                tensorboard_log=str(run_dir),
+                verbose=0,
+                **hp,
+            )
+    except (
+        ValueError,
+        TypeError,
+        AssertionError,
+        KeyError,
+        EOFError,
+        OSError,
+        zipfile.BadZipFile,
+        pickle.UnpicklingError,
+    ) as e:
         venv.close()
         what = f"resume from {run_dir / 'model.zip'}" if resume else f"build {algo_cls.__name__}"
         fail(f"cannot {what} with this config: {type(e).__name__}: {e}")
@@ -651,9 +706,13 @@ def _train(args, argv, stop: _StopRequest, cfg: dict, run_dir: Path, built) -> i
         if remaining > 0:
             stop.learning = True
             try:
-                model.learn(total_timesteps=remaining, callback=callback,
-                            progress_bar=bool(cfg["progress_bar"]), tb_log_name="tb",
-                            reset_num_timesteps=not args.resume)  # fmt: skip
+                model.learn(
+                    total_timesteps=remaining,
+                    callback=callback,
+                    progress_bar=bool(cfg["progress_bar"]),
+                    tb_log_name="tb",
+                    reset_num_timesteps=not args.resume,
+                )
             finally:
                 stop.learning = False
         if stop.requested:
@@ -673,8 +732,10 @@ def _train(args, argv, stop: _StopRequest, cfg: dict, run_dir: Path, built) -> i
     wall = time.time() - t0
     steps = model.num_timesteps - start_steps
     best = max((float(r["success_rate"]) for r in rows), default=float("nan"))
-    print(f"run dir: {run_dir}\nsteps: {steps} in {wall:.0f} s ({steps / max(wall, 1e-9):.0f} "
-          f"steps/s); best validation success {best:.0%}")  # fmt: skip
+    print(
+        f"run dir: {run_dir}\nsteps: {steps} in {wall:.0f} s ({steps / max(wall, 1e-9):.0f} "
+        f"steps/s); best validation success {best:.0%}"
+    )
     return status
 
 
