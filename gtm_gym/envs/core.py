@@ -5,6 +5,12 @@ steps) and computes everything the Env needs, so that the Python side of a
 step is a handful of array operations. The single Env is this batch with one
 aircraft; the vector env uses it directly.
 
+The step of one aircraft (:func:`_step_one`) composes the physics
+(:mod:`gtm_gym.dynamics.kernels`), the end of the episode
+(:mod:`gtm_gym.envs.termination`), the reward (:mod:`gtm_gym.envs.reward`) and the
+observation (:mod:`gtm_gym.envs.observation`); this module holds the action map, the
+flight quantities, the packed arguments and the kernels the envs call.
+
 Every per-aircraft quantity lives in flat float64 arrays with named slots:
 
 - ``G`` (:class:`G`): the flight quantities the reward, termination and
@@ -40,21 +46,15 @@ from gtm_gym.dynamics.kernels import (
     long_step_wind,
 )
 from gtm_gym.dynamics.parameters import P
-from gtm_gym.envs.layout import (
-    ACTION_DELTA,
-    ALT_SCALE,
-    CF,
-    DIVERGED,
-    END,
-    EP,
-    FULL,
-    OBS_SENSOR,
-    TERM,
-    V_OFFSET,
-    V_SCALE,
-    VS_SCALE,
-    G,
+from gtm_gym.envs.layout import ACTION_DELTA, CF, END, EP, FULL, TERM, G
+from gtm_gym.envs.observation import (  # noqa: F401  (NOISE_CHANNELS: re-exported)
+    N_NOISE,
+    NOISE_CHANNELS,
+    emit_observation,
+    write_observation,
 )
+from gtm_gym.envs.reward import control_effort_rate, reward_terms, update_peaks
+from gtm_gym.envs.termination import in_data, outcome, step_end
 
 # The slot enums, their names and the observation layout: gtm_gym.envs.layout.
 OUT_SIZE = int(FO.N)  # scratch for model outputs (>= LO.N)
@@ -63,12 +63,6 @@ OUT_SIZE = int(FO.N)  # scratch for model outputs (>= LO.N)
 @njit(cache=True, nogil=True, inline="always")
 def _clip(x, lo, hi):
     return lo if x < lo else (hi if x > hi else x)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _to_unit(x, lo, hi):
-    """Inverse of the action map: deflection -> [-1, 1] with 0 -> 0."""
-    return x / hi if x >= 0.0 else -x / lo
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -96,10 +90,10 @@ def apply_actions(kind, A, U, PAR, cfg):
             if delta:
                 U[i, FC.XI] = _clip(U[i, FC.XI] + A[i, 0] * rs, par[P.XI_MIN], par[P.XI_MAX])
                 U[i, FC.ETA] = _clip(U[i, FC.ETA] + A[i, 1] * rs, par[P.ETA_MIN], par[P.ETA_MAX])
-                U[i, FC.ZETA] = _clip(U[i, FC.ZETA] + A[i, 2] * rs, par[P.ZETA_MIN],
-                                      par[P.ZETA_MAX])  # fmt: skip
-                U[i, FC.THRUST] = _clip(U[i, FC.THRUST] + A[i, 3] * rt, par[P.T_IDLE],
-                                        par[P.T_MAX])  # fmt: skip
+                U[i, FC.ZETA] = _clip(
+                    U[i, FC.ZETA] + A[i, 2] * rs, par[P.ZETA_MIN], par[P.ZETA_MAX]
+                )
+                U[i, FC.THRUST] = _clip(U[i, FC.THRUST] + A[i, 3] * rt, par[P.T_IDLE], par[P.T_MAX])
             else:
                 U[i, FC.XI] = _from_unit(A[i, 0], par[P.XI_MIN], par[P.XI_MAX])
                 U[i, FC.ETA] = _from_unit(A[i, 1], par[P.ETA_MIN], par[P.ETA_MAX])
@@ -109,16 +103,16 @@ def apply_actions(kind, A, U, PAR, cfg):
             lo, hi = par[P.ETA_MIN], par[P.ETA_MAX]
             if delta:
                 U[i, LC.ETA] = _clip(U[i, LC.ETA] + A[i, 0] * rs, lo, hi)
-                U[i, LC.THRUST] = _clip(U[i, LC.THRUST] + A[i, 1] * rt, par[P.T_IDLE],
-                                        par[P.T_MAX])  # fmt: skip
+                U[i, LC.THRUST] = _clip(U[i, LC.THRUST] + A[i, 1] * rt, par[P.T_IDLE], par[P.T_MAX])
             else:
                 U[i, LC.ETA] = _from_unit(A[i, 0], lo, hi)
                 U[i, LC.THRUST] = _throttle_to_thrust(A[i, 1], par)
 
 
 @njit(cache=True, nogil=True)
-def flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
-                      g, out, wk):  # fmt: skip
+def flight_quantities(
+    kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, g, out, wk
+):
     """Fill ``g`` (:class:`G`) from a state; ``out`` is scratch for the model outputs."""
     if kind == FULL:
         full_outputs(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, out, wk)
@@ -176,15 +170,34 @@ def flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ide
 
 
 @njit(cache=True, nogil=True)
-def flight_quantities_air(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
-                          eng_ideal, wc, t, g, out, wk, xa, f=1.0):  # fmt: skip
+def flight_quantities_air(
+    kind,
+    x,
+    u,
+    par,
+    ints,
+    vals,
+    alpha0,
+    bw,
+    six_dof,
+    surf_ideal,
+    eng_ideal,
+    wc,
+    t,
+    g,
+    out,
+    wk,
+    xa,
+    f=1.0,
+):
     """:func:`flight_quantities` in moving air (gust at fraction ``f`` of the step, G0 + f
     (G1 - G0); 1: its end): the aero quantities of the air-relative state, the rates, gamma
     and vertical speed inertial."""
     if kind == FULL:
         wu, wv, ww = atm.full_air_state(x, wc, t, f, xa)
-        flight_quantities(kind, xa, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
-                          eng_ideal, g, out, wk)  # fmt: skip
+        flight_quantities(
+            kind, xa, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, g, out, wk
+        )
         g[G.P] = x[FS.P]
         g[G.Q] = x[FS.Q]
         g[G.R] = x[FS.R]
@@ -199,8 +212,9 @@ def flight_quantities_air(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf
     else:
         wu, ww = atm.long_air_state(x, wc, t, f, xa)
         wv = 0.0
-        flight_quantities(kind, xa, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
-                          eng_ideal, g, out, wk)  # fmt: skip
+        flight_quantities(
+            kind, xa, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, g, out, wk
+        )
         g[G.Q] = x[LS.Q]
         g[G.GAMMA] = x[LS.GAMMA]
         g[G.VS] = x[LS.V] * math.sin(x[LS.GAMMA])
@@ -208,96 +222,6 @@ def flight_quantities_air(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf
     g[G.WIND_U] = wu
     g[G.WIND_V] = wv
     g[G.WIND_W] = ww
-
-
-@njit(cache=True, nogil=True)
-def write_observation(kind, g, ep, par, cfg, obs):
-    """The observation (float32) of one aircraft, layout :data:`OBS_LAYOUT`."""
-    sensor = cfg[CF.OBS_MODE] == OBS_SENSOR
-    thrust = 2.0 * (g[G.THRUST] - par[P.T_IDLE]) / (par[P.T_MAX] - par[P.T_IDLE]) - 1.0
-    eta = _to_unit(g[G.ETA], par[P.ETA_MIN], par[P.ETA_MAX])
-    k = 0
-    obs[k] = (g[G.V] - V_OFFSET) / V_SCALE
-    k += 1
-    if not sensor:
-        obs[k] = g[G.ALPHA]
-        k += 1
-        if kind == FULL:
-            obs[k] = g[G.BETA]
-            k += 1
-        obs[k] = g[G.GAMMA]
-        k += 1
-    if kind == FULL:
-        obs[k] = math.sin(g[G.PHI])
-        obs[k + 1] = math.cos(g[G.PHI])
-        k += 2
-    obs[k] = math.sin(g[G.THETA])
-    obs[k + 1] = math.cos(g[G.THETA])
-    k += 2
-    if kind == FULL:
-        obs[k] = g[G.P]
-        obs[k + 1] = g[G.Q]
-        obs[k + 2] = g[G.R]
-        k += 3
-    else:
-        obs[k] = g[G.Q]
-        k += 1
-    obs[k] = (g[G.ALT] - ep[EP.ALT0]) / ALT_SCALE
-    obs[k + 1] = g[G.VS] / VS_SCALE
-    obs[k + 2] = g[G.NZ] - 1.0
-    k += 3
-    if kind == FULL:
-        obs[k] = _to_unit(g[G.XI], par[P.XI_MIN], par[P.XI_MAX])
-        obs[k + 1] = eta
-        obs[k + 2] = _to_unit(g[G.ZETA], par[P.ZETA_MIN], par[P.ZETA_MAX])
-        k += 3
-    else:
-        obs[k] = eta
-        k += 1
-    obs[k] = thrust
-
-
-@njit(cache=True, nogil=True)
-def _outcome(g, x, cfg):
-    """Failure code of a state (0 if none), checked in a fixed order."""
-    for k in range(x.shape[0]):
-        if not math.isfinite(x[k]):
-            return END.NON_FINITE
-    for k in range(G.N):
-        # a diverged integration can stay finite in float64 yet overflow the float32 observation
-        if not math.isfinite(g[k]) or abs(g[k]) > DIVERGED:
-            return END.NON_FINITE
-    if g[G.ALT] < cfg[CF.F_ALT_FLOOR]:
-        return END.ALTITUDE_FLOOR
-    if not (cfg[CF.E_ALPHA_MIN] <= g[G.ALPHA] <= cfg[CF.E_ALPHA_MAX]):
-        return END.ENVELOPE_ALPHA
-    if abs(g[G.BETA]) > cfg[CF.E_BETA]:
-        return END.ENVELOPE_BETA
-    if abs(g[G.PHAT]) > cfg[CF.E_PHAT]:
-        return END.ENVELOPE_PHAT
-    if abs(g[G.QHAT]) > cfg[CF.E_QHAT]:
-        return END.ENVELOPE_QHAT
-    if abs(g[G.RHAT]) > cfg[CF.E_RHAT]:
-        return END.ENVELOPE_RHAT
-    if g[G.NZ] < cfg[CF.F_NZ_MIN] or g[G.NZ] > cfg[CF.F_NZ_MAX]:
-        return END.LOAD_FACTOR
-    if g[G.V] > cfg[CF.F_OVERSPEED]:
-        return END.OVERSPEED
-    return END.RUNNING
-
-
-@njit(cache=True, nogil=True)
-def recovered_now(g, cfg, speed_min):
-    """The success conditions (without the hold time)."""
-    rate = max(abs(g[G.P]), abs(g[G.Q]), abs(g[G.R]))
-    return (
-        g[G.ALPHA] < cfg[CF.S_ALPHA]
-        and g[G.THETA] < cfg[CF.S_PITCH]
-        and abs(g[G.PHI]) < cfg[CF.S_BANK]
-        and g[G.GAMMA] > cfg[CF.S_GAMMA]
-        and rate < cfg[CF.S_RATE]
-        and g[G.V] >= speed_min
-    )
 
 
 @njit(cache=True, nogil=True)
@@ -322,91 +246,171 @@ class PT(IntEnum):
     SPEED_MIN = T.N  # success speed (stall speed x factor of this aircraft)
     MODEL = T.N + 1  # index of this episode's aero table
     HIST_K = T.N + 2  # observation ring counter (delay)
-    BIAS = T.N + 3  # 12 sensor biases, channels NOISE_CHANNELS
-    N = T.N + 15
+    BIAS = T.N + 3  # N_NOISE (12) sensor biases, channels NOISE_CHANNELS
+    N = T.N + 3 + N_NOISE
 
 
-# sensor channels (names of info["flight"], physical units) and their flight-quantity slots
-NOISE_CHANNELS = (
-    "airspeed_mps", "alpha_rad", "beta_rad", "gamma_rad", "phi_rad", "theta_rad", "p_rad_s",
-    "q_rad_s", "r_rad_s", "altitude_m", "vertical_speed_mps", "nz_g",
-)  # fmt: skip
-_NOISE_G = (
-    int(G.V), int(G.ALPHA), int(G.BETA), int(G.GAMMA), int(G.PHI), int(G.THETA), int(G.P),
-    int(G.Q), int(G.R), int(G.ALT), int(G.VS), int(G.NZ),
-)  # fmt: skip
-N_NOISE = len(_NOISE_G)
 _N_T, _N_PT = int(T.N), int(PT.N)
 
 
-@njit(cache=True, nogil=True)
-def _emit_observation(kind, g, ep, par, cfg, obs, pt, hist, noise, delay, noise_sd, gn, start):
-    """The observation through the sensors: noise and bias on a copy of the flight
-    quantities (``g`` stays true), then ``delay`` agent steps of a ring of observations
-    (filled with the first one at an episode start)."""
-    src = g
-    if noise:
-        for k in range(g.shape[0]):
-            gn[k] = g[k]
-        for c in range(0, N_NOISE, 2):
-            n1, n2 = atm.normal_pair(pt, T.KEY, T.CTR)
-            gn[_NOISE_G[c]] += pt[PT.BIAS + c] + noise_sd[c] * n1
-            gn[_NOISE_G[c + 1]] += pt[PT.BIAS + c + 1] + noise_sd[c + 1] * n2
-        src = gn
-    write_observation(kind, src, ep, par, cfg, obs)
-    if delay > 0:
-        m = obs.shape[0]
-        d1 = delay + 1
-        if start:
-            for j in range(d1):
-                for k in range(m):
-                    hist[j * m + k] = obs[k]
-            pt[PT.HIST_K] = 0.0
-        else:
-            kk = int(pt[PT.HIST_K]) + 1
-            o = (kk % d1) * m
-            for k in range(m):
-                hist[o + k] = obs[k]
-            o = ((kk + 1) % d1) * m
-            for k in range(m):
-                obs[k] = hist[o + k]
-            pt[PT.HIST_K] = float(kk)
-
-
 @njit(cache=True, nogil=True, inline="always")
-def _physics(kind, x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal,
-             eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, j0, j1):  # fmt: skip
+def _physics(
+    kind,
+    x,
+    u,
+    par,
+    ints,
+    vals,
+    dints,
+    dvals,
+    alpha0,
+    bw,
+    six_dof,
+    surf_ideal,
+    eng_ideal,
+    dt_phys,
+    n_sub,
+    method,
+    st,
+    wind,
+    wc,
+    t,
+    j0,
+    j1,
+):
     """Physics steps ``j0`` to ``j1 - 1`` of an agent step's ``n_sub``, in still or moving
     air; True if the integrator stopped before a runaway (see ``kernels.STOPPED``)."""
     # one integrator for still and moving air, with its runaway catch
     if kind == FULL:
-        r = full_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, surf_ideal,
-                           eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, j0,
-                           j1)  # fmt: skip
+        r = full_step_wind(
+            x,
+            u,
+            par,
+            ints,
+            vals,
+            dints,
+            dvals,
+            alpha0,
+            bw,
+            surf_ideal,
+            eng_ideal,
+            dt_phys,
+            n_sub,
+            method,
+            st,
+            wind,
+            wc,
+            t,
+            j0,
+            j1,
+        )
     else:
-        r = long_step_wind(x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-                           surf_ideal, eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, j0,
-                           j1)  # fmt: skip
+        r = long_step_wind(
+            x,
+            u,
+            par,
+            ints,
+            vals,
+            dints,
+            dvals,
+            alpha0,
+            bw,
+            six_dof,
+            surf_ideal,
+            eng_ideal,
+            dt_phys,
+            n_sub,
+            method,
+            st,
+            wind,
+            wc,
+            t,
+            j0,
+            j1,
+        )
     return r != 0
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, g,
-                out, wk, xa, wind, wc, t, f):  # fmt: skip
+def _quantities(
+    kind,
+    x,
+    u,
+    par,
+    ints,
+    vals,
+    alpha0,
+    bw,
+    six_dof,
+    surf_ideal,
+    eng_ideal,
+    g,
+    out,
+    wk,
+    xa,
+    wind,
+    wc,
+    t,
+    f,
+):
     """Flight quantities of ``x`` into ``g``, in still or moving air (gust at fraction
     ``f`` of the agent step)."""
     if wind:
-        flight_quantities_air(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
-                              eng_ideal, wc, t, g, out, wk, xa, f)  # fmt: skip
+        flight_quantities_air(
+            kind,
+            x,
+            u,
+            par,
+            ints,
+            vals,
+            alpha0,
+            bw,
+            six_dof,
+            surf_ideal,
+            eng_ideal,
+            wc,
+            t,
+            g,
+            out,
+            wk,
+            xa,
+            f,
+        )
     else:
-        flight_quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal,
-                          eng_ideal, g, out, wk)  # fmt: skip
+        flight_quantities(
+            kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, g, out, wk
+        )
 
 
 @njit(cache=True, nogil=True)
-def _redo_to_crossing(kind, x, xs, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-                      surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, st, g, out, wk, xa,
-                      wind, wc, t):  # fmt: skip
+def _redo_to_crossing(
+    kind,
+    x,
+    xs,
+    u,
+    par,
+    ints,
+    vals,
+    dints,
+    dvals,
+    alpha0,
+    bw,
+    six_dof,
+    surf_ideal,
+    eng_ideal,
+    dt_phys,
+    n_sub,
+    method,
+    cfg,
+    st,
+    g,
+    out,
+    wk,
+    xa,
+    wind,
+    wc,
+    t,
+):
     """Redo an agent step from its start ``xs`` one physics step at a time, checking the
     limits after each; stop at the first state past one (or where the integrator stops).
     Returns (outcome code, stopped); ``x`` and ``g`` are that state's."""
@@ -415,27 +419,125 @@ def _redo_to_crossing(kind, x, xs, u, par, ints, vals, dints, dvals, alpha0, bw,
     code = END.RUNNING
     stopped = False
     for j in range(n_sub):
-        stopped = _physics(kind, x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-                           surf_ideal, eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, j,
-                           j + 1)  # fmt: skip
-        _quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal,
-                    g, out, wk, xa, wind, wc, t, (j + 1.0) / n_sub)  # fmt: skip
-        code = _outcome(g, x, cfg)
+        stopped = _physics(
+            kind,
+            x,
+            u,
+            par,
+            ints,
+            vals,
+            dints,
+            dvals,
+            alpha0,
+            bw,
+            six_dof,
+            surf_ideal,
+            eng_ideal,
+            dt_phys,
+            n_sub,
+            method,
+            st,
+            wind,
+            wc,
+            t,
+            j,
+            j + 1,
+        )
+        _quantities(
+            kind,
+            x,
+            u,
+            par,
+            ints,
+            vals,
+            alpha0,
+            bw,
+            six_dof,
+            surf_ideal,
+            eng_ideal,
+            g,
+            out,
+            wk,
+            xa,
+            wind,
+            wc,
+            t,
+            (j + 1.0) / n_sub,
+        )
+        code = outcome(g, x, cfg)
         if code != END.RUNNING or stopped:
             break
     return code, stopped
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _observation(kind, g, ep, par, cfg, obs, pt, hist, noise, delay, noise_sd, gn, start):
+    """The observation of one aircraft, through the sensors when they are modelled."""
+    if noise or delay > 0:
+        pt[PT.HIST_K] = emit_observation(
+            kind,
+            g,
+            ep,
+            par,
+            cfg,
+            obs,
+            pt[:_N_T],
+            pt[PT.BIAS : PT.BIAS + N_NOISE],
+            hist,
+            pt[PT.HIST_K],
+            noise,
+            delay,
+            noise_sd,
+            gn,
+            start,
+        )
+    else:
+        write_observation(kind, g, ep, par, cfg, obs)
+
+
 @njit(cache=True, nogil=True)
-def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-              surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
-              CODE, st, out, wk, gn, xa, pt, hist, fl, wc, noise_sd):  # fmt: skip
+def _step_one(
+    i,
+    kind,
+    X,
+    U,
+    A,
+    A_prev,
+    par,
+    ints,
+    vals,
+    dints,
+    dvals,
+    alpha0,
+    bw,
+    six_dof,
+    surf_ideal,
+    eng_ideal,
+    dt_phys,
+    n_sub,
+    method,
+    cfg,
+    EPS,
+    GQ,
+    OBS,
+    REW,
+    TERMS,
+    CODE,
+    st,
+    out,
+    wk,
+    gn,
+    xa,
+    pt,
+    hist,
+    fl,
+    wc,
+    noise_sd,
+):
     """Aircraft ``i`` of :func:`env_step` (commands already set from the actions); ``par``,
     the tables and ``pt`` are this aircraft's, ``fl`` the perturbation flags."""
     wind, turb, noise, delay = fl
-    n_act = A.shape[1]
     dt = cfg[CF.DT_AGENT]
-    w = cfg[CF.W0 : CF.W0 + TERM.N]
     x = X[i]
     u = U[i]
     ep = EPS[i]
@@ -447,99 +549,107 @@ def _step_one(i, kind, X, U, A, A_prev, par, ints, vals, dints, dvals, alpha0, b
     if wind:
         # the gust knots of this step: the field moves past at the last airspeed
         atm.gusts_advance(t, wc, g[G.V] * dt, ep[EP.T] + dt, turb, par[P.B])
-    stopped = _physics(kind, x, u, par, ints, vals, dints, dvals, alpha0, bw, six_dof,
-                       surf_ideal, eng_ideal, dt_phys, n_sub, method, st, wind, wc, t, 0,
-                       n_sub)  # fmt: skip
-    _quantities(kind, x, u, par, ints, vals, alpha0, bw, six_dof, surf_ideal, eng_ideal, g,
-                out, wk, xa, wind, wc, t, 1.0)  # fmt: skip
+    stopped = _physics(
+        kind,
+        x,
+        u,
+        par,
+        ints,
+        vals,
+        dints,
+        dvals,
+        alpha0,
+        bw,
+        six_dof,
+        surf_ideal,
+        eng_ideal,
+        dt_phys,
+        n_sub,
+        method,
+        st,
+        wind,
+        wc,
+        t,
+        0,
+        n_sub,
+    )
+    _quantities(
+        kind,
+        x,
+        u,
+        par,
+        ints,
+        vals,
+        alpha0,
+        bw,
+        six_dof,
+        surf_ideal,
+        eng_ideal,
+        g,
+        out,
+        wk,
+        xa,
+        wind,
+        wc,
+        t,
+        1.0,
+    )
     ep[EP.T] += dt
     ep[EP.STEPS] += 1.0
-    code = _outcome(g, x, cfg)
+    code = outcome(g, x, cfg)
     if (code != END.RUNNING and n_sub > 1) or stopped:
         # a limit was crossed during the step (or the integrator stopped before a runaway):
         # redo it one physics step at a time and end the episode at the first state past
         # a limit, so that the terminal observation, reward and peaks are those of the
         # crossing, not of the flight after it (rare: once per failed episode; the same
         # physics steps, bit for bit)
-        code, stopped = _redo_to_crossing(kind, x, xs, u, par, ints, vals, dints, dvals,
-                                          alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
-                                          n_sub, method, cfg, st, g, out, wk, xa, wind, wc,
-                                          t)  # fmt: skip
+        code, stopped = _redo_to_crossing(
+            kind,
+            x,
+            xs,
+            u,
+            par,
+            ints,
+            vals,
+            dints,
+            dvals,
+            alpha0,
+            bw,
+            six_dof,
+            surf_ideal,
+            eng_ideal,
+            dt_phys,
+            n_sub,
+            method,
+            cfg,
+            st,
+            g,
+            out,
+            wk,
+            xa,
+            wind,
+            wc,
+            t,
+        )
     if stopped and code == END.RUNNING:
         # the integrator stopped before a runaway at a state inside every limit: it cannot go
         # on, and there is no limit to name (rare: benchmarks/fuzz.py counts it)
         code = END.NON_FINITE
-    # accumulators
-    # a state outside the data's envelope (or diverged) is extrapolation: keep it out of the
-    # episode's peaks and altitude loss (a runaway step can show thousands of g)
-    valid = (
-        code == END.RUNNING
-        or code == END.SUCCESS
-        or code == END.TIME_LIMIT
-        or (code == END.ALTITUDE_FLOOR or code == END.LOAD_FACTOR or code == END.OVERSPEED)
-    )
-    alt_drop = max(0.0, ep[EP.ALT_MIN] - g[G.ALT]) if valid else 0.0
-    if valid:
-        ep[EP.ALT_MIN] = min(ep[EP.ALT_MIN], g[G.ALT])
-        ep[EP.PEAK_ALPHA] = max(ep[EP.PEAK_ALPHA], g[G.ALPHA])
-        ep[EP.NZ_MIN] = min(ep[EP.NZ_MIN], g[G.NZ])
-        ep[EP.NZ_MAX] = max(ep[EP.NZ_MAX], g[G.NZ])
-    effort = 0.0
-    rate = 0.0
-    for j in range(n_act):
-        effort += A[i, j] * A[i, j]
-        d = A[i, j] - A_prev[i, j]
-        rate += d * d
-        ep[EP.ACTIVITY] += abs(d)
+    # the episode's peaks (not of a state outside the data's envelope, or diverged), the
+    # actions' effort and rate, then the success hold and the time limit
+    alt_drop = update_peaks(ep, g, in_data(code))
+    effort, rate = control_effort_rate(A[i], A_prev[i])
+    for j in range(A.shape[1]):
+        ep[EP.ACTIVITY] += abs(A[i, j] - A_prev[i, j])
         A_prev[i, j] = A[i, j]
-    effort /= n_act
-    rate /= n_act
-    if code == END.RUNNING:
-        if recovered_now(g, cfg, pt[PT.SPEED_MIN]):
-            ep[EP.HOLD] += dt
-            if ep[EP.HOLD] >= cfg[CF.S_HOLD] - 1e-9:
-                code = END.SUCCESS
-                ep[EP.T_RECOVER] = ep[EP.T] - ep[EP.HOLD]
-        else:
-            ep[EP.HOLD] = 0.0
-    if code == END.RUNNING and ep[EP.STEPS] >= cfg[CF.MAX_STEPS]:
-        code = END.TIME_LIMIT
-    terms = TERMS[i]
-    if code == END.NON_FINITE:
-        for k in range(TERM.N):
-            terms[k] = 0.0
-    else:
-        nz = g[G.NZ]
-        terms[TERM.ALPHA] = (
-            -w[TERM.ALPHA] * dt * max(0.0, g[G.ALPHA] - cfg[CF.S_ALPHA]) / (math.pi / 18.0)
-        )
-        terms[TERM.FLIGHT_PATH] = (
-            -w[TERM.FLIGHT_PATH] * dt * max(0.0, cfg[CF.S_GAMMA] - g[G.GAMMA]) / (math.pi / 6.0)
-        )
-        terms[TERM.ATTITUDE] = -w[TERM.ATTITUDE] * dt * abs(g[G.PHI]) / math.pi
-        terms[TERM.ALTITUDE] = -w[TERM.ALTITUDE] * min(alt_drop, ALT_SCALE) / ALT_SCALE
-        # penalised from 0.5 g inside the failure limits, so the agent feels them coming;
-        # capped at 5 g of excess so that a diverging step cannot make a huge reward
-        excess = max(0.0, nz - cfg[CF.F_NZ_MAX] + 0.5) + max(0.0, cfg[CF.F_NZ_MIN] + 0.5 - nz)
-        terms[TERM.LOAD] = -w[TERM.LOAD] * dt * min(excess, 5.0)
-        terms[TERM.EFFORT] = -w[TERM.EFFORT] * dt * effort
-        terms[TERM.RATE] = -w[TERM.RATE] * rate
-    terms[TERM.SUCCESS] = w[TERM.SUCCESS] if code == END.SUCCESS else 0.0
-    failed = code != END.RUNNING and code != END.SUCCESS and code != END.TIME_LIMIT
-    terms[TERM.FAILURE] = -w[TERM.FAILURE] if failed else 0.0
-    total = 0.0
-    for k in range(TERM.N):
-        total += terms[k]
-    REW[i] = total
+    code = step_end(code, g, ep, cfg, pt[PT.SPEED_MIN])
+    REW[i] = reward_terms(code, g, alt_drop, effort, rate, cfg, TERMS[i])
     CODE[i] = code
     if code == END.NON_FINITE:
         for k in range(OBS.shape[1]):
             OBS[i, k] = 0.0  # the observation stays finite; the episode ends here
-    elif noise or delay > 0:
-        _emit_observation(kind, g, ep, par, cfg, OBS[i], pt, hist, noise, delay, noise_sd, gn,
-                          False)  # fmt: skip
     else:
-        write_observation(kind, g, ep, par, cfg, OBS[i])
+        _observation(kind, g, ep, par, cfg, OBS[i], pt, hist, noise, delay, noise_sd, gn, False)
 
 
 _N_G_SCR, _N_XA_SCR = int(G.N), int(FS.N)
@@ -606,13 +716,30 @@ class SF(IntEnum):
     N = 3 + WC.N + N_NOISE + MAX_MODELS
 
 
-def pack_constants(kind: int, par: np.ndarray, ints: np.ndarray, vals: np.ndarray,
-                   dints: np.ndarray, dvals: np.ndarray, alpha0: float, blend_width: float,
-                   six_dof: bool, surf_ideal: bool, eng_ideal: bool, dt_phys: float,
-                   n_sub: int, method: int, cfg: np.ndarray, *, wind: np.ndarray | None = None,
-                   turbulent: bool = False, noise_sd: np.ndarray | None = None,
-                   delay: int = 0, n_obs: int = 0,
-                   models: tuple = ()) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def pack_constants(
+    kind: int,
+    par: np.ndarray,
+    ints: np.ndarray,
+    vals: np.ndarray,
+    dints: np.ndarray,
+    dvals: np.ndarray,
+    alpha0: float,
+    blend_width: float,
+    six_dof: bool,
+    surf_ideal: bool,
+    eng_ideal: bool,
+    dt_phys: float,
+    n_sub: int,
+    method: int,
+    cfg: np.ndarray,
+    *,
+    wind: np.ndarray | None = None,
+    turbulent: bool = False,
+    noise_sd: np.ndarray | None = None,
+    delay: int = 0,
+    n_obs: int = 0,
+    models: tuple = (),
+) -> tuple[np.ndarray, np.ndarray]:
     """(si, sf) for the packed kernels: everything of a step that is fixed per env.
 
     ``wind``: :class:`WC` constants (moving air when given, or when ``turbulent``);
@@ -653,8 +780,9 @@ def pack_constants(kind: int, par: np.ndarray, ints: np.ndarray, vals: np.ndarra
     si = np.concatenate(parts)
     wc = np.zeros(WC.N) if wind is None else np.asarray(wind, np.float64)
     sd = np.zeros(N_NOISE) if noise_sd is None else np.asarray(noise_sd, np.float64)
-    sf = np.concatenate([[alpha0, blend_width, dt_phys], wc, sd, alpha0_m, par, vals, dvals,
-                         cfg]).astype(np.float64)  # fmt: skip
+    sf = np.concatenate(
+        [[alpha0, blend_width, dt_phys], wc, sd, alpha0_m, par, vals, dvals, cfg]
+    ).astype(np.float64)
     return si, sf
 
 
@@ -674,10 +802,22 @@ def _constants(si, sf):
     dvals = sf[o : o + n_dvals]
     cfg = sf[o + n_dvals :]
     return (
-        si[SI.KIND], par, ints, vals, dints, dvals, sf[SF.ALPHA0], sf[SF.BLEND],
-        si[SI.SIX_DOF] != 0, si[SI.SURF_IDEAL] != 0, si[SI.ENG_IDEAL] != 0, sf[SF.DT_PHYS],
-        si[SI.N_SUB], si[SI.METHOD], cfg,
-    )  # fmt: skip
+        si[SI.KIND],
+        par,
+        ints,
+        vals,
+        dints,
+        dvals,
+        sf[SF.ALPHA0],
+        sf[SF.BLEND],
+        si[SI.SIX_DOF] != 0,
+        si[SI.SURF_IDEAL] != 0,
+        si[SI.ENG_IDEAL] != 0,
+        sf[SF.DT_PHYS],
+        si[SI.N_SUB],
+        si[SI.METHOD],
+        cfg,
+    )
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -685,9 +825,11 @@ def _perturbation(si, sf):
     """(flags (wind, turbulence, noise, delay), per-aircraft tables, wind constants, noise)."""
     fl = (si[SI.WIND] != 0, si[SI.TURB] != 0, si[SI.NOISE] != 0, si[SI.DELAY])
     return (
-        fl, si[SI.PER_TABLE] != 0, sf[SF.WC0 : SF.WC0 + WC.N],
+        fl,
+        si[SI.PER_TABLE] != 0,
+        sf[SF.WC0 : SF.WC0 + WC.N],
         sf[SF.NOISE0 : SF.NOISE0 + N_NOISE],
-    )  # fmt: skip
+    )
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -698,10 +840,12 @@ def _tables(i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals, alpha0):
         d = SI.DIR + 6 * m
         vmax = si[SI.TAB_VMAX]
         return (
-            si[si[d] : si[d] + si[d + 1]], TAB[i, : si[d + 4]],
-            si[si[d + 2] : si[d + 2] + si[d + 3]], TAB[i, vmax : vmax + si[d + 5]],
+            si[si[d] : si[d] + si[d + 1]],
+            TAB[i, : si[d + 4]],
+            si[si[d + 2] : si[d + 2] + si[d + 3]],
+            TAB[i, vmax : vmax + si[d + 5]],
             sf[SF.ALPHA0_M + m],
-        )  # fmt: skip
+        )
     return ints, vals, dints, dvals, alpha0
 
 
@@ -747,11 +891,20 @@ def _state(si, buf, n):
     """(X, U, A, A_prev, EP, G, REW, TERMS, SCR, PT, PAR, TAB, HIST) views of ``buf``."""
     o = state_layout(si, n)
     return (
-        _block(buf, o, 0, n), _block(buf, o, 1, n), _block(buf, o, 2, n), _block(buf, o, 3, n),
-        _block(buf, o, 4, n), _block(buf, o, 5, n), buf[o[6] : o[7]], _block(buf, o, 7, n),
-        _block(buf, o, 8, n), _block(buf, o, 9, n), _block(buf, o, 10, n),
-        _block(buf, o, 11, n), _block(buf, o, 12, n),
-    )  # fmt: skip
+        _block(buf, o, 0, n),
+        _block(buf, o, 1, n),
+        _block(buf, o, 2, n),
+        _block(buf, o, 3, n),
+        _block(buf, o, 4, n),
+        _block(buf, o, 5, n),
+        buf[o[6] : o[7]],
+        _block(buf, o, 7, n),
+        _block(buf, o, 8, n),
+        _block(buf, o, 9, n),
+        _block(buf, o, 10, n),
+        _block(buf, o, 11, n),
+        _block(buf, o, 12, n),
+    )
 
 
 @njit(cache=True, nogil=True)
@@ -765,8 +918,23 @@ def env_step(si, sf, buf, OBS, CODE):
     (:class:`END`; TIME_LIMIT means truncated), the perturbation state. Only the
     first scratch row is used; nothing is allocated.
     """
-    (kind, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
-     n_sub, method, cfg) = _constants(si, sf)  # fmt: skip
+    (
+        kind,
+        par,
+        ints,
+        vals,
+        dints,
+        dvals,
+        alpha0,
+        bw,
+        six_dof,
+        surf_ideal,
+        eng_ideal,
+        dt_phys,
+        n_sub,
+        method,
+        cfg,
+    ) = _constants(si, sf)
     fl, per_table, wc, noise_sd = _perturbation(si, sf)
     n = CODE.shape[0]
     X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR, PTB, PAR, TAB, HIST = _state(si, buf, n)
@@ -775,11 +943,47 @@ def env_step(si, sf, buf, OBS, CODE):
     apply_actions(kind, A, U, PAR, cfg)
     st, out, wk, gn, xa = _scratch(SCR[0])
     for i in range(n):
-        ti, tv, tdi, tdv, ta0 = _tables(i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals,
-                                        alpha0)  # fmt: skip
-        _step_one(i, kind, X, U, A, A_prev, PAR[i], ti, tv, tdi, tdv, ta0, bw, six_dof,
-                  surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
-                  CODE, st, out, wk, gn, xa, PTB[i], HIST[i], fl, wc, noise_sd)  # fmt: skip
+        ti, tv, tdi, tdv, ta0 = _tables(
+            i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals, alpha0
+        )
+        _step_one(
+            i,
+            kind,
+            X,
+            U,
+            A,
+            A_prev,
+            PAR[i],
+            ti,
+            tv,
+            tdi,
+            tdv,
+            ta0,
+            bw,
+            six_dof,
+            surf_ideal,
+            eng_ideal,
+            dt_phys,
+            n_sub,
+            method,
+            cfg,
+            EPS,
+            GQ,
+            OBS,
+            REW,
+            TERMS,
+            CODE,
+            st,
+            out,
+            wk,
+            gn,
+            xa,
+            PTB[i],
+            HIST[i],
+            fl,
+            wc,
+            noise_sd,
+        )
     return 0
 
 
@@ -787,25 +991,91 @@ def env_step(si, sf, buf, OBS, CODE):
 def _step_row(i, si, sf, buf, OBS, CODE):
     """Aircraft ``i`` of :func:`env_step_parallel` with its own scratch row (a call, not
     inlined: numba's parallel analysis then never sees the nested tuples of views)."""
-    (kind, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
-     n_sub, method, cfg) = _constants(si, sf)  # fmt: skip
+    (
+        kind,
+        par,
+        ints,
+        vals,
+        dints,
+        dvals,
+        alpha0,
+        bw,
+        six_dof,
+        surf_ideal,
+        eng_ideal,
+        dt_phys,
+        n_sub,
+        method,
+        cfg,
+    ) = _constants(si, sf)
     fl, per_table, wc, noise_sd = _perturbation(si, sf)
     n = CODE.shape[0]
     X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR, PTB, PAR, TAB, HIST = _state(si, buf, n)
     st, out, wk, gn, xa = _scratch(SCR[i])  # threads never share scratch
-    ti, tv, tdi, tdv, ta0 = _tables(i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals,
-                                    alpha0)  # fmt: skip
-    _step_one(i, kind, X, U, A, A_prev, PAR[i], ti, tv, tdi, tdv, ta0, bw, six_dof,
-              surf_ideal, eng_ideal, dt_phys, n_sub, method, cfg, EPS, GQ, OBS, REW, TERMS,
-              CODE, st, out, wk, gn, xa, PTB[i], HIST[i], fl, wc, noise_sd)  # fmt: skip
+    ti, tv, tdi, tdv, ta0 = _tables(
+        i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals, alpha0
+    )
+    _step_one(
+        i,
+        kind,
+        X,
+        U,
+        A,
+        A_prev,
+        PAR[i],
+        ti,
+        tv,
+        tdi,
+        tdv,
+        ta0,
+        bw,
+        six_dof,
+        surf_ideal,
+        eng_ideal,
+        dt_phys,
+        n_sub,
+        method,
+        cfg,
+        EPS,
+        GQ,
+        OBS,
+        REW,
+        TERMS,
+        CODE,
+        st,
+        out,
+        wk,
+        gn,
+        xa,
+        PTB[i],
+        HIST[i],
+        fl,
+        wc,
+        noise_sd,
+    )
 
 
 @njit(cache=True, nogil=True, parallel=True)
 def env_step_parallel(si, sf, buf, OBS, CODE):
     """:func:`env_step` with the aircraft spread over threads (each is independent,
     so the result is bit-identical to the serial call; a scratch row per aircraft)."""
-    (kind, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
-     n_sub, method, cfg) = _constants(si, sf)  # fmt: skip
+    (
+        kind,
+        par,
+        ints,
+        vals,
+        dints,
+        dvals,
+        alpha0,
+        bw,
+        six_dof,
+        surf_ideal,
+        eng_ideal,
+        dt_phys,
+        n_sub,
+        method,
+        cfg,
+    ) = _constants(si, sf)
     n = CODE.shape[0]
     X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR, PTB, PAR, TAB, HIST = _state(si, buf, n)
     if not _check_actions(A):
@@ -824,16 +1094,32 @@ def observe(si, sf, buf, OBS, rows, start, codes):
     in moving air, the turbulence drawn from its stationary distribution and the gusts
     set). ``codes[k]`` gets the outcome code of row ``rows[k]`` (used to validate draws).
     """
-    (kind, par, ints, vals, dints, dvals, alpha0, bw, six_dof, surf_ideal, eng_ideal, dt_phys,
-     n_sub, method, cfg) = _constants(si, sf)  # fmt: skip
+    (
+        kind,
+        par,
+        ints,
+        vals,
+        dints,
+        dvals,
+        alpha0,
+        bw,
+        six_dof,
+        surf_ideal,
+        eng_ideal,
+        dt_phys,
+        n_sub,
+        method,
+        cfg,
+    ) = _constants(si, sf)
     fl, per_table, wc, noise_sd = _perturbation(si, sf)
     wind, turb, noise, delay = fl
     X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR, PTB, PAR, TAB, HIST = _state(si, buf, OBS.shape[0])
     st, out, wk, gn, xa = _scratch(SCR[0])
     for k in range(rows.shape[0]):
         i = rows[k]
-        ti, tv, tdi, tdv, ta0 = _tables(i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals,
-                                        alpha0)  # fmt: skip
+        ti, tv, tdi, tdv, ta0 = _tables(
+            i, per_table, si, sf, PTB, TAB, ints, vals, dints, dvals, alpha0
+        )
         g = GQ[i]
         p_i = PAR[i]
         pt = PTB[i]
@@ -848,16 +1134,32 @@ def observe(si, sf, buf, OBS, rows, start, codes):
                 atm.discrete_gusts(t, wc, 0.0)
                 for j in range(6):
                     t[T.G0 + j] = t[T.G1 + j]
-            flight_quantities_air(kind, X[i], U[i], p_i, ti, tv, ta0, bw, six_dof, surf_ideal,
-                                  eng_ideal, wc, t, g, out, wk, xa)  # fmt: skip
+            flight_quantities_air(
+                kind,
+                X[i],
+                U[i],
+                p_i,
+                ti,
+                tv,
+                ta0,
+                bw,
+                six_dof,
+                surf_ideal,
+                eng_ideal,
+                wc,
+                t,
+                g,
+                out,
+                wk,
+                xa,
+            )
         else:
-            flight_quantities(kind, X[i], U[i], p_i, ti, tv, ta0, bw, six_dof, surf_ideal,
-                              eng_ideal, g, out, wk)  # fmt: skip
+            flight_quantities(
+                kind, X[i], U[i], p_i, ti, tv, ta0, bw, six_dof, surf_ideal, eng_ideal, g, out, wk
+            )
         if start:
             start_episode(g, EPS[i])
-        codes[k] = _outcome(g, X[i], cfg)
-        if noise or delay > 0:
-            _emit_observation(kind, g, EPS[i], p_i, cfg, OBS[i], pt, HIST[i], noise, delay,
-                              noise_sd, gn, start)  # fmt: skip
-        else:
-            write_observation(kind, g, EPS[i], p_i, cfg, OBS[i])
+        codes[k] = outcome(g, X[i], cfg)
+        _observation(
+            kind, g, EPS[i], p_i, cfg, OBS[i], pt, HIST[i], noise, delay, noise_sd, gn, start
+        )
