@@ -11,6 +11,7 @@ terms). ``agents/pretrained/RESULTS.md`` gets the side-by-side summary and every
 from __future__ import annotations
 
 import argparse
+import json
 import subprocess
 from pathlib import Path
 
@@ -50,6 +51,13 @@ ROBUST_POLICIES = {
     "policy 2019": "agents/pretrained/full_cunis2019",
     "robust policy": "agents/pretrained/full_robust",
     "baseline": "baseline",
+}
+# The oracle's data per (variant, fit), as gtm-oracle writes it (issue 15), and its suite
+ORACLE_DATA = {
+    ("longitudinal", "cunis2018"): (
+        "benchmarks/results/oracle_longitudinal/oracle.csv",
+        "configs/benchmarks/longitudinal.yaml",
+    ),
 }
 README_BEGIN = "<!-- results:begin (python -m agents.make_results) -->"
 README_END = "<!-- results:end -->"
@@ -144,7 +152,7 @@ def summary_tables(reports: dict) -> list[str]:
     return lines
 
 
-def robust_table(out: Path, reports: dict) -> tuple[list[str], list[str]]:
+def robust_table(out: Path, reports: dict, reuse: bool = False) -> tuple[list[str], list[str]]:
     """Mixed-scenario success / altitude loss, nominal and perturbed, per fit and policy."""
     cells, sections = {}, []
     for (cond, fit), suite_name in ROBUST_SUITES.items():
@@ -157,8 +165,10 @@ def robust_table(out: Path, reports: dict) -> tuple[list[str], list[str]]:
             suite = load_suite(ROOT / suite_path)
             suite["scenarios"] = {"mixed": suite["scenarios"]["mixed"]}
             run_dir = out / f"{suite_name}-mixed-{Path(policy).name}"
-            print(f"== {policy} on {suite_path} (mixed)")
-            rep = run_suite(policy, suite, run_dir, plots=False, n_rerun=0)
+            rep = load_cached(run_dir, suite) if reuse else None
+            if rep is None or not (run_dir / "results.md").is_file():
+                print(f"== {policy} on {suite_path} (mixed)")
+                rep = run_suite(policy, suite, run_dir, plots=False, n_rerun=0)
             cells[(cond, fit, label)] = rep["summary"]["mixed"]
             sections += [
                 "",
@@ -183,6 +193,85 @@ def robust_table(out: Path, reports: dict) -> tuple[list[str], list[str]]:
     return lines, sections
 
 
+def load_cached(run_dir: Path, suite: dict) -> dict | None:
+    """A ``gtm-eval`` report in ``run_dir`` if it is of this suite (same env, env kwargs,
+    scenarios and seeds), else None: a cache that cannot be a stale other suite's."""
+    path = run_dir / "results.json"
+    if not path.is_file():
+        return None
+    try:
+        rep = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if rep.get("env_id") != suite["env_id"] or dict(rep.get("env_kwargs") or {}) != dict(
+        suite.get("env_kwargs") or {}
+    ):
+        return None
+    eps = rep.get("episodes") or {}
+    for name, seeds in suite["scenarios"].items():
+        if [int(e["seed"]) for e in eps.get(name, [])] != [int(sd) for sd in seeds]:
+            return None
+    if set(eps) != set(suite["scenarios"]):
+        return None
+    return rep
+
+
+def oracle_table(reports: dict) -> list[str]:
+    """The oracle columns (issue 15) per scenario for the own policy and the baseline, from the
+    committed oracle data, with how many of the suite's starts that data covers."""
+    from .oracle import compare, read_results
+
+    lines: list[str] = []
+    for (variant, fit), (csv_path, suite_path) in ORACLE_DATA.items():
+        if (ROOT / csv_path).is_file():
+            rows = read_results(ROOT / csv_path)
+        else:
+            rows = []
+        suite = load_suite(ROOT / suite_path)
+        own = own_policy(fit)
+        if (variant, fit, own) not in reports or not rows:
+            continue
+        solved = {(r["scenario"], int(r["seed"])) for r in rows if r.get("status") != "error"}
+        rows = [r for r in rows if (r["scenario"], int(r["seed"])) in solved]
+        n_all = sum(len(v) for v in suite["scenarios"].values())
+        n_solved = sum(
+            (sc, int(sd)) in solved for sc, seeds in suite["scenarios"].items() for sd in seeds
+        )
+        cols = {
+            label: compare(rows, reports[(variant, fit, label)]["episodes"])
+            for label in (own, "baseline")
+        }
+        partial = "" if n_solved == n_all else " (partial: not the suite's figures)"
+        lines += [
+            f"Recovery oracle, {variant} on {fit} (`{csv_path}`, `gtm-oracle`): {n_solved} of "
+            f"{n_all} starts of `{suite_path}` solved{partial}. Oracle success over the starts "
+            "solved; policy success on the starts the oracle recovers; mean ratio of the "
+            "policy's altitude loss to the oracle's over the starts both recover (the oracle's "
+            "floored at 1 m).",
+            "",
+            f"| scenario | starts solved | oracle success | {own} success on oracle-recovered "
+            f"| {own} / oracle loss | baseline success on oracle-recovered "
+            "| baseline / oracle loss |",
+            "|---|---:|---:|---:|---:|---:|---:|",
+        ]
+        for sc, seeds in suite["scenarios"].items():
+            c = cols[own].get(sc)
+            if c is None:
+                lines.append(f"| {sc} | 0 of {len(seeds)} | - | - | - | - | - |")
+                continue
+            b = cols["baseline"][sc]
+            cells = []
+            for col in (c, b):
+                ps, lr = col["policy_success_on_oracle_recovered"], col["loss_ratio_mean"]
+                cells += ["-" if ps is None else f"{ps:.0%}", "-" if lr is None else f"{lr:.2f}"]
+            lines.append(
+                f"| {sc} | {c['starts']} of {len(seeds)} | {c['oracle_success']:.0%} "
+                f"({c['oracle_recovered']}) | " + " | ".join(cells) + " |"
+            )
+        lines.append("")
+    return lines
+
+
 def update_readme(table: list[str]) -> None:
     path = ROOT / "README.md"
     text = path.read_text(encoding="utf-8")
@@ -202,8 +291,29 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="runs/results")
     ap.add_argument("--no-readme", action="store_true", help="leave README.md as it is")
     ap.add_argument("--no-plots", action="store_true", help="skip trajectory plots and maps")
+    ap.add_argument("--reuse", action="store_true",
+                    help="use a run's results.json in OUT when it is of the same suite "
+                         "instead of evaluating again")  # fmt: skip
+    ap.add_argument("--oracle-table", action="store_true",
+                    help="only print the oracle columns (issue 15) of the suites with oracle "
+                         "data, evaluating (with --reuse: reading) just those")  # fmt: skip
     args = ap.parse_args(argv)
     out = Path(args.out)
+    if args.oracle_table:
+        reports = {}
+        for variant, fit in ORACLE_DATA:
+            suites, policies = VARIANTS[variant]
+            suite_path = f"configs/benchmarks/{suites[fit]}.yaml"
+            suite = load_suite(ROOT / suite_path)
+            for label in (own_policy(fit), "baseline"):
+                run_dir = out / f"{suites[fit]}-{Path(policies[label]).name}"
+                rep = load_cached(run_dir, suite) if args.reuse else None
+                if rep is None:
+                    print(f"== {policies[label]} on {suite_path}")
+                    rep = run_suite(policies[label], suite, run_dir, plots=False)
+                reports[(variant, fit, label)] = rep
+        print("\n".join(oracle_table(reports)))
+        return 0
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
                             capture_output=True, text=True).stdout.strip()  # fmt: skip
     reports, sections = {}, []
@@ -212,11 +322,16 @@ def main(argv: list[str] | None = None) -> int:
             suite_path = f"configs/benchmarks/{suites[fit]}.yaml"
             for label, policy in policies.items():
                 run_dir = out / f"{suites[fit]}-{Path(policy).name}"
-                print(f"== {policy} on {suite_path}")
                 suite = load_suite(ROOT / suite_path)
-                reports[(variant, fit, label)] = run_suite(
-                    policy, suite, run_dir, plots=not args.no_plots, n_rerun=1
-                )
+                cached = load_cached(run_dir, suite) if args.reuse else None
+                if cached is not None and (run_dir / "results.md").is_file():
+                    print(f"== {policy} on {suite_path}: reusing {run_dir / 'results.json'}")
+                    reports[(variant, fit, label)] = cached
+                else:
+                    print(f"== {policy} on {suite_path}")
+                    reports[(variant, fit, label)] = run_suite(
+                        policy, suite, run_dir, plots=not args.no_plots, n_rerun=1
+                    )
                 sections += [
                     "",
                     f"## {variant} on {fit}: {label} (`{policy}`)",
@@ -227,7 +342,8 @@ def main(argv: list[str] | None = None) -> int:
                 ]
     table = summary_tables(reports)
     goals = goal_table(reports)
-    robust, robust_sections = robust_table(out, reports)
+    robust, robust_sections = robust_table(out, reports, args.reuse)
+    oracle = oracle_table(reports)
     parts = [
         "# Pretrained policies: benchmark results on both fits",
         "",
@@ -243,6 +359,8 @@ def main(argv: list[str] | None = None) -> int:
         *goals,
         "",
         *robust,
+        "",
+        *oracle,
         *sections,
         *robust_sections,
     ]

@@ -24,6 +24,13 @@ state at every agent step. Constraints at every agent step, as the env tests the
 The objective is the altitude lost (the start altitude minus the lowest altitude, as the
 env's ``altitude_loss_m``), plus a small penalty on command changes.
 
+Warm starts and incumbent: the shipped policy of the same variant and fit and the baseline
+are flown from the start (as they fly, and with their surface commands projected into the
+servo rate limit, which makes the flight a trajectory of the NLP's own dynamics); IPOPT
+starts from the best recovering projected flight. Every recovering replay is an upper
+bound on the optimum, so the result is the least replayed altitude loss among IPOPT's
+final iterate and those flights (``source`` says which), even when IPOPT stops at its cap.
+
 The proof is the env: the solution's actions are replayed through ``gym.make`` with the
 same seed; a start counts as recovered (``outcome == "found"``) only if the env says so.
 When the optimiser finds nothing, probes try to certify that nothing exists: the least
@@ -93,10 +100,14 @@ class OracleResult:
     found: bool
     status: str
     """IPOPT's return status of the last solve that decided the outcome."""
+    source: str
+    """What the reported recovery is: "ipopt" (the optimiser's final iterate, converged or
+    not), "policy_guess" or "baseline_guess" (a controller's flight, replayed), "" if none."""
     reason: str
     actions: np.ndarray
     altitude_loss_m: float
-    """The optimiser's figure (start altitude minus the lowest planned altitude)."""
+    """The optimiser's figure (start altitude minus the lowest planned altitude) when
+    ``source`` is "ipopt"; for a guess, its replay's (the guess is a flight of the env)."""
     replay_altitude_loss_m: float
     time_to_recover_s: float
     """From the replay (the env's ``time_to_recover_s``)."""
@@ -135,6 +146,7 @@ class _Setup:
             kw["scenario"] = scenario
         self.env_kwargs = kw
         self.env_id = env_id
+        self.scenario = scenario
         env = gym.make(env_id, **kw).unwrapped
         s = env._setup  # noqa: SLF001 (the env's resolved configuration and model)
         if s.cfg["action_mode"] != "absolute":
@@ -187,6 +199,15 @@ class _Setup:
         u[..., self.thr_i] = self.t_idle + u[..., self.thr_i] * (self.t_max - self.t_idle)
         return u
 
+    def commands_of_actions(self, a: np.ndarray) -> np.ndarray:
+        """One action vector -> the commands the env makes of it (core.apply_actions)."""
+        u = np.array(self.u0, dtype=float)
+        for _, ci, lo, hi in self.surfaces:
+            ai = float(a[ci if self.full else 0])
+            u[ci] = ai * self.par[hi] if ai >= 0.0 else -ai * self.par[lo]
+        u[self.thr_i] = self.t_idle + 0.5 * (float(a[-1]) + 1.0) * (self.t_max - self.t_idle)
+        return u
+
     def actions(self, u: np.ndarray) -> np.ndarray:
         """Commands -> the env's actions (the exact inverse of core.apply_actions)."""
         a = np.empty_like(u)
@@ -218,35 +239,61 @@ OUT_FULL = ("V", "alpha", "beta", "gamma", "theta", "phi", "p", "q", "r", "phat"
             "rhat", "nz", "altitude")  # fmt: skip
 
 
+_INTERVALS: dict = {}  # the interval function per model (and jit), built once per process
+JIT_OPTIONS = {"jit": True, "compiler": "shell", "jit_cleanup": True,
+               "jit_options": {"compiler": "gcc", "flags": ["-O1"], "verbose": False}}  # fmt: skip
+
+
+def _interval_function(s: _Setup, jit: bool = False):
+    """One agent step of the env (``n_sub`` physics steps, no rate clip, unclipped engine
+    output) as a CasADi function ``(x, v) -> (x_next, outputs, engine outputs)``.
+
+    It depends on the model only (not on the start), so it is built once per process and
+    model; with ``jit`` it and the derivatives IPOPT asks for are compiled by gcc (-O1)
+    the first time they are used (about a minute per process and model; measured faster
+    per iteration: benchmarks/results/oracle.md)."""
+    ca = _require_casadi()
+    from gtm_gym.dynamics.symbolic import SymbolicModel
+
+    key = (s.env_id, repr(sorted((k, repr(v)) for k, v in s.env_kwargs.items()
+                                 if k != "scenario")),
+           np.asarray(s.par).tobytes(), s.n_sub, s.full, bool(jit))  # fmt: skip
+    if key in _INTERVALS:
+        return _INTERVALS[key]
+    sm = SymbolicModel(s.model, rate_limit=False, engine_clip=False)
+    nx, nu = s.n_state, s.n_ctrl
+    x = ca.SX.sym("x", nx)
+    v = ca.SX.sym("v", nu)  # decision controls (throttle 0..1)
+    u = [v[i] for i in range(nu)]
+    u[s.thr_i] = s.t_idle + v[s.thr_i] * (s.t_max - s.t_idle)
+    xs = [x[i] for i in range(nx)]
+    thrusts = []
+    for _ in range(s.n_sub):
+        xs = sm.step(xs, u, 1)
+        if s.engine_lag:
+            thrusts.append(sm.engine_output(xs[s.eng[0]], xs[s.eng[1]], clipped=False))
+    out = sm.outputs(xs, u)
+    names = OUT_FULL if s.full else OUT_LONG
+    F = ca.Function("interval", [x, v], [
+        ca.vertcat(*xs),
+        ca.vertcat(*(out[k] for k in names)),
+        ca.vertcat(*thrusts) if thrusts else ca.SX(0, 1),
+    ], JIT_OPTIONS if jit else {})  # fmt: skip
+    _INTERVALS[key] = F
+    return F
+
+
 class _Problem:
     """The multiple-shooting NLP for one start and horizon (built once, solved by modes)."""
 
-    def __init__(self, setup: _Setup, n_steps: int) -> None:
+    def __init__(self, setup: _Setup, n_steps: int, jit: bool = False) -> None:
         ca = _require_casadi()
-        from gtm_gym.dynamics.symbolic import SymbolicModel
-
         self.ca = ca
         self.s = s = setup
         self.N = N = int(n_steps)
-        sm = SymbolicModel(s.model, rate_limit=False, engine_clip=False)
         nx, nu = s.n_state, s.n_ctrl
-        x = ca.SX.sym("x", nx)
-        v = ca.SX.sym("v", nu)  # decision controls (throttle 0..1)
-        u = [v[i] for i in range(nu)]
-        u[s.thr_i] = s.t_idle + v[s.thr_i] * (s.t_max - s.t_idle)
-        xs = [x[i] for i in range(nx)]
-        thrusts = []
-        for _ in range(s.n_sub):
-            xs = sm.step(xs, u, 1)
-            if s.engine_lag:
-                thrusts.append(sm.engine_output(xs[s.eng[0]], xs[s.eng[1]], clipped=False))
-        out = sm.outputs(xs, u)
+        F = _interval_function(s, jit)
         self.out_names = OUT_FULL if s.full else OUT_LONG
-        F = ca.Function("interval", [x, v], [
-            ca.vertcat(*xs),
-            ca.vertcat(*(out[k] for k in self.out_names)),
-            ca.vertcat(*thrusts) if thrusts else ca.SX(0, 1),
-        ])  # fmt: skip
         Fm = F.map(N)
         off, sc = _state_scale(s)
         self.off, self.sc = off, sc
@@ -401,17 +448,55 @@ class _Problem:
 
 
 # --------------------------------------------------------------------------- guesses
-def _rollout(setup: _Setup, predict: Callable, normalizer, n_steps: int):
-    """States (N, nx) and commands (N, nu) of a policy in the env, continued past the
-    episode's end (the compiled step does not care), as a warm start."""
+PRETRAINED = Path(__file__).resolve().parent / "pretrained"
+GUESS_SOURCES = ("policy_guess", "baseline_guess")
+SOURCES = ("ipopt", *GUESS_SOURCES)
+RATE_SHRINK = 1.0 - 1e-9  # a projected command's servo demand, as a fraction of the limit
+
+
+@dataclass
+class _Guess:
+    """One controller's closed-loop flight from the start (``n`` steps, past the episode's
+    end), the warm start it gives, and the env's verdict on its actions."""
+
+    source: str
+    projected: bool
+    X: np.ndarray
+    """States after each step (n, nx)."""
+    U: np.ndarray
+    """Commands of each step (n, nu)."""
+    actions: np.ndarray
+    metrics: dict | None = None
+    """The replay's episode metrics (``oracle.replay`` through ``gym.make``)."""
+    replay: dict | None = None
+
+
+def _rollout(setup: _Setup, predict: Callable, normalizer, n_steps: int,
+             project: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """States (N, nx), commands (N, nu) and actions (N, n_act) of a policy in the env,
+    continued past the episode's end (the compiled step does not care), as a warm start.
+
+    ``project``: each surface command is moved towards the servo's position until its
+    demand at the start of the step is inside the servo rate limit (the NLP's constraint),
+    so the env's rate clip never acts and the flight is a trajectory of the NLP's own
+    dynamics (zero defects): a feasible point for the dynamics, not just a nearby one."""
     env = gym.make(setup.env_id, **setup.env_kwargs).unwrapped
     obs, _ = env.reset(seed=setup.seed, options=setup.reset_options)
-    X, U = [], []
+    X, U, A = [], [], []
+    w_s, r_max = float(setup.par[P.SERVO_W]), float(setup.par[P.SERVO_RATE])
     for _ in range(n_steps):
         o = obs[None, :]
         if normalizer is not None:
             o = normalizer(o)
-        a = np.asarray(predict(o), dtype=np.float64).reshape(-1)
+        a = np.clip(np.asarray(predict(o), dtype=np.float64).reshape(-1), -1.0, 1.0)
+        if project and setup.surface_lag:
+            c = setup.commands_of_actions(a)
+            x = env._X[0]  # noqa: SLF001
+            for si, ci, lo, hi in setup.surfaces:
+                lim = r_max * RATE_SHRINK / w_s
+                c[ci] = min(max(c[ci], x[si] - lim), x[si] + lim)
+                c[ci] = min(max(c[ci], setup.par[lo]), setup.par[hi])
+            a = setup.actions(c[None])[0]
         env._A0[:] = a  # noqa: SLF001 (the env's own step kernel, past termination)
         core.env_step(*env._step_args)  # noqa: SLF001
         obs = env._OBS[0].copy()  # noqa: SLF001
@@ -420,18 +505,68 @@ def _rollout(setup: _Setup, predict: Callable, normalizer, n_steps: int):
             x = X[-1].copy() if X else setup.x0.copy()
         X.append(x)
         U.append(env._U[0].copy())  # noqa: SLF001
+        A.append(a.copy())
     env.close()
-    return np.array(X), np.array(U)
+    return np.array(X), np.array(U), np.array(A)
 
 
-def _baseline_guess(setup: _Setup, n_steps: int):
-    from .baseline import BaselinePolicy
+def _controllers(setup: _Setup) -> list[tuple[str, Callable, object]]:
+    """(source, predict, normalizer): the shipped policy of this variant and fit (if its
+    folder exists and its config names the same env and fit), then the baseline."""
+    out: list[tuple[str, Callable, object]] = []
+    pol = shipped_policy_dir(setup.env_id, setup.env_kwargs)
+    if pol is not None:
+        from .evaluate import resolve_policy
 
+        try:
+            predict, norm, _ = resolve_policy(str(pol), setup.env_id, setup.env_kwargs)
+        except Exception as e:  # a warm start, not a requirement: say why and go on
+            print(f"oracle: no policy guess from {pol}: {type(e).__name__}: {e}",
+                  file=sys.stderr)  # fmt: skip
+        else:
+            out.append(("policy_guess", predict, norm))
     names = setup.env.observation_names
-    if "alpha" not in names:
+    if "alpha" in names:
+        from .baseline import BaselinePolicy
+
+        bp = BaselinePolicy(names, "full" if setup.full else "longitudinal")
+        out.append(("baseline_guess", lambda o: bp.predict(o, deterministic=True)[0], None))
+    return out
+
+
+def shipped_policy_dir(env_id: str, env_kwargs: dict | None = None) -> Path | None:
+    """``agents/pretrained/<variant>`` (fit cunis2018) or ``<variant>_cunis2019``, if that
+    folder exists and its ``config.yaml`` trains on the same env id and aero fit; else None."""
+    import yaml
+
+    kw = dict(env_kwargs or {})
+    fit = kw.get("aero", "cunis2018")
+    if not isinstance(fit, str) or fit not in ("cunis2018", "cunis2019"):
         return None
-    bp = BaselinePolicy(names, "full" if setup.full else "longitudinal")
-    return _rollout(setup, lambda o: bp.predict(o, deterministic=True)[0], None, n_steps)
+    variant = "longitudinal" if "Longitudinal" in env_id else "full"
+    path = PRETRAINED / (variant if fit == "cunis2018" else f"{variant}_{fit}")
+    cfg_path = path / "config.yaml"
+    if not (path / "model.zip").is_file() or not cfg_path.is_file():
+        return None
+    cfg = yaml.safe_load(cfg_path.read_text(encoding="utf-8")) or {}
+    trained = dict(cfg.get("env_kwargs") or {})
+    if cfg.get("env_id") != env_id or trained.get("aero", "cunis2018") != fit:
+        return None
+    return path
+
+
+def _guesses(setup: _Setup, n_steps: int) -> list[_Guess]:
+    """Every controller's flight, as flown and rate-projected, each replayed through the
+    env (the replay is the proof: a recovering guess is an upper bound on the optimum)."""
+    out = []
+    for source, predict, norm in _controllers(setup):
+        for project in (True, False):
+            X, U, A = _rollout(setup, predict, norm, n_steps, project=project)
+            rp = replay(setup.env_id, setup.scenario, setup.seed, A,
+                        {k: v for k, v in setup.env_kwargs.items() if k != "scenario"},
+                        setup.state)  # fmt: skip
+            out.append(_Guess(source, project, X, U, A, rp["metrics"], rp))
+    return out
 
 
 def _decision_controls(setup: _Setup, U: np.ndarray) -> np.ndarray:
@@ -498,92 +633,141 @@ def _g_names():
 # --------------------------------------------------------------------------- solve
 def solve(env_id: str, scenario: str, seed: int, env_kwargs: dict | None = None,  # noqa: C901 (formulation, probe and replay in one documented sequence)
           time_limit_s: float | None = None, *, max_iter: int = 600,
-          max_wall_s: float = 3600.0, state: dict | None = None,
-          verbose: bool = False) -> OracleResult:  # fmt: skip
+          max_wall_s: float = 3600.0, state: dict | None = None, guesses: bool = True,
+          jit: bool = False, verbose: bool = False) -> OracleResult:  # fmt: skip
     """The least-altitude-loss recovery of one start (see the module docstring).
 
     ``state``: start from this exact state instead of the scenario's draw (the env's
     ``reset(options={"state": ...})`` keys). ``time_limit_s``: the horizon (at most the
-    env's ``max_episode_seconds``); default: :data:`DEFAULT_HORIZONS_S` in turn (the longer
-    one only if the shorter finds nothing). ``max_iter`` / ``max_wall_s``: IPOPT's caps per
-    solve.
+    env's ``max_episode_seconds``); default: long enough for the best recovering guess
+    (its recovery time + the success hold + 1 s, at least 8 s), else
+    :data:`DEFAULT_HORIZONS_S` in turn (the longer one only if the shorter finds nothing).
+    ``max_iter`` / ``max_wall_s``: IPOPT's caps per solve.
+
+    Warm starts and incumbent (``guesses``): the shipped policy of this variant and fit
+    (:func:`shipped_policy_dir`) and the baseline are flown from the start, as they fly and
+    with their surface commands projected into the servo rate limit; each flight's actions
+    are replayed through ``gym.make``. IPOPT starts from the best recovering projected
+    flight (else the policy's, else the baseline's). Every recovering replay is an upper
+    bound on the optimum: the result is the least replayed altitude loss among IPOPT's
+    final iterate (converged or not) and the guesses, ``source`` says which; ``status``
+    stays IPOPT's. A start where a guess recovers is never probed (it is feasible).
+    ``jit``: compile the model's interval function with gcc (:func:`_interval_function`).
     """
     t_start = time.perf_counter()
     cpu_start = time.process_time()
     setup = _Setup(env_id, scenario, seed, env_kwargs, state)
     limit = setup.max_steps * setup.dt
+    hold_s = setup.n_hold * setup.dt
     if time_limit_s is not None:
         if not (isinstance(time_limit_s, (int, float)) and 0 < time_limit_s <= limit + 1e-9):
             raise ValueError(f"time_limit_s must be in (0, {limit}] s (the env's limit), "
                              f"got {time_limit_s!r}")  # fmt: skip
+    log = (lambda *a: print(*a, file=sys.stderr)) if verbose else (lambda *a: None)
+    flights = _guesses(setup, setup.max_steps) if guesses else []
+    recovering = [g for g in flights if g.metrics and g.metrics["recovered"]]
+    for g in flights:
+        m = g.metrics or {}
+        how = "projected" if g.projected else "as flown"
+        log(f"  {g.source} ({how}): {m.get('termination_reason')}, "
+            f"loss {m.get('altitude_loss_m', float('nan')):.2f} m")  # fmt: skip
+    best_guess = min(recovering, key=lambda g: float(g.metrics["altitude_loss_m"]), default=None)
+    if time_limit_s is not None:
         horizons = [float(time_limit_s)]
+    elif best_guess is not None:
+        t_rec = float(best_guess.metrics["time_to_recover_s"])
+        h = max(DEFAULT_HORIZONS_S[0], math.ceil(2.0 * (t_rec + hold_s + 1.0)) / 2.0)
+        horizons = [min(h, limit)]
     else:
         horizons = sorted({min(h, limit) for h in DEFAULT_HORIZONS_S})
+    # the warm start: the best recovering projected flight, else the first projected one
+    projected = [g for g in flights if g.projected]
+    warm = min((g for g in projected if g in recovering),
+               key=lambda g: float(g.metrics["altitude_loss_m"]),
+               default=projected[0] if projected else None)  # fmt: skip
     iters = 0
-    log = (lambda *a: print(*a, file=sys.stderr)) if verbose else (lambda *a: None)
     last = None
     for h in horizons:
         N = int(round(h / setup.dt))
         if N < setup.n_hold:
             raise ValueError(f"time_limit_s {h} is shorter than the success hold time")
-        prob = _Problem(setup, N)
+        prob = _Problem(setup, N, jit)
         prob.max_iter, prob.max_wall_s = max_iter, max_wall_s
-        guess = _baseline_guess(setup, N)
-        if guess is None:
+        if warm is None:
             Xg = np.repeat(setup.x0[None], N, axis=0)
             Vg = np.repeat(_decision_controls(setup, setup.u0[None]), N, axis=0)
         else:
-            Xg, Vg = guess[0], _decision_controls(setup, guess[1])
-        # a warm start that breaks the altitude floor or the overspeed limit marks a start
-        # that may be beyond recovery: probe that limit first (IPOPT runs an infeasible
-        # problem to its cap, a probe settles it), then solve from the probe's answer
-        floor_hit = float(Xg[:, setup.alt_i].min()) < setup.cfg[CF.F_ALT_FLOOR]
-        speed_hit = float(prob._speeds(Xg).max()) > setup.cfg[CF.F_OVERSPEED]  # noqa: SLF001
-        modes = ["probe_floor", "probe_speed"] if floor_hit else ["probe_speed", "probe_floor"]
+            Xg, Vg = warm.X[:N], _decision_controls(setup, warm.U[:N])
         probe: dict = {}
         res = None
-        if not (floor_hit or speed_hit):
+        if recovering:
+            # feasible (a replay recovered): no probe, one solve from the warm start
             res = _attempt(prob, "main", prob.pack(Xg, Vg, "main"), log)
             iters += res["iter"]
-        if res is None or not res["ok"]:
-            for mode in modes:
-                pr = _attempt(prob, mode, prob.pack(Xg, Vg, mode), log)
-                iters += pr["iter"]
-                if not pr["ok"]:
-                    probe[mode] = f"not converged ({pr['status']})"
-                    continue
-                X, Vc, e = prob.unpack(pr["w"])
-                if mode == "probe_speed":
-                    peak = float(np.max(prob.outputs(pr["w"])[:, prob.oi["V"]]))
-                    probe["least_peak_airspeed_mps"] = round(peak, 3)
-                    lim = setup.cfg[CF.F_OVERSPEED]
-                    if peak > lim:
-                        res = dict(pr, certificate=f"least peak airspeed {peak:.1f} m/s > "
-                                   f"overspeed limit {lim:.1f} m/s")  # fmt: skip
-                        break
-                else:
-                    low = float(np.min(X[:, setup.alt_i]))
-                    probe["least_loss_lowest_altitude_m"] = round(low, 3)
-                    floor = setup.cfg[CF.F_ALT_FLOOR]
-                    if low < floor:
-                        res = dict(pr, certificate=f"least-loss recovery reaches {low:.1f} m, "
-                                   f"below the altitude floor {floor:.1f} m")  # fmt: skip
-                        break
-                # feasible for the real problem up to the probed limit: warm start from it
-                again = _attempt(prob, "main", prob.pack(X, Vc, "main"), log)
-                iters += again["iter"]
-                res = again
-                if again["ok"]:
-                    break
-            if res is None:  # probes first, none converged: the plain solve as a last try
+        else:
+            # a warm start that breaks the altitude floor or the overspeed limit marks a
+            # start that may be beyond recovery: probe that limit first (IPOPT runs an
+            # infeasible problem to its cap, a probe settles it), then solve from its answer
+            floor_hit = float(Xg[:, setup.alt_i].min()) < setup.cfg[CF.F_ALT_FLOOR]
+            speed_hit = float(prob._speeds(Xg).max()) > setup.cfg[CF.F_OVERSPEED]  # noqa: SLF001
+            modes = ["probe_floor", "probe_speed"] if floor_hit else ["probe_speed", "probe_floor"]
+            if not (floor_hit or speed_hit):
                 res = _attempt(prob, "main", prob.pack(Xg, Vg, "main"), log)
                 iters += res["iter"]
-        last = (prob, res, probe, h)
-        if res["ok"] or "certificate" in res:
+            if res is None or not res["ok"]:
+                for mode in modes:
+                    pr = _attempt(prob, mode, prob.pack(Xg, Vg, mode), log)
+                    iters += pr["iter"]
+                    if not pr["ok"]:
+                        probe[mode] = f"not converged ({pr['status']})"
+                        continue
+                    X, Vc, e = prob.unpack(pr["w"])
+                    if mode == "probe_speed":
+                        peak = float(np.max(prob.outputs(pr["w"])[:, prob.oi["V"]]))
+                        probe["least_peak_airspeed_mps"] = round(peak, 3)
+                        lim = setup.cfg[CF.F_OVERSPEED]
+                        if peak > lim:
+                            res = dict(pr, certificate=f"least peak airspeed {peak:.1f} m/s > "
+                                       f"overspeed limit {lim:.1f} m/s")  # fmt: skip
+                            break
+                    else:
+                        low = float(np.min(X[:, setup.alt_i]))
+                        probe["least_loss_lowest_altitude_m"] = round(low, 3)
+                        floor = setup.cfg[CF.F_ALT_FLOOR]
+                        if low < floor:
+                            res = dict(pr, certificate=f"least-loss recovery reaches "
+                                       f"{low:.1f} m, below the altitude floor "
+                                       f"{floor:.1f} m")  # fmt: skip
+                            break
+                    # feasible for the real problem up to the probed limit: warm start from it
+                    again = _attempt(prob, "main", prob.pack(X, Vc, "main"), log)
+                    iters += again["iter"]
+                    res = again
+                    if again["ok"]:
+                        break
+                if res is None:  # probes first, none converged: the plain solve as a last try
+                    res = _attempt(prob, "main", prob.pack(Xg, Vg, "main"), log)
+                    iters += res["iter"]
+        cand = None if "certificate" in res else _ipopt_candidate(setup, prob, res)
+        last = (prob, res, probe, h, cand)
+        if (cand is not None and cand["recovered"]) or "certificate" in res or recovering:
             break
-    prob, res, probe, h = last
+    prob, res, probe, h, cand = last
     wall = (time.perf_counter() - t_start, time.process_time() - cpu_start)
-    return _result(setup, prob, res, probe, h, iters, wall, scenario, seed)
+    return _result(setup, res, probe, h, iters, wall, cand, recovering)
+
+
+def _ipopt_candidate(setup: _Setup, prob: _Problem, res: dict) -> dict:
+    """IPOPT's final iterate (converged or not) as actions, replayed through the env."""
+    X, Vc, _ = prob.unpack(res["w"])
+    out = prob.outputs(res["w"])
+    actions = setup.actions(setup.commands(Vc))
+    alt0 = float(setup.x0[setup.alt_i])
+    kw = {k: v for k, v in setup.env_kwargs.items() if k != "scenario"}
+    rp = replay(setup.env_id, setup.scenario, setup.seed, actions, kw, setup.state)
+    return {"recovered": bool(rp["metrics"]["recovered"]), "replay": rp,
+            "loss": max(0.0, alt0 - float(X[:, setup.alt_i].min())),
+            "peak_nz": float(out[:, prob.oi["nz"]].max())}  # fmt: skip
 
 
 def _attempt(prob: _Problem, mode: str, w0: np.ndarray, log) -> dict:
@@ -601,43 +785,57 @@ def _attempt(prob: _Problem, mode: str, w0: np.ndarray, log) -> dict:
             "mode": mode}  # fmt: skip
 
 
-def _result(setup, prob, res, probe, horizon, iters, wall, scenario, seed) -> OracleResult:
+def _result(setup: _Setup, res: dict, probe: dict, horizon: float, iters: int,
+            wall: tuple[float, float], cand: dict | None,
+            recovering: list[_Guess]) -> OracleResult:  # fmt: skip
+    """The outcome: the least replayed altitude loss among the recovering candidates (IPOPT's
+    final iterate and the guesses), else "infeasible by probe" / "none found"."""
+    scenario, seed = setup.scenario, setup.seed
     base = dict(env_id=setup.env_id, scenario=scenario, seed=int(seed), status=res["status"],
                 horizon_s=horizon, iterations=iters, wall_time_s=wall[0], cpu_time_s=wall[1],
                 probe=probe,
                 env_kwargs={k: v for k, v in setup.env_kwargs.items() if k != "scenario"},
                 state=setup.state)  # fmt: skip
     nan = float("nan")
+    # (replay loss, preference, source, replay, optimiser's loss, planned peak nz)
+    options = []
+    if cand is not None and cand["recovered"]:
+        m = cand["replay"]["metrics"]
+        options.append((float(m["altitude_loss_m"]), 0, "ipopt", cand["replay"], cand["loss"],
+                        cand["peak_nz"]))  # fmt: skip
+    for g in recovering:
+        lost = float(g.metrics["altitude_loss_m"])
+        rank = 1 + GUESS_SOURCES.index(g.source)
+        options.append((lost, rank, g.source, g.replay, lost, float(g.metrics["nz_max"])))
+    if options:
+        loss_rp, _, source, rp, loss, peak = min(options, key=lambda o: (o[0], o[1]))
+        m = rp["metrics"]
+        others = ", ".join(f"{o[2]} {o[0]:.2f} m" for o in sorted(options, key=lambda o: o[:2]))
+        ipopt_note = ""
+        if source != "ipopt" and cand is not None:
+            end = cand["replay"]["metrics"]["termination_reason"]
+            ipopt_note = f"; IPOPT's iterate {'recovered' if cand['recovered'] else end}"
+        return OracleResult(
+            outcome=FOUND, found=True, source=source,
+            reason=f"replayed through the env: recovered ({source}; recovering: {others}"
+                   f"{ipopt_note})",
+            actions=rp["actions"], altitude_loss_m=loss, replay_altitude_loss_m=loss_rp,
+            time_to_recover_s=float(m["time_to_recover_s"]), peak_nz=peak,
+            replay_nz_max=float(m["nz_max"]), replay_termination_reason=m["termination_reason"],
+            trajectory=rp["trajectory"], **base,
+        )  # fmt: skip
+    empty = dict(actions=np.zeros((0, setup.n_ctrl)), altitude_loss_m=nan, source="",
+                 replay_altitude_loss_m=nan, time_to_recover_s=nan, peak_nz=nan,
+                 replay_nz_max=nan, replay_termination_reason="")  # fmt: skip
     if "certificate" in res:
         return OracleResult(outcome=INFEASIBLE, found=False, reason=res["certificate"],
-                            actions=np.zeros((0, setup.n_ctrl)), altitude_loss_m=nan,
-                            replay_altitude_loss_m=nan, time_to_recover_s=nan, peak_nz=nan,
-                            replay_nz_max=nan, replay_termination_reason="", **base)  # fmt: skip
-    if not res["ok"]:
-        return OracleResult(outcome=NONE_FOUND, found=False,
-                            reason=f"IPOPT: {res['status']}; probes: {probe or '-'}",
-                            actions=np.zeros((0, setup.n_ctrl)), altitude_loss_m=nan,
-                            replay_altitude_loss_m=nan, time_to_recover_s=nan, peak_nz=nan,
-                            replay_nz_max=nan, replay_termination_reason="", **base)  # fmt: skip
-    X, Vc, _ = prob.unpack(res["w"])
-    out = prob.outputs(res["w"])
-    actions = setup.actions(setup.commands(Vc))
-    alt0 = float(setup.x0[setup.alt_i])
-    loss = max(0.0, alt0 - float(X[:, setup.alt_i].min()))
-    rp = replay(setup.env_id, scenario, seed, actions, base["env_kwargs"], setup.state)
-    m = rp["metrics"]
-    ok = bool(m["recovered"])
-    n_used = len(rp["actions"])
-    reason = ("replayed through the env: recovered" if ok
-              else f"the replay did not recover: {m['termination_reason']}")  # fmt: skip
-    return OracleResult(
-        outcome=FOUND if ok else NONE_FOUND, found=ok, reason=reason,
-        actions=actions[:n_used], altitude_loss_m=loss,
-        replay_altitude_loss_m=float(m["altitude_loss_m"]),
-        time_to_recover_s=float(m["time_to_recover_s"]),
-        peak_nz=float(out[:, prob.oi["nz"]].max()), replay_nz_max=float(m["nz_max"]),
-        replay_termination_reason=m["termination_reason"], trajectory=rp["trajectory"], **base,
-    )  # fmt: skip
+                            **empty, **base)  # fmt: skip
+    why = (f"IPOPT: {res['status']}" if not res["ok"] else
+           f"IPOPT: {res['status']} but the replay did not recover: "
+           f"{cand['replay']['metrics']['termination_reason'] if cand else '?'}")  # fmt: skip
+    return OracleResult(outcome=NONE_FOUND, found=False,
+                        reason=f"{why}; no guess recovered; probes: {probe or '-'}",
+                        **empty, **base)  # fmt: skip
 
 
 # --------------------------------------------------------------------------- tables
@@ -701,17 +899,17 @@ def comparison_markdown(columns: dict) -> str:
 
 
 # --------------------------------------------------------------------------- suites
-CSV_FIELDS = ("env_id", "scenario", "seed", "outcome", "found", "altitude_loss_m",
+CSV_FIELDS = ("env_id", "scenario", "seed", "outcome", "found", "source", "altitude_loss_m",
               "replay_altitude_loss_m", "time_to_recover_s", "peak_nz", "replay_nz_max",
               "replay_termination_reason", "status", "reason", "probe", "horizon_s",
               "iterations", "wall_time_s", "cpu_time_s", "n_actions")  # fmt: skip
 
 
 def _solve_task(args: tuple) -> dict:
-    env_id, scenario, seed, env_kwargs, time_limit_s, max_iter, max_wall_s = args
+    env_id, scenario, seed, env_kwargs, time_limit_s, max_iter, max_wall_s, jit = args
     try:
         r = solve(env_id, scenario, seed, env_kwargs, time_limit_s, max_iter=max_iter,
-                  max_wall_s=max_wall_s)  # fmt: skip
+                  max_wall_s=max_wall_s, jit=jit)  # fmt: skip
     except Exception as e:
         return {"row": {"env_id": env_id, "scenario": scenario, "seed": seed,
                         "outcome": NONE_FOUND, "found": False, "status": "error",
@@ -787,7 +985,7 @@ def _map_tasks(tasks: list[tuple], workers: int, done: Callable[[dict], None]) -
 def run_suite(suite: dict, out: Path, workers: int = 1, scenarios: Sequence[str] | None = None,
               max_starts: int | None = None, time_limit_s: float | None = None,
               max_iter: int = 600, max_wall_s: float = 3600.0, command: str = "",
-              resume: bool = True) -> list[dict]:  # fmt: skip
+              resume: bool = True, jit: bool = False) -> list[dict]:  # fmt: skip
     """Solve every start of a suite (or the first ``max_starts`` per scenario), writing
     ``oracle.csv`` / ``oracle.json`` in ``out`` after each start (atomically)."""
     env_id, env_kwargs = suite["env_id"], dict(suite.get("env_kwargs") or {})
@@ -802,7 +1000,7 @@ def run_suite(suite: dict, out: Path, workers: int = 1, scenarios: Sequence[str]
     for name in scenarios or list(suite["scenarios"]):  # in the order asked for
         seeds = suite["scenarios"][name]
         per_scenario.append([
-            (env_id, name, int(seed), env_kwargs, time_limit_s, max_iter, max_wall_s)
+            (env_id, name, int(seed), env_kwargs, time_limit_s, max_iter, max_wall_s, jit)
             for seed in (seeds[:max_starts] if max_starts else seeds)
             if (name, int(seed)) not in have
         ])  # fmt: skip
@@ -849,6 +1047,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--max-wall", type=float, default=3600.0,
                     help="IPOPT wall time per solve (s): a safety net; the iteration cap "
                          "keeps results independent of the machine's load")  # fmt: skip
+    ap.add_argument("--jit", action="store_true",
+                    help="compile the model's step with gcc (about a minute per process, "
+                         "then faster iterations)")  # fmt: skip
     ap.add_argument("--no-resume", action="store_true",
                     help="solve every start again (default: keep those in OUT)")  # fmt: skip
     args = ap.parse_args(argv)
@@ -880,7 +1081,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     command = "gtm-oracle " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:]))
     run_suite(suite, Path(args.out), args.workers, scen, args.max_starts, args.time_limit,
-              args.max_iter, args.max_wall, command, resume=not args.no_resume)  # fmt: skip
+              args.max_iter, args.max_wall, command, resume=not args.no_resume,
+              jit=args.jit)  # fmt: skip
     return 0
 
 

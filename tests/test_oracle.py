@@ -255,3 +255,55 @@ def test_gtm_oracle_cli_rejects_bad_arguments(tmp_path, capsys):
         == 2
     )
     assert "not in the suite" in capsys.readouterr().err
+
+
+def test_shipped_policy_dir_matches_variant_and_fit():
+    """The policy warm start comes only from a shipped policy of the same env and fit."""
+    long18 = oracle.shipped_policy_dir(LONG, {})
+    assert long18 is not None and long18.name == "longitudinal"
+    long19 = oracle.shipped_policy_dir(LONG, {"aero": "cunis2019"})
+    assert long19 is not None and long19.name == "longitudinal_cunis2019"
+    assert oracle.shipped_policy_dir(FULL, {}).name == "full"
+    # a fit no shipped policy was trained on: no policy guess
+    assert oracle.shipped_policy_dir(LONG, {"aero": "report-longitudinal"}) is None
+
+
+def test_projected_guess_is_a_trajectory_of_the_nlp_dynamics():
+    """The rate-projected flight of the baseline keeps every servo demand inside the rate
+    limit, so the env's clip never acts and the NLP's multiple-shooting defects vanish
+    (the NLP's step has no rate clip; it equals model.step to 1e-12 where the clip is
+    inactive). The flight as flown hits the rate limit on this start (the baseline pulls
+    hard): its defects are not small. Tolerance 1e-9 in scaled units (states of order 1)."""
+    setup = oracle._Setup(LONG, "nose_low", 0, None)
+    prob = oracle._Problem(setup, 60)
+    defects = ca.Function("d", [prob.w], [prob.g_core])
+    w_s, r = setup.par[oracle.P.SERVO_W], setup.par[oracle.P.SERVO_RATE]
+    _, predict, _ = next(c for c in oracle._controllers(setup) if c[0] == "baseline_guess")
+    out = {}
+    for project in (True, False):
+        X, U, _ = oracle._rollout(setup, predict, None, 60, project=project)
+        v = oracle._decision_controls(setup, U)
+        g = np.array(defects(prob.pack(X, v, "main"))).ravel()
+        n_dyn = prob.nZ
+        out[project] = (np.abs(g[:n_dyn]).max(), np.abs(g[n_dyn:]).max())
+    d_proj, rate_proj = out[True]
+    d_raw, rate_raw = out[False]
+    assert d_proj < 1e-9 and rate_proj <= r, out
+    assert rate_raw > r and d_raw > 1e-4, out  # the projection was needed
+    assert np.isfinite(w_s)
+
+
+def test_incumbent_from_a_guess_when_ipopt_stops_early():
+    """IPOPT capped at 1 iteration cannot converge; a controller's recovering flight is
+    still a recovery the env confirms: found, with IPOPT's status and the source named,
+    and the reported loss equal to an independent replay's."""
+    r = oracle.solve(LONG, "custom", 0, time_limit_s=4.5, state=MILD, max_iter=1)
+    assert r.status == "Maximum_Iterations_Exceeded"
+    assert r.found and r.outcome == oracle.FOUND and r.source in oracle.SOURCES, r.reason
+    rp = oracle.replay(r.env_id, r.scenario, r.seed, r.actions, r.env_kwargs, r.state)
+    assert rp["metrics"]["recovered"]
+    assert rp["metrics"]["altitude_loss_m"] == r.replay_altitude_loss_m
+    if r.source != "ipopt":
+        assert r.altitude_loss_m == r.replay_altitude_loss_m
+    row = r.row()
+    assert row["source"] == r.source and "recovering:" in row["reason"]
