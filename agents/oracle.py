@@ -240,8 +240,22 @@ OUT_FULL = ("V", "alpha", "beta", "gamma", "theta", "phi", "p", "q", "r", "phat"
 
 
 _INTERVALS: dict = {}  # the interval function per model (and jit), built once per process
-JIT_OPTIONS = {"jit": True, "compiler": "shell", "jit_cleanup": True,
-               "jit_options": {"compiler": "gcc", "flags": ["-O1"], "verbose": False}}  # fmt: skip
+# The last solver of each mode, kept alive: CasADi caches a function's derivatives only while
+# something uses them, and with jit each new derivative is a gcc run (minutes, GBs of memory)
+_LAST_SOLVERS: dict = {}
+_JIT_DIR: list[str] = []
+
+
+def _jit_options() -> dict:
+    """CasADi's jit through gcc -O1, its temporary files in a directory of this process."""
+    if not _JIT_DIR:
+        import tempfile
+
+        _JIT_DIR.append(tempfile.mkdtemp(prefix="gtm_oracle_jit_") + os.sep)
+    d = _JIT_DIR[0]
+    return {"jit": True, "compiler": "shell", "jit_cleanup": True,
+            "jit_options": {"compiler": "gcc", "flags": ["-O1"], "verbose": False,
+                            "directory": d}}  # fmt: skip
 
 
 def _interval_function(s: _Setup, jit: bool = False):
@@ -278,7 +292,7 @@ def _interval_function(s: _Setup, jit: bool = False):
         ca.vertcat(*xs),
         ca.vertcat(*(out[k] for k in names)),
         ca.vertcat(*thrusts) if thrusts else ca.SX(0, 1),
-    ], JIT_OPTIONS if jit else {})  # fmt: skip
+    ], _jit_options() if jit else {})  # fmt: skip
     _INTERVALS[key] = F
     return F
 
@@ -293,6 +307,7 @@ class _Problem:
         self.N = N = int(n_steps)
         nx, nu = s.n_state, s.n_ctrl
         F = _interval_function(s, jit)
+        self.jit = bool(jit)
         self.out_names = OUT_FULL if s.full else OUT_LONG
         Fm = F.map(N)
         off, sc = _state_scale(s)
@@ -405,6 +420,8 @@ class _Problem:
             "ipopt.sb": "yes",
         }
         solver = ca.nlpsol(f"oracle_{mode}", "ipopt", nlp, opts)
+        if self.jit:
+            _LAST_SOLVERS[mode] = solver  # after building the new one (see _LAST_SOLVERS)
         nu = s.n_ctrl
         lbv = np.zeros((nu, N))
         ubv = np.ones((nu, N))

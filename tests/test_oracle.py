@@ -307,3 +307,13 @@ def test_incumbent_from_a_guess_when_ipopt_stops_early():
         assert r.altitude_loss_m == r.replay_altitude_loss_m
     row = r.row()
     assert row["source"] == r.source and "recovering:" in row["reason"]
+
+
+@SLOW
+def test_jit_gives_the_same_recovery():
+    """The gcc-compiled interval function is the same arithmetic: the mild upset's optimum
+    agrees with the virtual machine's to 0.05 m (IPOPT's path may differ by rounding)."""
+    a = oracle.solve(LONG, "custom", 0, time_limit_s=4.5, state=MILD)
+    b = oracle.solve(LONG, "custom", 0, time_limit_s=4.5, state=MILD, jit=True)
+    _check_replay(b)
+    assert abs(a.replay_altitude_loss_m - b.replay_altitude_loss_m) < 0.05
