@@ -1,0 +1,60 @@
+"""agents.make_results: the results cache and the oracle columns (no evaluation is run)."""
+
+from __future__ import annotations
+
+import json
+
+from agents import make_results, oracle
+from agents.evaluate import load_suite
+
+SUITE = "configs/benchmarks/longitudinal.yaml"
+
+
+def _report(suite: dict, recovered: bool, loss_m: float) -> dict:
+    eps = {
+        sc: [
+            {"seed": sd, "recovered": recovered, "altitude_loss_m": loss_m, "scenario": sc}
+            for sd in seeds
+        ]
+        for sc, seeds in suite["scenarios"].items()
+    }
+    return {"env_id": suite["env_id"], "env_kwargs": {}, "summary": {}, "episodes": eps}
+
+
+def test_load_cached_only_for_the_same_suite(tmp_path):
+    suite = load_suite(make_results.ROOT / SUITE)
+    rep = _report(suite, True, 10.0)
+    (tmp_path / "results.json").write_text(json.dumps(rep))
+    assert make_results.load_cached(tmp_path, suite) is not None
+    other = dict(suite, scenarios=dict(suite["scenarios"], stall=[1, 2, 3]))
+    assert make_results.load_cached(tmp_path, other) is None  # other seeds
+    assert make_results.load_cached(tmp_path, dict(suite, env_kwargs={"aero": "cunis2019"})) is None
+    assert make_results.load_cached(tmp_path / "missing", suite) is None
+
+
+def test_oracle_table_states_its_coverage(tmp_path, monkeypatch):
+    """Two oracle rows of 200 starts: the table says 2 of 200 and partial, and the columns
+    are the policy's over the oracle's recovered starts."""
+    rows = [
+        {"env_id": "GTMStallRecoveryLongitudinal-v0", "scenario": "nose_low", "seed": 0,
+         "outcome": oracle.FOUND, "found": True, "source": "ipopt",
+         "replay_altitude_loss_m": 20.0, "status": "Solve_Succeeded"},
+        {"env_id": "GTMStallRecoveryLongitudinal-v0", "scenario": "stall", "seed": 3,
+         "outcome": oracle.NONE_FOUND, "found": False, "source": "",
+         "replay_altitude_loss_m": float("nan"), "status": "Maximum_Iterations_Exceeded"},
+    ]  # fmt: skip
+    oracle._write_results(tmp_path, rows, {}, "gtm-oracle --suite x --out y")
+    monkeypatch.setattr(
+        make_results, "ORACLE_DATA",
+        {("longitudinal", "cunis2018"): (str(tmp_path / "oracle.csv"), SUITE)},
+    )  # fmt: skip
+    suite = load_suite(make_results.ROOT / SUITE)
+    reports = {
+        ("longitudinal", "cunis2018", "policy 2018"): _report(suite, True, 30.0),
+        ("longitudinal", "cunis2018", "baseline"): _report(suite, False, 99.0),
+    }
+    text = "\n".join(make_results.oracle_table(reports))
+    assert "2 of 200 starts" in text and "partial" in text
+    assert "| nose_low | 1 of 50 | 100% (1) | 100% | 1.50 | 0% | - |" in text
+    assert "| stall | 1 of 50 | 0% (0) | - | - | - | - |" in text
+    assert "| deep_stall | 0 of 50 |" in text
