@@ -1,0 +1,77 @@
+"""Bring the finished rows of a ``gtm-oracle`` run made elsewhere into a results folder.
+
+    python benchmarks/oracle_import.py /work/oracle_runs/long2018 \\
+        benchmarks/results/oracle_longitudinal
+
+Copies every row (and its action sequence) of ``SRC/oracle.json`` into ``DST`` and rewrites
+the stored command's ``--out`` to ``DST``, so the first line of ``DST/oracle.csv`` stays
+the command that regenerates (or, resumed, completes) the data there. The rows already in
+``DST`` are kept only if they were made by the same command (the same options but
+``--out``); otherwise they are replaced (``--replace`` required: data of two settings is
+never mixed under one command). Written atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from pathlib import Path
+
+try:  # a checkout run with PYTHONPATH=. first (the installed package may be another checkout's)
+    from agents import oracle
+except ImportError:
+    from gtm_gym_agents import oracle
+
+
+def _without_out(command: str) -> tuple[list[str], str | None]:
+    args = shlex.split(command)
+    out = None
+    if "--out" in args:
+        i = args.index("--out")
+        out = args[i + 1]
+        del args[i : i + 2]
+    return args, out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("src", help="folder of the run (oracle.json)")
+    ap.add_argument("dst", help="results folder to update")
+    ap.add_argument("--replace", action="store_true",
+                    help="drop DST's rows when they were made by another command")  # fmt: skip
+    args = ap.parse_args(argv)
+    src = json.loads((Path(args.src) / "oracle.json").read_text(encoding="utf-8"))
+    dst_dir = Path(args.dst)
+    opts, _ = _without_out(src["command"])
+    if "--out" not in shlex.split(src["command"]):
+        print("oracle_import: the source command has no --out", file=sys.stderr)
+        return 2
+    i = shlex.split(src["command"]).index("--out")
+    command = " ".join(shlex.quote(a) for a in opts[:i] + ["--out", str(args.dst)] + opts[i:])
+    rows, actions = [], {}
+    if (dst_dir / "oracle.json").is_file():
+        old = json.loads((dst_dir / "oracle.json").read_text(encoding="utf-8"))
+        if _without_out(old["command"])[0] == opts:
+            for r in old["results"]:
+                actions[(str(r["scenario"]), int(r["seed"]))] = r.pop("actions")
+                rows.append(r)
+        elif not args.replace:
+            print(f"oracle_import: {dst_dir} holds rows of another command "
+                  f"({old['command']!r}); use --replace", file=sys.stderr)  # fmt: skip
+            return 2
+    by_key = {(str(r["scenario"]), int(r["seed"])): r for r in rows}
+    for r in src["results"]:
+        key = (str(r["scenario"]), int(r["seed"]))
+        actions[key] = r.pop("actions")
+        by_key[key] = r
+    dst_dir.mkdir(parents=True, exist_ok=True)
+    oracle._write_results(dst_dir, list(by_key.values()), actions, command)
+    print(f"{len(src['results'])} rows from {args.src}; {len(by_key)} rows in {dst_dir}; "
+          f"command: {command}")  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
