@@ -219,7 +219,7 @@ def load_cached(run_dir: Path, suite: dict) -> dict | None:
 def oracle_table(reports: dict) -> list[str]:
     """The oracle columns (issue 15) per scenario for the own policy and the baseline, from the
     committed oracle data, with how many of the suite's starts that data covers."""
-    from .oracle import compare, read_results
+    from .oracle import _by_guess, compare, read_results
 
     lines: list[str] = []
     for (variant, fit), (csv_path, suite_path) in ORACLE_DATA.items():
@@ -247,7 +247,9 @@ def oracle_table(reports: dict) -> list[str]:
             f"{n_all} starts of `{suite_path}` solved{partial}. Oracle success over the starts "
             "solved; policy success on the starts the oracle recovers; mean ratio of the "
             "policy's altitude loss to the oracle's over the starts both recover (the oracle's "
-            "floored at 1 m).",
+            'floored at 1 m). "k a guess\'s flight": recoveries where IPOPT found nothing '
+            "better than a controller's own flight (an upper bound, not an optimum; the "
+            "policy's ratio over its own flight is 1).",
             "",
             f"| scenario | starts solved | oracle success | {own} success on oracle-recovered "
             f"| {own} / oracle loss | baseline success on oracle-recovered "
@@ -266,7 +268,7 @@ def oracle_table(reports: dict) -> list[str]:
                 cells += ["-" if ps is None else f"{ps:.0%}", "-" if lr is None else f"{lr:.2f}"]
             lines.append(
                 f"| {sc} | {c['starts']} of {len(seeds)} | {c['oracle_success']:.0%} "
-                f"({c['oracle_recovered']}) | " + " | ".join(cells) + " |"
+                f"({c['oracle_recovered']}{_by_guess(c)}) | " + " | ".join(cells) + " |"
             )
         lines.append("")
     return lines

@@ -865,7 +865,8 @@ def compare(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict
     both count. Returns scenario -> ``oracle_success`` (fraction of the starts the oracle
     ran that it recovered), ``policy_success_on_oracle_recovered``, ``loss_ratio_mean``
     (mean over starts both recovered of policy / oracle altitude loss, the oracle's loss
-    floored at 1 m so that a near-zero optimum does not dominate), and the counts.
+    floored at 1 m so that a near-zero optimum does not dominate), and the counts
+    (``oracle_by_guess``: the oracle's recoveries whose ``source`` is a guess's flight).
     """
     by_start = {}
     for r in oracle_rows:
@@ -886,6 +887,11 @@ def compare(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict
         out[scenario] = {
             "starts": len(starts),
             "oracle_recovered": len(rec),
+            # recoveries that are a controller's flight (IPOPT found nothing better): the
+            # loss ratio of the policy over its own flight is 1 by construction there
+            "oracle_by_guess": sum(
+                str(by_start[(scenario, s)].get("source", "")) in GUESS_SOURCES for s in rec
+            ),
             "oracle_infeasible_by_probe": sum(
                 by_start[(scenario, s)]["outcome"] == INFEASIBLE for s in starts
             ),
@@ -900,6 +906,11 @@ def _truthy(v) -> bool:
     return v is True or str(v).lower() in ("true", "1")
 
 
+def _by_guess(c: dict) -> str:
+    n = int(c.get("oracle_by_guess", 0))
+    return f"; {n} a guess's flight" if n else ""
+
+
 def comparison_markdown(columns: dict) -> str:
     """A Markdown table of :func:`compare`'s columns."""
     lines = ["| scenario | starts | oracle success | policy success on oracle-recovered "
@@ -908,7 +919,8 @@ def comparison_markdown(columns: dict) -> str:
         ps = c["policy_success_on_oracle_recovered"]
         lr = c["loss_ratio_mean"]
         lines.append(
-            f"| {sc} | {c['starts']} | {c['oracle_success']:.0%} ({c['oracle_recovered']}) "
+            f"| {sc} | {c['starts']} | {c['oracle_success']:.0%} ({c['oracle_recovered']}"
+            f"{_by_guess(c)}) "
             f"| {'-' if ps is None else format(ps, '.0%')} "
             f"| {'-' if lr is None else format(lr, '.2f')} |"
         )

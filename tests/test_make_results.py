@@ -33,12 +33,16 @@ def test_load_cached_only_for_the_same_suite(tmp_path):
 
 
 def test_oracle_table_states_its_coverage(tmp_path, monkeypatch):
-    """Two oracle rows of 200 starts: the table says 2 of 200 and partial, and the columns
-    are the policy's over the oracle's recovered starts."""
+    """Three oracle rows of 200 starts: the table says 3 of 200 and partial, the columns are
+    the policy's over the oracle's recovered starts, and a recovery that is a guess's flight
+    is counted as such (nose_low seed 1: the policy's 30 m over its own 30 m = 1)."""
     rows = [
         {"env_id": "GTMStallRecoveryLongitudinal-v0", "scenario": "nose_low", "seed": 0,
          "outcome": oracle.FOUND, "found": True, "source": "ipopt",
          "replay_altitude_loss_m": 20.0, "status": "Solve_Succeeded"},
+        {"env_id": "GTMStallRecoveryLongitudinal-v0", "scenario": "nose_low", "seed": 1,
+         "outcome": oracle.FOUND, "found": True, "source": "policy_guess",
+         "replay_altitude_loss_m": 30.0, "status": "Maximum_Iterations_Exceeded"},
         {"env_id": "GTMStallRecoveryLongitudinal-v0", "scenario": "stall", "seed": 3,
          "outcome": oracle.NONE_FOUND, "found": False, "source": "",
          "replay_altitude_loss_m": float("nan"), "status": "Maximum_Iterations_Exceeded"},
@@ -54,7 +58,7 @@ def test_oracle_table_states_its_coverage(tmp_path, monkeypatch):
         ("longitudinal", "cunis2018", "baseline"): _report(suite, False, 99.0),
     }
     text = "\n".join(make_results.oracle_table(reports))
-    assert "2 of 200 starts" in text and "partial" in text
-    assert "| nose_low | 1 of 50 | 100% (1) | 100% | 1.50 | 0% | - |" in text
+    assert "3 of 200 starts" in text and "partial" in text
+    assert "| nose_low | 2 of 50 | 100% (2; 1 a guess's flight) | 100% | 1.25 | 0% | - |" in text
     assert "| stall | 1 of 50 | 0% (0) | - | - | - | - |" in text
     assert "| deep_stall | 0 of 50 |" in text
