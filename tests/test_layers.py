@@ -8,8 +8,10 @@ import its own layer and lower ones. The one upward import is
 :data:`LAZY_UPWARD`: ``render_mode="human"`` loads the optional rerun scene inside
 ``render()``, never at import time.
 
-Two checks: the imports written in the sources (``ast``, module level and inside functions)
-and what importing each layer in a fresh interpreter actually loads.
+Two checks: the imports written in the sources (``ast``: module level, inside functions, and
+modules named by a string constant such as ``importlib.import_module("...")``, an entry point
+or a lazy export table; ``gtm_gym_agents`` is the installed name of ``agents``) and what
+importing each layer in a fresh interpreter actually loads.
 """
 
 from __future__ import annotations
@@ -25,8 +27,14 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: (importer, imported): allowed upward imports, each inside a function (loaded on use).
-LAZY_UPWARD = {("gtm_gym.envs.render", "gtm_gym.rerun.scene")}
+#: (importer, imported): allowed upward imports, each inside a function or named by a string
+#: (loaded on use): the human-mode scene, and the registered entry points (``gym.make`` loads
+#: them).
+LAZY_UPWARD = {
+    ("gtm_gym.envs.render", "gtm_gym.rerun.scene"),
+    ("gtm_gym", "gtm_gym.envs.single"),
+    ("gtm_gym", "gtm_gym.envs.vector"),
+}
 
 
 def layer(module: str) -> int:
@@ -54,6 +62,12 @@ def _module_name(path: Path) -> str:
     return ".".join(parts)
 
 
+def _project_name(module: str) -> str:
+    """The repository's name of a module: the installed ``gtm_gym_agents`` is ``agents/``."""
+    head, dot, rest = module.partition(".")
+    return f"agents{dot}{rest}" if head == "gtm_gym_agents" else module
+
+
 def _project_modules() -> dict[str, Path]:
     files = [*(ROOT / "gtm_gym").rglob("*.py"), *(ROOT / "agents").rglob("*.py")]
     return {_module_name(p): p for p in files if "__pycache__" not in p.parts}
@@ -70,10 +84,11 @@ def _imports(name: str, path: Path, modules: dict[str, Path]) -> list[tuple[str,
             inner = top and not isinstance(
                 child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)
             )
+            at_top = top
             if isinstance(child, ast.Import):
-                targets = [a.name for a in child.names]
+                targets = [_project_name(a.name) for a in child.names]
             elif isinstance(child, ast.ImportFrom):
-                base = child.module or ""
+                base = _project_name(child.module or "")
                 if child.level:
                     pkg = name.split(".") if is_pkg else name.split(".")[:-1]
                     pkg = pkg[: len(pkg) - child.level + 1]
@@ -83,6 +98,15 @@ def _imports(name: str, path: Path, modules: dict[str, Path]) -> list[tuple[str,
                     f"{base}.{a.name}" if f"{base}.{a.name}" in modules else base
                     for a in child.names
                 ]
+            elif (
+                isinstance(child, ast.Constant)
+                and isinstance(child.value, str)
+                and _project_name(child.value.split(":")[0]) in modules
+                and not name.startswith(child.value + ".")  # its own package's data files
+            ):
+                # a module named by a string (importlib, entry points, lazy export tables):
+                # loaded on use, so counted as an import inside a function
+                targets, at_top = [_project_name(child.value.split(":")[0])], False
             else:
                 visit(child, inner)
                 continue
@@ -91,7 +115,7 @@ def _imports(name: str, path: Path, modules: dict[str, Path]) -> list[tuple[str,
                 while t and t not in modules:
                     t = t.rpartition(".")[0]
                 if t and t != name:
-                    found.append((t, top))
+                    found.append((t, at_top))
 
     visit(tree, True)
     return found
@@ -108,7 +132,23 @@ def test_the_graph_sees_the_known_imports():
     assert ("gtm_gym.dynamics.kernels", True) in g["gtm_gym.envs.core"]
     assert ("gtm_gym.rerun.scene", False) in g["gtm_gym.envs.render"]
     assert ("gtm_gym.envs.render", False) in g["gtm_gym.envs.single"]
+    assert ("gtm_gym.rerun.recorder", False) in g["gtm_gym.rerun"]  # the lazy export table
+    assert ("gtm_gym.envs.single", False) in g["gtm_gym"]  # an entry point string
     assert len(g) >= 30
+
+
+def test_the_walker_sees_installed_names_and_strings(tmp_path):
+    """``gtm_gym_agents`` is ``agents``; a module named in a string is a lazy edge."""
+    src = tmp_path / "fake.py"
+    src.write_text(
+        "import gtm_gym_agents.evaluate\n"
+        "def f():\n"
+        "    import importlib\n"
+        "    return importlib.import_module('gtm_gym.rerun.scene')\n",
+        encoding="utf-8",
+    )
+    found = _imports("gtm_gym.envs.fake", src, _project_modules())
+    assert found == [("agents.evaluate", True), ("gtm_gym.rerun.scene", False)]
 
 
 def test_no_upward_import():

@@ -21,10 +21,11 @@ from numba import njit, uint64
 
 from gtm_gym.aero.table import CoefficientTable
 
-# Layout of the header of the packed ``ints`` array.
-_N_VARS, _STRIDE, _N_OUT, _N_COLS = 0, 1, 2, 3
-_MONO_START = 4  # three entries: start of pre, start of post, end
-_HEADER = 7
+# Layout of the header of the packed ``ints`` array (read by compiled code here and by the
+# symbolic model, gtm_gym.dynamics.symbolic): indices of its fields, then its length.
+N_VARS, STRIDE, N_OUT, N_COLS = 0, 1, 2, 3
+MONO_START = 4  # three entries: start of pre, start of post, end
+HEADER_SIZE = 7
 MAX_FACTORS = 3  # distinct variables per monomial; eq. 3 blocks use at most 3
 
 
@@ -77,18 +78,18 @@ def pack(table: CoefficientTable, stride: int | None = None) -> tuple[np.ndarray
 
 
 def n_outputs(ints: np.ndarray) -> int:
-    return int(ints[_N_OUT])
+    return int(ints[N_OUT])
 
 
 def power_stride(ints: np.ndarray) -> int:
     """Entries per variable in the power table of a packed table (see :func:`pack`)."""
-    return int(ints[_STRIDE])
+    return int(ints[STRIDE])
 
 
 @njit(cache=True, nogil=True)
 def scratch_size(ints: np.ndarray) -> int:
     """Length of the ``pw`` scratch array :func:`eval_piece` needs."""
-    return ints[_N_VARS] * ints[_STRIDE]
+    return ints[N_VARS] * ints[STRIDE]
 
 
 # Indices are cast to unsigned before indexing: numba then skips the negative-index
@@ -101,7 +102,7 @@ def _accumulate6(ints, vals, pw, j0, j1, n_cols, c, out, n_out):
     """Six outputs (columns c..c+5) over monomials j0..j1, in registers."""
     o0 = o1 = o2 = o3 = o4 = o5 = 0.0
     for j in range(j0, j1):
-        f = _HEADER + 3 * j
+        f = HEADER_SIZE + 3 * j
         m = pw[_u(ints[_u(f)])] * pw[_u(ints[_u(f + 1)])] * pw[_u(ints[_u(f + 2)])]
         r = j * n_cols + c
         o0 += vals[_u(r)] * m
@@ -129,7 +130,7 @@ def _accumulate12(ints, vals, pw, j0, j1, out, n_out):
     nine rate derivatives: measured 3x faster than two passes of six)."""
     o0 = o1 = o2 = o3 = o4 = o5 = o6 = o7 = o8 = o9 = o10 = o11 = 0.0
     for j in range(j0, j1):
-        f = _HEADER + 3 * j
+        f = HEADER_SIZE + 3 * j
         m = pw[_u(ints[_u(f)])] * pw[_u(ints[_u(f + 1)])] * pw[_u(ints[_u(f + 2)])]
         r = j * 12
         o0 += vals[_u(r)] * m
@@ -166,8 +167,8 @@ def _accumulate12(ints, vals, pw, j0, j1, out, n_out):
 @njit(cache=True, nogil=True, inline="always")
 def fill_powers(ints, x, pw):
     """The power table ``pw[v * stride + e] = x[v] ** e`` of a state, for this table's layout."""
-    n_vars = ints[_N_VARS]
-    stride = ints[_STRIDE]
+    n_vars = ints[N_VARS]
+    stride = ints[STRIDE]
     for v in range(n_vars):
         base = v * stride
         pw[_u(base)] = 1.0
@@ -183,10 +184,10 @@ def fill_powers(ints, x, pw):
 @njit(cache=True, nogil=True, inline="always")
 def eval_piece_powers(ints, vals, piece, out, pw):
     """One piece (0 pre, 1 post) from a filled power table into ``out`` (overwritten)."""
-    j0 = ints[_MONO_START + piece]
-    j1 = ints[_MONO_START + piece + 1]
-    n_cols = ints[_N_COLS]
-    n_out = ints[_N_OUT]
+    j0 = ints[MONO_START + piece]
+    j1 = ints[MONO_START + piece + 1]
+    n_cols = ints[N_COLS]
+    n_out = ints[N_OUT]
     if n_cols == 6:  # the common case, kept free of the chunk loop (measured 30 % faster)
         _accumulate6(ints, vals, pw, j0, j1, 6, 0, out, n_out)
     elif n_cols == 12:  # the rate-derivative tables
@@ -249,7 +250,7 @@ def _eval_blended(ints, vals, alpha, alpha0, blend_width, out, pw, tmp):
     w = blend_weight(alpha, alpha0, blend_width)
     eval_piece_powers(ints, vals, 0, out, pw)
     eval_piece_powers(ints, vals, 1, tmp, pw)
-    for k in range(ints[_N_OUT]):
+    for k in range(ints[N_OUT]):
         out[k] = (1.0 - w) * out[k] + w * tmp[k]
 
 
@@ -260,7 +261,7 @@ def eval_batch(ints, vals, xs, piece, alpha0, blend_width, out):
     ``piece`` < 0 means piecewise (by alpha); 0 or 1 forces that piece.
     """
     pw = np.empty(scratch_size(ints))
-    tmp = np.empty(ints[_N_OUT])
+    tmp = np.empty(ints[N_OUT])
     if piece < 0 and blend_width > 0.0:
         for i in range(xs.shape[0]):
             eval_coefficients(ints, vals, xs[i], alpha0, blend_width, out[i], pw, tmp)
@@ -291,7 +292,7 @@ def eval_scalars(ints, vals, piece, alpha0, blend_width, out, x0, x1, x2, x3, x4
     x[7] = x7
     pw = np.empty(scratch_size(ints))
     if piece < 0:
-        tmp = np.empty(ints[_N_OUT])
+        tmp = np.empty(ints[N_OUT])
         eval_coefficients(ints, vals, x, alpha0, blend_width, out, pw, tmp)
     else:
         eval_piece(ints, vals, x, piece, out, pw)

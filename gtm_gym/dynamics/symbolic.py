@@ -36,7 +36,7 @@ from gtm_gym.dynamics.kernels import _GAMMA_ROS2, FC, FS, LC, LS, ROS2
 from gtm_gym.dynamics.models import FullModel, LongitudinalModel
 from gtm_gym.dynamics.parameters import P
 
-_H = kernel._HEADER  # noqa: SLF001  (the packed layout is this package's own)
+_H = kernel.HEADER_SIZE
 
 
 def clip(x, lo: float, hi: float):
@@ -46,8 +46,8 @@ def clip(x, lo: float, hi: float):
 
 def _piece(ints: np.ndarray, vals: np.ndarray, pw: list, piece: int) -> list:
     """Outputs of one piece from the symbolic power table ``pw`` (flat, as the kernel's)."""
-    j0, j1 = int(ints[kernel._MONO_START + piece]), int(ints[kernel._MONO_START + piece + 1])  # noqa: SLF001
-    n_cols, n_out = int(ints[kernel._N_COLS]), int(ints[kernel._N_OUT])  # noqa: SLF001
+    j0, j1 = int(ints[kernel.MONO_START + piece]), int(ints[kernel.MONO_START + piece + 1])
+    n_cols, n_out = int(ints[kernel.N_COLS]), int(ints[kernel.N_OUT])
     out = [ca.SX(0.0) for _ in range(n_out)]
     started = [False] * n_out
     for j in range(j0, j1):
@@ -64,7 +64,7 @@ def _piece(ints: np.ndarray, vals: np.ndarray, pw: list, piece: int) -> list:
 
 
 def _powers(ints: np.ndarray, xs: list) -> list:
-    n_vars, stride = int(ints[kernel._N_VARS]), int(ints[kernel._STRIDE])  # noqa: SLF001
+    n_vars, stride = int(ints[kernel.N_VARS]), int(ints[kernel.STRIDE])
     pw: list = []
     for v in range(n_vars):
         row = [ca.SX(1.0)]
