@@ -41,23 +41,31 @@ def export(policy_dir: str | Path, out: str | Path, exp_id: int = 1) -> Path:
         atomic_write(b, lambda f: f.write(a.read_bytes()), "wb")
 
     copy(model, log / f"{env_id}.zip")
-    zoo_cfg = {"policy": cfg["hyperparams"].get("policy", "MlpPolicy"),
-               "n_envs": cfg.get("n_envs"), "n_timesteps": cfg.get("n_timesteps")}  # fmt: skip
+    zoo_cfg = {
+        "policy": cfg["hyperparams"].get("policy", "MlpPolicy"),
+        "n_envs": cfg.get("n_envs"),
+        "n_timesteps": cfg.get("n_timesteps"),
+    }
     if cfg.get("normalize"):
         if not stats.is_file():
             raise FileNotFoundError(f"{src}: normalize is set but {stats.name} is missing")
         copy(stats, sub / "vecnormalize.pkl")
         zoo_cfg["normalize"] = "{'norm_obs': True, 'norm_reward': False}"
     atomic_write_text(sub / "config.yml", yaml.safe_dump(zoo_cfg, sort_keys=False))
-    args = {"algo": algo, "env": env_id, "seed": cfg.get("seed"),
-            "env_kwargs": dict(cfg.get("env_kwargs") or {})}  # fmt: skip
+    args = {
+        "algo": algo,
+        "env": env_id,
+        "seed": cfg.get("seed"),
+        "env_kwargs": dict(cfg.get("env_kwargs") or {}),
+    }
     atomic_write_text(sub / "args.yml", yaml.safe_dump(args, sort_keys=False))
     return log
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m agents.export_zoo",
-                                 description=__doc__.splitlines()[0])  # fmt: skip
+    ap = argparse.ArgumentParser(
+        prog="python -m agents.export_zoo", description=__doc__.splitlines()[0]
+    )
     ap.add_argument("policy", help="policy dir (model.zip + vecnormalize.pkl + config.yaml)")
     ap.add_argument("--out", default="logs", help="the Zoo's log folder (-f)")
     ap.add_argument("--exp-id", type=int, default=1)

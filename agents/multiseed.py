@@ -32,8 +32,14 @@ from .evaluate import atomic_write, atomic_write_text
 from .stats import aggregate_runs, bootstrap_ci, iqm
 
 
-def run_seeds(config: str, seeds: Sequence[int], out: str | Path, jobs: int = 1,
-              extra: Sequence[str] = (), name: str | None = None) -> Path:  # fmt: skip
+def run_seeds(
+    config: str,
+    seeds: Sequence[int],
+    out: str | Path,
+    jobs: int = 1,
+    extra: Sequence[str] = (),
+    name: str | None = None,
+) -> Path:
     """Train every seed in a subprocess (``jobs`` at a time); returns the group directory."""
     stem = name or Path(config).stem
     group = Path(out) / f"{stem}-seeds-{time.strftime('%Y%m%d-%H%M%S')}"
@@ -93,10 +99,15 @@ def aggregate(group: str | Path, n_boot: int = 2000, seed: int = 0) -> dict:
         succ = np.array([at(c, t, "success_rate") for c in curves.values()])
         lo_m, hi_m = bootstrap_ci(succ, seed=seed, n_boot=n_boot) or (np.nan, np.nan)
         lo_i, hi_i = bootstrap_ci(succ, stat=iqm, seed=seed, n_boot=n_boot) or (np.nan, np.nan)
-        curve.append({"timesteps": t, "success_mean": float(np.nanmean(succ)),
-                      "success_mean_ci95": [lo_m, hi_m],
-                      "success_iqm": iqm(succ[np.isfinite(succ)]),
-                      "success_iqm_ci95": [lo_i, hi_i]})  # fmt: skip
+        curve.append(
+            {
+                "timesteps": t,
+                "success_mean": float(np.nanmean(succ)),
+                "success_mean_ci95": [lo_m, hi_m],
+                "success_iqm": iqm(succ[np.isfinite(succ)]),
+                "success_iqm_ci95": [lo_i, hi_i],
+            }
+        )
     final_t = common[-1]
     final_succ = np.array([[at(c, final_t, "success_rate")] for c in curves.values()])
     final_loss = np.array([[at(c, final_t, "mean_altitude_loss")] for c in curves.values()])
@@ -109,7 +120,7 @@ def aggregate(group: str | Path, n_boot: int = 2000, seed: int = 0) -> dict:
         },
         "per_run_final_success": dict(
             zip([r.name for r in runs], final_succ[:, 0].tolist(), strict=True)
-        ),  # fmt: skip
+        ),
         "curve": curve,
     }
     atomic_write_text(group / "aggregate.json", json.dumps(out, indent=1))
@@ -130,9 +141,11 @@ def markdown(agg: dict) -> str:
         f"# {len(agg['runs'])} seeds at {agg['final_timesteps']} steps\n\n"
         "Point estimate and 95 % stratified bootstrap interval over the runs (rliable-style).\n\n"
         "| metric | aggregate | value | 95 % CI |\n|---|---|---:|---|\n"
-        + row("validation success", agg["final_success"], 100.0, " %") + "\n"
-        + row("mean altitude loss", agg["final_altitude_loss_m"], 1.0, " m") + "\n"
-    )  # fmt: skip
+        + row("validation success", agg["final_success"], 100.0, " %")
+        + "\n"
+        + row("mean altitude loss", agg["final_altitude_loss_m"], 1.0, " m")
+        + "\n"
+    )
 
 
 def plot(agg: dict, path: Path) -> None:

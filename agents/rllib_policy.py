@@ -33,6 +33,7 @@ def load_checkpoint_policy(path: str | os.PathLike):
     from ray.rllib.core.rl_module.rl_module import RLModule
 
     p = Path(path)
-    module = RLModule.from_checkpoint(p / "learner_group" / "learner" / "rl_module" /
-                                      "default_policy")  # fmt: skip
+    module = RLModule.from_checkpoint(
+        p / "learner_group" / "learner" / "rl_module" / "default_policy"
+    )
     return module_predict(module)

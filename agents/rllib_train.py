@@ -57,7 +57,7 @@ def ppo_config(cfg: dict, num_env_runners: int):
             num_env_runners=num_env_runners,
             num_envs_per_env_runner=n_envs,
             gym_env_vectorize_mode="vector_entry_point",
-        )  # fmt: skip
+        )
         .training(
             train_batch_size_per_learner=batch,
             minibatch_size=min(batch, int(hp.get("batch_size", 1024))),
@@ -74,21 +74,28 @@ def ppo_config(cfg: dict, num_env_runners: int):
     )
 
 
-def train(cfg: dict, run_dir: Path, write_metrics, num_env_runners: int = 2,
-          log=print) -> list[dict]:  # fmt: skip
+def train(
+    cfg: dict, run_dir: Path, write_metrics, num_env_runners: int = 2, log=print
+) -> list[dict]:
     """Train until ``n_timesteps``; validation rows written by ``write_metrics(path, rows)``
     (``agents.train.write_metrics``, passed in: this module is imported by it)."""
     import ray
 
     run_dir.mkdir(parents=True, exist_ok=True)
     if not ray.is_initialized():  # RAY_ADDRESS (an existing cluster) is honoured by ray.init
-        ray.init(include_dashboard=False, log_to_driver=False,
-                 runtime_env={"env_vars": {"NUMBA_NUM_THREADS": "1"}})  # fmt: skip
+        ray.init(
+            include_dashboard=False,
+            log_to_driver=False,
+            runtime_env={"env_vars": {"NUMBA_NUM_THREADS": "1"}},
+        )
     algo = ppo_config(cfg, num_env_runners).build_algo()
     ev = cfg["eval"]
     scenarios = ev.get("scenarios") or [cfg["env_kwargs"].get("scenario", "mixed")]
-    seeds = [int(x) for x in ev["seeds"]] if ev.get("seeds") else list(
-        range(int(ev["seed"]), int(ev["seed"]) + int(ev["n_episodes"])))  # fmt: skip
+    seeds = (
+        [int(x) for x in ev["seeds"]]
+        if ev.get("seeds")
+        else list(range(int(ev["seed"]), int(ev["seed"]) + int(ev["n_episodes"])))
+    )
     env_kwargs = {k: v for k, v in (cfg.get("env_kwargs") or {}).items() if k != "scenario"}
     rows: list[dict] = []
     t0 = time.time()
@@ -105,10 +112,15 @@ def train(cfg: dict, run_dir: Path, write_metrics, num_env_runners: int = 2,
                 for sc in scenarios:
                     res += run_episodes(predict, cfg["env_id"], sc, seeds, env_kwargs)
                 s = summarize(res)
-                rows.append({"timesteps": steps, "success_rate": s["success_rate"],
-                             "mean_reward": s["mean_return"],
-                             "mean_altitude_loss": s["altitude_loss_mean_m"],
-                             "wall_s": round(time.time() - t0, 1)})  # fmt: skip
+                rows.append(
+                    {
+                        "timesteps": steps,
+                        "success_rate": s["success_rate"],
+                        "mean_reward": s["mean_return"],
+                        "mean_altitude_loss": s["altitude_loss_mean_m"],
+                        "wall_s": round(time.time() - t0, 1),
+                    }
+                )
                 write_metrics(run_dir / "metrics.csv", rows)
                 log(f"{steps} steps: validation success {s['success_rate']:.0%}")
                 if s["success_rate"] > best or not ckpt.exists():
@@ -129,14 +141,18 @@ def main(cfg: dict, run_dir: Path, num_env_runners: int, write_metrics) -> int:
     try:
         import ray  # noqa: F401
     except ImportError:
-        print("gtm-train: error: --engine rllib needs Ray RLlib: pip install 'gtm-gym[rllib]'",
-              file=sys.stderr)  # fmt: skip
+        print(
+            "gtm-train: error: --engine rllib needs Ray RLlib: pip install 'gtm-gym[rllib]'",
+            file=sys.stderr,
+        )
         return 2
     if cfg.get("algo", "ppo") != "ppo":
         print("gtm-train: error: --engine rllib trains PPO only", file=sys.stderr)
         return 2
     rows = train(cfg, run_dir, write_metrics, num_env_runners)
     best = max((r["success_rate"] for r in rows), default=float("nan"))
-    print(f"run dir: {run_dir}\nsteps: {rows[-1]['timesteps'] if rows else 0}; "
-          f"best validation success {best:.0%}")  # fmt: skip
+    print(
+        f"run dir: {run_dir}\nsteps: {rows[-1]['timesteps'] if rows else 0}; "
+        f"best validation success {best:.0%}"
+    )
     return 0

@@ -37,9 +37,13 @@ def episodes_for_half_width(half_width: float, z: float = Z95) -> int:
     return math.ceil(z * z * 0.25 / (half_width * half_width))
 
 
-def bootstrap_ci(x: Sequence[float], stat: Callable[[np.ndarray], float] = np.mean,
-                 n_boot: int = 2000, seed: int = 0,
-                 level: float = 0.95) -> tuple[float, float] | None:  # fmt: skip
+def bootstrap_ci(
+    x: Sequence[float],
+    stat: Callable[[np.ndarray], float] = np.mean,
+    n_boot: int = 2000,
+    seed: int = 0,
+    level: float = 0.95,
+) -> tuple[float, float] | None:
     """Percentile bootstrap interval of ``stat`` over the finite values of ``x`` (seeded,
     so the same data give the same interval); None for no finite value."""
     a = np.asarray(x, dtype=float)

@@ -105,9 +105,12 @@ def _add_replay(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="reset seed (default 0)")
     p.add_argument("-o", "--output", default=None, help="output .rrd (default replay.rrd)")
     p.add_argument("--no-view", action="store_true", help="do not open the viewer afterwards")
-    p.add_argument("--no-normalize", action="store_true",
-                   help="run a trained model without the vecnormalize.pkl it needs beside it "
-                        "(raw observations; otherwise refused)")  # fmt: skip
+    p.add_argument(
+        "--no-normalize",
+        action="store_true",
+        help="run a trained model without the vecnormalize.pkl it needs beside it "
+        "(raw observations; otherwise refused)",
+    )
     p.set_defaults(func=_replay)
 
 
@@ -257,8 +260,10 @@ def _warmup(args: argparse.Namespace) -> int:
         src = "compiled" if r.cache_misses else "from cache"
         print(f"{r.name}: {r.signatures} signature(s), {src}")
     compiled = sum(r.cache_misses for r in rows)
-    print(f"{len(rows)} kernels ready in {seconds:.1f} s ({compiled} signatures compiled now, "
-          f"{sum(r.cache_hits for r in rows)} loaded from the cache)")  # fmt: skip
+    print(
+        f"{len(rows)} kernels ready in {seconds:.1f} s ({compiled} signatures compiled now, "
+        f"{sum(r.cache_hits for r in rows)} loaded from the cache)"
+    )
     return 0
 
 

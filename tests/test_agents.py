@@ -24,8 +24,14 @@ from gtm_gym.envs.sb3 import SB3VecEnv, make_sb3_vec_env
 ROOT = Path(__file__).resolve().parents[1]
 LONG = "GTMStallRecoveryLongitudinal-v0"
 SMOKE = ROOT / "configs" / "smoke.yaml"
-RUN_FILES = ("config.yaml", "command.txt", "model.zip", "best_model.zip", "vecnormalize.pkl",
-             "metrics.csv")  # fmt: skip
+RUN_FILES = (
+    "config.yaml",
+    "command.txt",
+    "model.zip",
+    "best_model.zip",
+    "vecnormalize.pkl",
+    "metrics.csv",
+)
 # measured on 20 seeds: 20/20 (2026-12); the margin allows for model changes
 BASELINE_DEEP_STALL_MIN = 0.85
 
@@ -73,9 +79,10 @@ def test_sb3_vec_env_same_transitions_in_every_autoreset_mode(mode):
     n, kw = 3, {"max_episode_seconds": 2.0}
     ref = make_sb3_vec_env(LONG, num_envs=n, seed=4, **kw)
     other = SB3VecEnv(
-        gym.make_vec(LONG, num_envs=n, vectorization_mode="vector_entry_point",
-                     autoreset_mode=mode, **kw)
-    )  # fmt: skip
+        gym.make_vec(
+            LONG, num_envs=n, vectorization_mode="vector_entry_point", autoreset_mode=mode, **kw
+        )
+    )
     other.seed(4)
     np.testing.assert_array_equal(ref.reset(), other.reset())
     rng = np.random.default_rng(2)
@@ -88,8 +95,9 @@ def test_sb3_vec_env_same_transitions_in_every_autoreset_mode(mode):
         np.testing.assert_array_equal(d1, d2)
         for i in np.flatnonzero(d1):
             ends += 1
-            np.testing.assert_array_equal(i1[i]["terminal_observation"],
-                                          i2[i]["terminal_observation"])  # fmt: skip
+            np.testing.assert_array_equal(
+                i1[i]["terminal_observation"], i2[i]["terminal_observation"]
+            )
             assert i1[i]["TimeLimit.truncated"] == i2[i]["TimeLimit.truncated"]
             assert i1[i]["episode_metrics"]["duration_s"] == i2[i]["episode_metrics"]["duration_s"]
     assert ends >= 2 * n
@@ -113,14 +121,29 @@ def runs(tmp_path_factory):
     dirs = {}
     extra = {
         "ppo": ["hyperparams.n_steps=32", "hyperparams.batch_size=64", "hyperparams.n_epochs=2"],
-        "sac": ["hyperparams.learning_starts=64", "hyperparams.buffer_size=2000",
-                "hyperparams.batch_size=32"],
-        "td3": ["hyperparams.learning_starts=64", "hyperparams.buffer_size=2000",
-                "hyperparams.batch_size=32", "hyperparams.action_noise_std=0.1"],
-    }  # fmt: skip
+        "sac": [
+            "hyperparams.learning_starts=64",
+            "hyperparams.buffer_size=2000",
+            "hyperparams.batch_size=32",
+        ],
+        "td3": [
+            "hyperparams.learning_starts=64",
+            "hyperparams.buffer_size=2000",
+            "hyperparams.batch_size=32",
+            "hyperparams.action_noise_std=0.1",
+        ],
+    }
     for algo, sets in extra.items():
-        args = ["--config", str(SMOKE), "--out", str(out), "--set", f"algo={algo}",
-                "--set", f"name=smoke_{algo}"]  # fmt: skip
+        args = [
+            "--config",
+            str(SMOKE),
+            "--out",
+            str(out),
+            "--set",
+            f"algo={algo}",
+            "--set",
+            f"name=smoke_{algo}",
+        ]
         for s in sets:
             args += ["--set", s]
         assert train.main(args) == 0
@@ -172,12 +195,29 @@ def test_set_and_schedules():
 def test_cli_console_script_smoke(tmp_path):
     """gtm-train via the interpreter in a subprocess (what the console script runs)."""
     proc = subprocess.run(
-        [sys.executable, "-m", "agents.train", "--config", str(SMOKE), "--out", str(tmp_path),
-         "--set", "n_timesteps=64", "--set", "hyperparams.n_steps=16",
-         "--set", "hyperparams.batch_size=32", "--set", "eval.freq=1000"],
-        capture_output=True, text=True, cwd=ROOT, timeout=120,
+        [
+            sys.executable,
+            "-m",
+            "agents.train",
+            "--config",
+            str(SMOKE),
+            "--out",
+            str(tmp_path),
+            "--set",
+            "n_timesteps=64",
+            "--set",
+            "hyperparams.n_steps=16",
+            "--set",
+            "hyperparams.batch_size=32",
+            "--set",
+            "eval.freq=1000",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
         env={**os.environ, "PYTHONPATH": str(ROOT)},
-    )  # fmt: skip
+    )
     assert proc.returncode == 0, proc.stderr
     (run,) = tmp_path.glob("smoke-*")
     assert "gtm-train" in (run / "command.txt").read_text()
@@ -201,8 +241,21 @@ def test_corrupt_and_missing_model_give_clear_error(tmp_path, capsys):
 def test_suite_cli_writes_results(tmp_path):
     suite = tmp_path / "suite.yaml"
     suite.write_text(f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: [0, 1]}}\n")
-    assert ev.main(["--policy", "baseline", "--suite", str(suite), "--out", str(tmp_path),
-                    "--map-grid", "3"]) == 0  # fmt: skip
+    assert (
+        ev.main(
+            [
+                "--policy",
+                "baseline",
+                "--suite",
+                str(suite),
+                "--out",
+                str(tmp_path),
+                "--map-grid",
+                "3",
+            ]
+        )
+        == 0
+    )
     for name in ("results.json", "results.md", "trajectories.png", "recoverability_map.png"):
         assert (tmp_path / name).is_file(), name
 
@@ -241,11 +294,24 @@ def test_ctrl_c_saves_and_exits_130(tmp_path):
     out = tmp_path / "runs"
     with open(log_path, "w") as log:
         proc = subprocess.Popen(
-            [sys.executable, "-m", "agents.train", "--config", str(SMOKE), "--out", str(out),
-             "--set", f"n_timesteps={n_timesteps}", "--set", "eval.freq=100000000"],
-            cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
-            stdout=log, stderr=subprocess.STDOUT,
-        )  # fmt: skip
+            [
+                sys.executable,
+                "-m",
+                "agents.train",
+                "--config",
+                str(SMOKE),
+                "--out",
+                str(out),
+                "--set",
+                f"n_timesteps={n_timesteps}",
+                "--set",
+                "eval.freq=100000000",
+            ],
+            cwd=ROOT,
+            env={**os.environ, "PYTHONPATH": str(ROOT)},
+            stdout=log,
+            stderr=subprocess.STDOUT,
+        )
         try:
             deadline = time.time() + 600
             started = False
@@ -322,10 +388,14 @@ def test_stop_request_defers_only_the_first_signal_while_learning():
 
 def test_summary_and_tables_carry_intervals():
     res = [
-        {"recovered": i < 30, "altitude_loss_m": 20.0 + i, "nz_max": 2.0,
-         "termination_reason": "success" if i < 30 else "altitude_floor"}
+        {
+            "recovered": i < 30,
+            "altitude_loss_m": 20.0 + i,
+            "nz_max": 2.0,
+            "termination_reason": "success" if i < 30 else "altitude_floor",
+        }
         for i in range(50)
-    ]  # fmt: skip
+    ]
     s = ev.summarize(res)
     assert s["success_rate"] == 0.6
     assert s["success_rate_ci95"] == pytest.approx([0.4618, 0.7239], abs=1e-4)  # Wilson
@@ -339,6 +409,11 @@ def test_summary_and_tables_carry_intervals():
 def test_evaluation_of_a_minimal_info_config():
     """Validation and gtm-eval read the per-step info: a training config with
     info="minimal" still evaluates (the rollouts use the full info)."""
-    res = ev.run_episodes(lambda o: np.zeros((len(o), 2)), LONG, "deep_stall", [0, 1],
-                          {"info": "minimal", "max_episode_seconds": 2.0})  # fmt: skip
+    res = ev.run_episodes(
+        lambda o: np.zeros((len(o), 2)),
+        LONG,
+        "deep_stall",
+        [0, 1],
+        {"info": "minimal", "max_episode_seconds": 2.0},
+    )
     assert [m["seed"] for m in res] == [0, 1] and all(m["duration_s"] > 0 for m in res)

@@ -32,12 +32,26 @@ def _one_line_error(capsys, *needles: str) -> str:
 
 # --------------------------------------------------------------------------- --env-kwargs
 def test_parse_env_kwargs_reads_yaml_values_and_dotted_keys():
-    got = ev.parse_env_kwargs(["aero=seed", "failure.nz_max=3", "success={hold_s: 2}",
-                               "scenario=stall", "reward_weights={}"])  # fmt: skip
-    assert got == {"aero": "seed", "failure": {"nz_max": 3}, "success": {"hold_s": 2},
-                   "scenario": "stall", "reward_weights": {}}  # fmt: skip
+    got = ev.parse_env_kwargs(
+        [
+            "aero=seed",
+            "failure.nz_max=3",
+            "success={hold_s: 2}",
+            "scenario=stall",
+            "reward_weights={}",
+        ]
+    )
+    assert got == {
+        "aero": "seed",
+        "failure": {"nz_max": 3},
+        "success": {"hold_s": 2},
+        "scenario": "stall",
+        "reward_weights": {},
+    }
     assert ev.merge_env_kwargs({"failure": {"nz_min": -1.0}, "aero": "x"}, got)["failure"] == {
-        "nz_min": -1.0, "nz_max": 3}  # fmt: skip
+        "nz_min": -1.0,
+        "nz_max": 3,
+    }
     for bad in ("noequals", "=3", "a=[1"):
         with pytest.raises(ev.EnvArgumentError, match="env-kwargs"):
             ev.parse_env_kwargs([bad])
@@ -45,9 +59,20 @@ def test_parse_env_kwargs_reads_yaml_values_and_dotted_keys():
 
 def test_gtm_eval_env_kwargs_are_used_and_recorded(tmp_path):
     out = tmp_path / "out"
-    args = ["--policy", "baseline", "--suite", str(_suite(tmp_path)), "--out", str(out),
-            "--no-plots", "--record", "0", "--env-kwargs", "failure.nz_max=3.0",
-            "max_episode_seconds=5"]  # fmt: skip
+    args = [
+        "--policy",
+        "baseline",
+        "--suite",
+        str(_suite(tmp_path)),
+        "--out",
+        str(out),
+        "--no-plots",
+        "--record",
+        "0",
+        "--env-kwargs",
+        "failure.nz_max=3.0",
+        "max_episode_seconds=5",
+    ]
     assert ev.main(args) == 0
     res = json.loads((out / "results.json").read_text())
     assert res["env_kwargs"] == {"failure": {"nz_max": 3.0}, "max_episode_seconds": 5}
@@ -55,14 +80,30 @@ def test_gtm_eval_env_kwargs_are_used_and_recorded(tmp_path):
     assert "nz_max" in (out / "results.md").read_text()
 
 
-@pytest.mark.parametrize(("item", "needle"), [
-    ("bogus=1", "bogus"), ("failure.nz_max=100", "failure.nz_max"), ("aero=nope", "nope"),
-    ("agent_hz=fast", "agent_hz"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("item", "needle"),
+    [
+        ("bogus=1", "bogus"),
+        ("failure.nz_max=100", "failure.nz_max"),
+        ("aero=nope", "nope"),
+        ("agent_hz=fast", "agent_hz"),
+    ],
+)
 def test_gtm_eval_bad_env_kwargs_fail_before_any_episode(tmp_path, capsys, item, needle):
     out = tmp_path / "out"
-    args = ["--policy", "baseline", "--suite", str(_suite(tmp_path)), "--out", str(out),
-            "--no-plots", "--record", "0", "--env-kwargs", item]  # fmt: skip
+    args = [
+        "--policy",
+        "baseline",
+        "--suite",
+        str(_suite(tmp_path)),
+        "--out",
+        str(out),
+        "--no-plots",
+        "--record",
+        "0",
+        "--env-kwargs",
+        item,
+    ]
     assert ev.main(args) == 2
     _one_line_error(capsys, needle)
     assert not out.exists()
@@ -83,10 +124,25 @@ def test_gtm_train_env_kwargs_recorded_in_run_config(tmp_path):
     pytest.importorskip("stable_baselines3")
     from agents import train
 
-    args = ["--config", str(SMOKE), "--out", str(tmp_path), "--set", "n_timesteps=32",
-            "--set", "hyperparams.n_steps=8", "--set", "hyperparams.batch_size=16",
-            "--set", "eval.freq=100000", "--set", "eval.record=0",
-            "--env-kwargs", "scenario=stall", "failure.nz_max=3.0"]  # fmt: skip
+    args = [
+        "--config",
+        str(SMOKE),
+        "--out",
+        str(tmp_path),
+        "--set",
+        "n_timesteps=32",
+        "--set",
+        "hyperparams.n_steps=8",
+        "--set",
+        "hyperparams.batch_size=16",
+        "--set",
+        "eval.freq=100000",
+        "--set",
+        "eval.record=0",
+        "--env-kwargs",
+        "scenario=stall",
+        "failure.nz_max=3.0",
+    ]
     assert train.main(args) == 0
     (run,) = tmp_path.glob("smoke-*")
     cfg = yaml.safe_load((run / "config.yaml").read_text())
@@ -105,32 +161,54 @@ def no_episodes(monkeypatch):
     return ran
 
 
-@pytest.mark.parametrize(("suite_text", "extra", "needle"), [
-    ("env_id: GTMStallRecovery-v9\nscenarios:\n  stall: {seeds: [0]}\n", [], "unknown env id"),
-    (f"env_id: {LONG}\nscenarios:\n  nope: {{seeds: [0]}}\n", [], "nope"),
-    (f"env_id: {LONG}\nscenarios:\n  spiral: {{seeds: [0]}}\n", [], "spiral"),
-    (f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: [-1]}}\n", [], "seeds"),
-    (f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: [0.5]}}\n", [], "seeds"),
-    (f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: 3}}\n", [], "seeds"),
-    (f"env_id: {LONG}\nscenarios:\n  stall: {{n_episodes: 0}}\n", [], "n_episodes"),
-    (f"env_id: {LONG}\nscenarios:\n  stall: {{n_episodes: -2}}\n", [], "n_episodes"),
-    (f"env_id: {LONG}\nscenarios:\n  stall: {{seed_start: -5}}\n", [], "seed_start"),
-    (f"env_id: {LONG}\nscenarios: {{}}\n", [], "scenarios"),
-    (f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: [0]}}\n", ["--map-grid", "-1"],
-     "--map-grid"),
-    (f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: [0]}}\n", ["--scenarios", "stall,spin"],
-     "--scenarios spin not in the suite; it has: stall"),
-    (f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: [0]}}\n", ["--scenarios", " , "],
-     "--scenarios is empty"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("suite_text", "extra", "needle"),
+    [
+        ("env_id: GTMStallRecovery-v9\nscenarios:\n  stall: {seeds: [0]}\n", [], "unknown env id"),
+        (f"env_id: {LONG}\nscenarios:\n  nope: {{seeds: [0]}}\n", [], "nope"),
+        (f"env_id: {LONG}\nscenarios:\n  spiral: {{seeds: [0]}}\n", [], "spiral"),
+        (f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: [-1]}}\n", [], "seeds"),
+        (f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: [0.5]}}\n", [], "seeds"),
+        (f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: 3}}\n", [], "seeds"),
+        (f"env_id: {LONG}\nscenarios:\n  stall: {{n_episodes: 0}}\n", [], "n_episodes"),
+        (f"env_id: {LONG}\nscenarios:\n  stall: {{n_episodes: -2}}\n", [], "n_episodes"),
+        (f"env_id: {LONG}\nscenarios:\n  stall: {{seed_start: -5}}\n", [], "seed_start"),
+        (f"env_id: {LONG}\nscenarios: {{}}\n", [], "scenarios"),
+        (
+            f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: [0]}}\n",
+            ["--map-grid", "-1"],
+            "--map-grid",
+        ),
+        (
+            f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: [0]}}\n",
+            ["--scenarios", "stall,spin"],
+            "--scenarios spin not in the suite; it has: stall",
+        ),
+        (
+            f"env_id: {LONG}\nscenarios:\n  stall: {{seeds: [0]}}\n",
+            ["--scenarios", " , "],
+            "--scenarios is empty",
+        ),
+    ],
+)
 def test_gtm_eval_bad_suite_or_arguments_exit_2_before_any_episode(
     tmp_path, capsys, no_episodes, suite_text, extra, needle
 ):
     suite = tmp_path / "suite.yaml"
     suite.write_text(suite_text)
     out = tmp_path / "out"
-    args = ["--policy", "baseline", "--suite", str(suite), "--out", str(out), "--no-plots",
-            "--record", "0", *extra]  # fmt: skip
+    args = [
+        "--policy",
+        "baseline",
+        "--suite",
+        str(suite),
+        "--out",
+        str(out),
+        "--no-plots",
+        "--record",
+        "0",
+        *extra,
+    ]
     assert ev.main(args) == 2
     _one_line_error(capsys, needle)
     assert not no_episodes and not out.exists()
@@ -139,10 +217,21 @@ def test_gtm_eval_bad_suite_or_arguments_exit_2_before_any_episode(
 def test_gtm_eval_scenarios_runs_only_the_named_scenarios_in_suite_order(tmp_path, monkeypatch):
     ran: list[str] = []
     monkeypatch.setattr(ev, "run_episodes", lambda p, e, name, *a, **k: ran.append(name) or [])
-    suite = _suite(tmp_path, scenarios="stall: {seeds: [0]}\n  nose_low: {seeds: [0]}\n"
-                   "  deep_stall: {seeds: [0]}")  # fmt: skip
-    args = ["--policy", "baseline", "--suite", str(suite), "--no-plots", "--record", "0",
-            "--scenarios", "deep_stall,stall"]  # fmt: skip
+    suite = _suite(
+        tmp_path,
+        scenarios="stall: {seeds: [0]}\n  nose_low: {seeds: [0]}\n  deep_stall: {seeds: [0]}",
+    )
+    args = [
+        "--policy",
+        "baseline",
+        "--suite",
+        str(suite),
+        "--no-plots",
+        "--record",
+        "0",
+        "--scenarios",
+        "deep_stall,stall",
+    ]
     assert ev.main(args) == 0
     assert ran == ["stall", "deep_stall"]
 
@@ -169,8 +258,17 @@ def test_variant_of_reads_the_registered_class_not_the_id():
 def test_gtm_eval_unwritable_out_is_found_before_the_episodes(tmp_path, capsys, no_episodes):
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder")
-    args = ["--policy", "baseline", "--suite", str(_suite(tmp_path)),
-            "--out", str(blocker / "sub"), "--no-plots", "--record", "0"]  # fmt: skip
+    args = [
+        "--policy",
+        "baseline",
+        "--suite",
+        str(_suite(tmp_path)),
+        "--out",
+        str(blocker / "sub"),
+        "--no-plots",
+        "--record",
+        "0",
+    ]
     assert ev.main(args) == 2
     _one_line_error(capsys, "--out", str(blocker / "sub"))
     assert not no_episodes
@@ -190,10 +288,18 @@ def long_policy(tmp_path):
     return pol
 
 
-def test_gtm_eval_refuses_a_policy_without_vecnormalize_unless_told(long_policy, tmp_path,
-                                                                     capsys):  # fmt: skip
-    args = ["--policy", str(long_policy), "--suite", str(_suite(tmp_path)), "--no-plots",
-            "--record", "0", "--env-kwargs", "max_episode_seconds=1"]  # fmt: skip
+def test_gtm_eval_refuses_a_policy_without_vecnormalize_unless_told(long_policy, tmp_path, capsys):
+    args = [
+        "--policy",
+        str(long_policy),
+        "--suite",
+        str(_suite(tmp_path)),
+        "--no-plots",
+        "--record",
+        "0",
+        "--env-kwargs",
+        "max_episode_seconds=1",
+    ]
     assert ev.main(args) == 2
     _one_line_error(capsys, "vecnormalize.pkl", "--no-normalize")
     assert ev.main([*args, "--no-normalize"]) == 0
@@ -202,8 +308,7 @@ def test_gtm_eval_refuses_a_policy_without_vecnormalize_unless_told(long_policy,
     assert ev.main(args) == 0
 
 
-def test_gtm_eval_refuses_a_policy_of_the_other_variant(long_policy, tmp_path, capsys,
-                                                         no_episodes):  # fmt: skip
+def test_gtm_eval_refuses_a_policy_of_the_other_variant(long_policy, tmp_path, capsys, no_episodes):
     import shutil
 
     shutil.copy(PRETRAINED / "longitudinal" / "config.yaml", long_policy / "config.yaml")
@@ -213,41 +318,67 @@ def test_gtm_eval_refuses_a_policy_of_the_other_variant(long_policy, tmp_path, c
     assert ev.main(args) == 2
     _one_line_error(capsys, "(11,)", "(18,)", LONG)
     if (PRETRAINED / "full" / "model.zip").is_file():  # and a 6-DoF policy on a longitudinal one
-        args = ["--policy", str(PRETRAINED / "full"), "--suite", str(_suite(tmp_path)),
-                "--no-plots", "--record", "0"]  # fmt: skip
+        args = [
+            "--policy",
+            str(PRETRAINED / "full"),
+            "--suite",
+            str(_suite(tmp_path)),
+            "--no-plots",
+            "--record",
+            "0",
+        ]
         assert ev.main(args) == 2
         _one_line_error(capsys, "(18,)", "(11,)")
     assert not no_episodes
 
 
-def test_gtm_eval_refuses_a_vecnormalize_of_other_shape(long_policy, tmp_path, capsys,
-                                                         no_episodes):  # fmt: skip
+def test_gtm_eval_refuses_a_vecnormalize_of_other_shape(long_policy, tmp_path, capsys, no_episodes):
     import shutil
 
     if not (PRETRAINED / "full" / "vecnormalize.pkl").is_file():
         pytest.skip("no pretrained full policy")
     shutil.copy(PRETRAINED / "full" / "vecnormalize.pkl", long_policy / "vecnormalize.pkl")
-    args = ["--policy", str(long_policy), "--suite", str(_suite(tmp_path)), "--no-plots",
-            "--record", "0"]  # fmt: skip
+    args = [
+        "--policy",
+        str(long_policy),
+        "--suite",
+        str(_suite(tmp_path)),
+        "--no-plots",
+        "--record",
+        "0",
+    ]
     assert ev.main(args) == 2
     _one_line_error(capsys, "vecnormalize.pkl", "(18,)", "(11,)")
     assert not no_episodes
 
 
-@pytest.mark.parametrize(("config_text", "needle"), [
-    ("algo: [ppo\n", "cannot be read"), ("- ppo\n", "mapping"), ("algo: dqn\n", "algo"),
-    (b"algo: ppo \xff\xfe\n", "cannot be read"),
-])  # fmt: skip
-def test_gtm_eval_refuses_an_invalid_config_beside_the_model(long_policy, tmp_path, capsys,
-                                                              no_episodes, config_text,
-                                                              needle):  # fmt: skip
+@pytest.mark.parametrize(
+    ("config_text", "needle"),
+    [
+        ("algo: [ppo\n", "cannot be read"),
+        ("- ppo\n", "mapping"),
+        ("algo: dqn\n", "algo"),
+        (b"algo: ppo \xff\xfe\n", "cannot be read"),
+    ],
+)
+def test_gtm_eval_refuses_an_invalid_config_beside_the_model(
+    long_policy, tmp_path, capsys, no_episodes, config_text, needle
+):
     cfg = long_policy / "config.yaml"
     if isinstance(config_text, bytes):
         cfg.write_bytes(config_text)
     else:
         cfg.write_text(config_text)
-    args = ["--policy", str(long_policy), "--suite", str(_suite(tmp_path)), "--no-plots",
-            "--record", "0", "--no-normalize"]  # fmt: skip
+    args = [
+        "--policy",
+        str(long_policy),
+        "--suite",
+        str(_suite(tmp_path)),
+        "--no-plots",
+        "--record",
+        "0",
+        "--no-normalize",
+    ]
     assert ev.main(args) == 2
     _one_line_error(capsys, "config.yaml", needle)
     assert not no_episodes
@@ -264,23 +395,26 @@ def _train_exit(args) -> int:
     return e.value.code
 
 
-@pytest.mark.parametrize(("config_text", "sets", "needle"), [
-    (None, [], "does not exist"),
-    ("algo: [ppo\n", [], "not valid YAML"),
-    (b"algo: ppo \xff\n", [], "UTF-8"),
-    ("- a list\n", [], "mapping"),
-    ("n_timesteps: 100\nbogus_key: 1\n", [], "bogus_key"),
-    ("n_timesteps: 100\n", ["n_envs=[1"], "--set"),
-    ("n_timesteps: 100\n", ["n_envs=-3"], "n_envs"),
-    ("n_timesteps: 100\n", ["n_timesteps=1e3.5"], "n_timesteps"),
-    ("n_timesteps: 100\n", ["algo=dqn"], "algo"),
-    ("n_timesteps: 100\n", ["eval.freq=0"], "eval.freq"),
-    ("n_timesteps: 100\n", ["name=../elsewhere"], "name"),
-    ("n_timesteps: 100\n", ["hyperparams.learning_rate=exp_1"], "learning_rate"),
-    ("n_timesteps: 100\n", ["hyperparams.learning_rate=lin_x"], "learning_rate"),
-    ("n_timesteps: 100\n", ["hyperparams.bogus=1"], "bogus"),
-    ("n_timesteps: 100\nn_envs: 2\n", ["hyperparams.batch_size=1"], "batch_size"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("config_text", "sets", "needle"),
+    [
+        (None, [], "does not exist"),
+        ("algo: [ppo\n", [], "not valid YAML"),
+        (b"algo: ppo \xff\n", [], "UTF-8"),
+        ("- a list\n", [], "mapping"),
+        ("n_timesteps: 100\nbogus_key: 1\n", [], "bogus_key"),
+        ("n_timesteps: 100\n", ["n_envs=[1"], "--set"),
+        ("n_timesteps: 100\n", ["n_envs=-3"], "n_envs"),
+        ("n_timesteps: 100\n", ["n_timesteps=1e3.5"], "n_timesteps"),
+        ("n_timesteps: 100\n", ["algo=dqn"], "algo"),
+        ("n_timesteps: 100\n", ["eval.freq=0"], "eval.freq"),
+        ("n_timesteps: 100\n", ["name=../elsewhere"], "name"),
+        ("n_timesteps: 100\n", ["hyperparams.learning_rate=exp_1"], "learning_rate"),
+        ("n_timesteps: 100\n", ["hyperparams.learning_rate=lin_x"], "learning_rate"),
+        ("n_timesteps: 100\n", ["hyperparams.bogus=1"], "bogus"),
+        ("n_timesteps: 100\nn_envs: 2\n", ["hyperparams.batch_size=1"], "batch_size"),
+    ],
+)
 def test_gtm_train_bad_config_or_set_exit_2_and_leave_no_run_folder(
     tmp_path, capsys, config_text, sets, needle
 ):
@@ -360,8 +494,12 @@ def test_run_lock_takes_over_the_lock_of_a_dead_trainer(tmp_path):
 
     from agents import train
 
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
-                          capture_output=True, text=True, check=True)  # fmt: skip
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     (tmp_path / ".lock").write_text(dead.stdout)  # left by a trainer killed with SIGKILL
     lock = train.RunLock(tmp_path)
     lock.acquire()
@@ -393,12 +531,32 @@ def test_gtm_train_sigkilled_run_resumes_from_its_checkpoint_without_catch_up(tm
     freq = 64  # 4 envs: a multiple of 4, so validations fall exactly on multiples of freq
     log = open(tmp_path / "child.log", "w")
     proc = subprocess.Popen(
-        [sys.executable, "-m", "agents.train", "--config", str(SMOKE), "--out", str(tmp_path),
-         "--set", "n_timesteps=100000000", "--set", f"eval.freq={freq}",
-         "--set", "eval.record=0", "--set", "eval.n_episodes=1",
-         "--set", "hyperparams.n_steps=16", "--set", "hyperparams.batch_size=32"],
-        cwd=ROOT, env=_child_env(), stdout=log, stderr=subprocess.STDOUT,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "agents.train",
+            "--config",
+            str(SMOKE),
+            "--out",
+            str(tmp_path),
+            "--set",
+            "n_timesteps=100000000",
+            "--set",
+            f"eval.freq={freq}",
+            "--set",
+            "eval.record=0",
+            "--set",
+            "eval.n_episodes=1",
+            "--set",
+            "hyperparams.n_steps=16",
+            "--set",
+            "hyperparams.batch_size=32",
+        ],
+        cwd=ROOT,
+        env=_child_env(),
+        stdout=log,
+        stderr=subprocess.STDOUT,
+    )
     try:
         deadline = time.time() + 600  # the child's imports alone take ~30 s on a loaded CI box
         run = None
@@ -461,9 +619,12 @@ def test_gtm_train_ctrl_c_while_starting_exits_130_in_one_line(tmp_path):
     out = tmp_path / "runs"
     proc = subprocess.Popen(
         [sys.executable, "-m", "agents.train", "--config", str(SMOKE), "--out", str(out)],
-        cwd=ROOT, env=_child_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        cwd=ROOT,
+        env=_child_env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
         text=True,
-    )  # fmt: skip
+    )
     try:
         # numba is loaded by gtm_gym, imported by main() after it installs its handler
         assert _wait_for_mapped(proc, "/numba/", 300), "the child never imported numba"

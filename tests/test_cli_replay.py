@@ -50,8 +50,15 @@ def test_gtm_replay_refuses_a_policy_of_the_other_variant(tmp_path, capsys):
     if not (full / "model.zip").is_file():
         pytest.skip("no pretrained full policy")
     out = tmp_path / "x.rrd"
-    args = ["--policy", str(full), "--env", "GTMStallRecoveryLongitudinal-v0", "-o", str(out),
-            "--no-view"]  # fmt: skip
+    args = [
+        "--policy",
+        str(full),
+        "--env",
+        "GTMStallRecoveryLongitudinal-v0",
+        "-o",
+        str(out),
+        "--no-view",
+    ]
     assert cli.replay_main(args) == 2  # was a numpy broadcasting error
     _one_line_error(capsys, "(18,)", "(11,)")
     assert not out.exists()

@@ -352,8 +352,9 @@ def _hold(env, action, n: int):
 def test_success_on_trimmed_level_flight(env_id):
     env = gym.make(env_id)
     state, eta_u, thr_u = _trim_state()
-    action = np.array([0.0, eta_u, 0.0, thr_u] if env_id == FULL_ID else [eta_u, thr_u],
-                      dtype=np.float32)  # fmt: skip
+    action = np.array(
+        [0.0, eta_u, 0.0, thr_u] if env_id == FULL_ID else [eta_u, thr_u], dtype=np.float32
+    )
     _, info = env.reset(seed=0, options={"state": state})
     assert info["termination_reason"] == "running"
     assert info["flight"]["V_mps"] == pytest.approx(40.0)
@@ -384,13 +385,21 @@ def test_time_limit_truncates(env_id):
 @pytest.mark.parametrize(
     ("state", "action", "reason", "max_steps"),
     [
-        ({"V": 40.0, "alpha": 0.05, "theta": math.radians(-30.0), "altitude": 305.0},
-         [0.0, 0.0, 0.0, 0.0], "altitude_floor", 10),
-        ({"V": 74.0, "alpha": 0.0, "theta": math.radians(-60.0), "throttle": 1.0},
-         [0.0, 0.0, 0.0, 1.0], "overspeed", 5),
+        (
+            {"V": 40.0, "alpha": 0.05, "theta": math.radians(-30.0), "altitude": 305.0},
+            [0.0, 0.0, 0.0, 0.0],
+            "altitude_floor",
+            10,
+        ),
+        (
+            {"V": 74.0, "alpha": 0.0, "theta": math.radians(-60.0), "throttle": 1.0},
+            [0.0, 0.0, 0.0, 1.0],
+            "overspeed",
+            5,
+        ),
         ({"V": 50.0, "alpha": math.radians(6.0)}, [0.0, -1.0, 0.0, -1.0], "load_factor", 30),
     ],
-)  # fmt: skip
+)
 @pytest.mark.parametrize("env_id", IDS)
 def test_failures(env_id, state, action, reason, max_steps):
     env = gym.make(env_id)
@@ -431,12 +440,20 @@ def test_bad_state_option(state):
 
 # ---------------------------------------------------------------------------- scenarios
 _IC_KEYS = {  # draw key -> (initial_condition key, degrees?)
-    "V_mps": ("V_mps", False), "alpha_deg": ("alpha_rad", True), "beta_deg": ("beta_rad", True),
-    "phi_deg": ("phi_rad", True), "theta_deg": ("theta_rad", True), "p_dps": ("p_rad_s", True),
-    "q_dps": ("q_rad_s", True), "r_dps": ("r_rad_s", True), "xi_deg": ("xi_rad", True),
-    "eta_deg": ("eta_rad", True), "zeta_deg": ("zeta_rad", True),
-    "throttle": ("throttle", False), "altitude_m": ("altitude_m", False),
-}  # fmt: skip
+    "V_mps": ("V_mps", False),
+    "alpha_deg": ("alpha_rad", True),
+    "beta_deg": ("beta_rad", True),
+    "phi_deg": ("phi_rad", True),
+    "theta_deg": ("theta_rad", True),
+    "p_dps": ("p_rad_s", True),
+    "q_dps": ("q_rad_s", True),
+    "r_dps": ("r_rad_s", True),
+    "xi_deg": ("xi_rad", True),
+    "eta_deg": ("eta_rad", True),
+    "zeta_deg": ("zeta_rad", True),
+    "throttle": ("throttle", False),
+    "altitude_m": ("altitude_m", False),
+}
 _LATERAL = {"beta_rad", "phi_rad", "p_rad_s", "r_rad_s", "xi_rad", "zeta_rad"}
 
 
@@ -567,16 +584,34 @@ def test_diverging_step_ends_non_finite_with_finite_obs():
     integration diverge within one agent step: float64-finite but beyond float32, so it must end
     as "non_finite" with a finite (zero) observation, not return inf."""
     env = gym.make(FULL_ID)
-    state = {"V": 36.5444, "alpha": 0.0209, "beta": -0.0884, "phi": -1.8985, "theta": 0.1129,
-             "p": 0.1975, "q": 0.0871, "r": -0.285, "altitude": 1083.0, "xi": 0.1551,
-             "eta": -0.1862, "zeta": 0.3958, "throttle": 0.476}  # fmt: skip
+    state = {
+        "V": 36.5444,
+        "alpha": 0.0209,
+        "beta": -0.0884,
+        "phi": -1.8985,
+        "theta": 0.1129,
+        "p": 0.1975,
+        "q": 0.0871,
+        "r": -0.285,
+        "altitude": 1083.0,
+        "xi": 0.1551,
+        "eta": -0.1862,
+        "zeta": 0.3958,
+        "throttle": 0.476,
+    }
     env.reset(seed=0, options={"state": state})
     obs, r, te, tr, info = env.step(np.array([-0.31048033, 0.64582151, 0.48216369, -0.67975139]))
     assert np.isfinite(obs).all() and np.isfinite(r)
     # the runaway leaves the data's envelope within the step (or overflows): it must end here,
     # as a failure of that kind, with the failure penalty
-    runaway = {"non_finite", "envelope_alpha", "envelope_beta", "envelope_phat",
-               "envelope_qhat", "envelope_rhat"}  # fmt: skip
+    runaway = {
+        "non_finite",
+        "envelope_alpha",
+        "envelope_beta",
+        "envelope_phat",
+        "envelope_qhat",
+        "envelope_rhat",
+    }
     assert te and not tr and info["termination_reason"] in runaway
     assert info["reward_terms"]["failure"] == -10.0
 

@@ -27,8 +27,13 @@ BAD_OPTIONS = [
 
 def _fingerprint(env) -> tuple:
     u = env.unwrapped
-    return (u._buf.copy(), u._OBS.copy(), u._scenario_name, u._curriculum,
-            u.np_random.bit_generator.state)  # fmt: skip
+    return (
+        u._buf.copy(),
+        u._OBS.copy(),
+        u._scenario_name,
+        u._curriculum,
+        u.np_random.bit_generator.state,
+    )
 
 
 def _continue(env, n: int = 20) -> list:
@@ -60,13 +65,16 @@ def test_failed_reset_leaves_single_env_as_it_was(options):
     assert _continue(env, 200) == _continue(ref, 200)
 
 
-@pytest.mark.parametrize("options", [{"scenario": "nope"}, {"curriculum": 5},
-                                     {"scenario": "stall", "curriculum": -1}])  # fmt: skip
+@pytest.mark.parametrize(
+    "options", [{"scenario": "nope"}, {"curriculum": 5}, {"scenario": "stall", "curriculum": -1}]
+)
 def test_failed_reset_leaves_vector_env_and_its_autoresets_as_they_were(options):
-    venv = gym.make_vec(FULL_ID, num_envs=3, vectorization_mode="vector_entry_point",
-                        scenario="spiral")  # fmt: skip
-    ref = gym.make_vec(FULL_ID, num_envs=3, vectorization_mode="vector_entry_point",
-                       scenario="spiral")  # fmt: skip
+    venv = gym.make_vec(
+        FULL_ID, num_envs=3, vectorization_mode="vector_entry_point", scenario="spiral"
+    )
+    ref = gym.make_vec(
+        FULL_ID, num_envs=3, vectorization_mode="vector_entry_point", scenario="spiral"
+    )
     venv.reset(seed=1)
     ref.reset(seed=1)
     with pytest.raises(ValueError):
@@ -80,8 +88,12 @@ def test_failed_reset_leaves_vector_env_and_its_autoresets_as_they_were(options)
         np.testing.assert_array_equal(r1, r2)
 
 
-ROBUST = {"turbulence": "moderate", "randomize": "strong", "sensor_noise": "moderate",
-          "observation_delay_steps": 1}  # fmt: skip
+ROBUST = {
+    "turbulence": "moderate",
+    "randomize": "strong",
+    "sensor_noise": "moderate",
+    "observation_delay_steps": 1,
+}
 
 
 @pytest.mark.parametrize("env_id", [FULL_ID, LONG_ID])
@@ -97,8 +109,16 @@ def test_failed_reset_leaves_perturbation_state_as_it_was(env_id):
     with pytest.raises(ValueError):
         env.reset(seed=77, options={"state": {"alpha": 2.0}})
     assert _continue(env, 120) == _continue(ref, 120)
-    venv, vref = (gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point",
-                               scenario="nose_high", **ROBUST) for _ in range(2))  # fmt: skip
+    venv, vref = (
+        gym.make_vec(
+            env_id,
+            num_envs=3,
+            vectorization_mode="vector_entry_point",
+            scenario="nose_high",
+            **ROBUST,
+        )
+        for _ in range(2)
+    )
     venv.reset(seed=5)
     vref.reset(seed=5)
     with pytest.raises(ValueError):
@@ -116,8 +136,9 @@ def test_failed_vector_reset_when_no_draw_is_valid_restores_everything():
     """A vector reset that fails inside the draws (here: no valid draw, forced by a
     sampler that always gives an outside-the-envelope state) leaves buffer, generators,
     scenario and episodes as they were."""
-    venv = gym.make_vec(FULL_ID, num_envs=2, vectorization_mode="vector_entry_point",
-                        scenario="spiral", **ROBUST)  # fmt: skip
+    venv = gym.make_vec(
+        FULL_ID, num_envs=2, vectorization_mode="vector_entry_point", scenario="spiral", **ROBUST
+    )
     venv.reset(seed=1)
     u = venv.unwrapped
     buf = u._buf.copy()
@@ -128,10 +149,23 @@ def test_failed_vector_reset_when_no_draw_is_valid_restores_everything():
             from gtm_gym.envs.scenarios import InitialCondition
 
             rng.random()
-            return InitialCondition(scenario="bad", V_mps=35.0, alpha_rad=2.0, beta_rad=0.0,
-                                    phi_rad=0.0, theta_rad=2.0, psi_rad=0.0, p_rad_s=0.0,
-                                    q_rad_s=0.0, r_rad_s=0.0, altitude_m=1000.0, xi_rad=0.0,
-                                    eta_rad=0.0, zeta_rad=0.0, throttle=0.3)  # fmt: skip
+            return InitialCondition(
+                scenario="bad",
+                V_mps=35.0,
+                alpha_rad=2.0,
+                beta_rad=0.0,
+                phi_rad=0.0,
+                theta_rad=2.0,
+                psi_rad=0.0,
+                p_rad_s=0.0,
+                q_rad_s=0.0,
+                r_rad_s=0.0,
+                altitude_m=1000.0,
+                xi_rad=0.0,
+                eta_rad=0.0,
+                zeta_rad=0.0,
+                throttle=0.3,
+            )
 
     u._sampler = _Bad()
     with pytest.raises(RuntimeError, match="no valid draw"):
@@ -175,10 +209,19 @@ def test_set_state_checks_everything_before_writing():
 
 
 def test_numpy_scalars_accepted_and_bools_refused():
-    env = gym.make(FULL_ID, agent_hz=np.float64(20.0), max_episode_seconds=np.int64(30),
-                   reward_weights={"failure": np.float32(5.0)})  # fmt: skip
-    env.reset(seed=0, options={"state": {"V": np.float32(30.0), "alpha": np.float64(0.1)},
-                               "curriculum": np.float32(0.5)})  # fmt: skip
+    env = gym.make(
+        FULL_ID,
+        agent_hz=np.float64(20.0),
+        max_episode_seconds=np.int64(30),
+        reward_weights={"failure": np.float32(5.0)},
+    )
+    env.reset(
+        seed=0,
+        options={
+            "state": {"V": np.float32(30.0), "alpha": np.float64(0.1)},
+            "curriculum": np.float32(0.5),
+        },
+    )
     with pytest.raises(ConfigError, match="agent_hz"):
         gym.make(FULL_ID, agent_hz=True)
     with pytest.raises(ValueError, match="'V'"):

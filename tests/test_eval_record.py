@@ -25,8 +25,21 @@ def test_gtm_eval_writes_one_recording_per_scenario(tmp_path):
         )
     )
     out = tmp_path / "out"
-    rc = ev.main(["--policy", "baseline", "--suite", str(suite), "--out", str(out),
-                  "--no-plots", "--map-grid", "0", "--record", "1"])  # fmt: skip
+    rc = ev.main(
+        [
+            "--policy",
+            "baseline",
+            "--suite",
+            str(suite),
+            "--out",
+            str(out),
+            "--no-plots",
+            "--map-grid",
+            "0",
+            "--record",
+            "1",
+        ]
+    )
     assert rc == 0
     files = sorted(p.name for p in (out / "recordings").glob("*.rrd"))
     assert files == ["deep_stall_seed0.rrd", "stall_seed2.rrd"]  # first episode per scenario
@@ -46,8 +59,16 @@ def test_gtm_eval_writes_one_recording_per_scenario(tmp_path):
 
 
 def test_record_needs_a_non_negative_count(tmp_path, capsys):
-    rc = ev.main(["--policy", "baseline", "--suite", "configs/benchmarks/longitudinal.yaml",
-                  "--record", "-1"])  # fmt: skip
+    rc = ev.main(
+        [
+            "--policy",
+            "baseline",
+            "--suite",
+            "configs/benchmarks/longitudinal.yaml",
+            "--record",
+            "-1",
+        ]
+    )
     assert rc == 2
     assert "--record" in capsys.readouterr().err
 
@@ -55,8 +76,18 @@ def test_record_needs_a_non_negative_count(tmp_path, capsys):
 def test_gtm_train_records_its_evaluation_episodes(tmp_path):
     from agents import train
 
-    args = ["--config", "configs/smoke.yaml", "--out", str(tmp_path), "--set", "name=rec",
-            "--set", "hyperparams.n_steps=32", "--set", "hyperparams.batch_size=64"]  # fmt: skip
+    args = [
+        "--config",
+        "configs/smoke.yaml",
+        "--out",
+        str(tmp_path),
+        "--set",
+        "name=rec",
+        "--set",
+        "hyperparams.n_steps=32",
+        "--set",
+        "hyperparams.batch_size=64",
+    ]
     assert train.main(args) == 0
     (run,) = tmp_path.glob("rec-*")
     # smoke.yaml validates on deep_stall from seed 10000: its first episode is recorded

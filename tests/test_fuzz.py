@@ -24,8 +24,14 @@ OBS_BOUND = 60.0
 
 @pytest.mark.parametrize(("variant", "scenario"), CASES)
 def test_fuzz_vector_env(variant, scenario):
-    venv = gym.make_vec(IDS[variant], num_envs=N_ENVS, vectorization_mode="vector_entry_point",
-                        scenario=scenario, parallel=False, autoreset_mode="same_step")  # fmt: skip
+    venv = gym.make_vec(
+        IDS[variant],
+        num_envs=N_ENVS,
+        vectorization_mode="vector_entry_point",
+        scenario=scenario,
+        parallel=False,
+        autoreset_mode="same_step",
+    )
     shape = venv.action_space.shape
     ends = []
     for k, kind in enumerate(("uniform", "bang", "held")):

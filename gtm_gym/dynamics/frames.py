@@ -52,13 +52,16 @@ __all__ = [
 def dcm_terms(q0, q1, q2, q3):
     """The 9 entries (row-major) of the body -> NED matrix of a unit quaternion.
 
-    Written as three rows of three (kept by ``fmt: skip``) so it reads as the matrix.
+    Written as three rows of three so it reads as the matrix.
     """
+    # The hand layout is the 3x3 matrix, one row per line:
+    # fmt: off
     return (
         1.0 - 2.0 * (q2 * q2 + q3 * q3), 2.0 * (q1 * q2 - q0 * q3), 2.0 * (q1 * q3 + q0 * q2),
         2.0 * (q1 * q2 + q0 * q3), 1.0 - 2.0 * (q1 * q1 + q3 * q3), 2.0 * (q2 * q3 - q0 * q1),
         2.0 * (q1 * q3 - q0 * q2), 2.0 * (q2 * q3 + q0 * q1), 1.0 - 2.0 * (q1 * q1 + q2 * q2),
-    )  # fmt: skip
+    )
+    # fmt: on
 
 
 @njit(cache=True, nogil=True, inline="always")

@@ -26,8 +26,20 @@ class PackedState:
     """
 
     # block index in core.state_layout of each view (8: scratch, not viewed)
-    _VIEWS = {"_X": 0, "_U": 1, "_A": 2, "_A_prev": 3, "_EP": 4, "_G": 5, "_REW": 6,
-              "_TERMS": 7, "_PT": 9, "_PAR": 10, "_TAB": 11, "_HIST": 12}  # fmt: skip
+    _VIEWS = {
+        "_X": 0,
+        "_U": 1,
+        "_A": 2,
+        "_A_prev": 3,
+        "_EP": 4,
+        "_G": 5,
+        "_REW": 6,
+        "_TERMS": 7,
+        "_PT": 9,
+        "_PAR": 10,
+        "_TAB": 11,
+        "_HIST": 12,
+    }
     _STATE_KEYS = ("X", "U", "A_prev", "EP", "G", "OBS", "PT", "PAR", "TAB", "HIST")
     _SINGLE = False  # the public views show row 0 only
     #: names of the ``flight`` and ``reward_terms`` entries (keys of info["flight"] / ...)
@@ -78,18 +90,35 @@ class PackedState:
 
     # attributes a failed reset or set_state must leave as they were (those present)
     _SNAPSHOT_ATTRS = (
-        "_sampler", "_scenario_name", "_curriculum", "_ic", "_ics", "_needs_reset", "_started",
-        "_rngs", "_np_random", "_np_random_seed", "_prng", "_prngs", "_perturbation", "_pinfo",
-        "_ended", "_any_ended",
-    )  # fmt: skip
+        "_sampler",
+        "_scenario_name",
+        "_curriculum",
+        "_ic",
+        "_ics",
+        "_needs_reset",
+        "_started",
+        "_rngs",
+        "_np_random",
+        "_np_random_seed",
+        "_prng",
+        "_prngs",
+        "_perturbation",
+        "_pinfo",
+        "_ended",
+        "_any_ended",
+    )
 
     def _snapshot(self) -> tuple:
         """Everything a reset or set_state changes: the buffer (aircraft, episode, the
         perturbation rows: drawn parameters, turbulence filters, noise generator, tables,
         observation ring), observations, codes, attributes and every generator's state."""
         attrs = {k: copy.copy(self.__dict__[k]) for k in self._SNAPSHOT_ATTRS if k in self.__dict__}
-        gens = [attrs.get("_np_random"), attrs.get("_prng"), *(attrs.get("_rngs") or ()),
-                *(attrs.get("_prngs") or ())]  # fmt: skip
+        gens = [
+            attrs.get("_np_random"),
+            attrs.get("_prng"),
+            *(attrs.get("_rngs") or ()),
+            *(attrs.get("_prngs") or ()),
+        ]
         states = [(g, copy.deepcopy(g.bit_generator.state)) for g in gens if g is not None]
         return self._buf.copy(), self._OBS.copy(), self._CODE.copy(), attrs, states
 

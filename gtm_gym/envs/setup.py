@@ -81,8 +81,9 @@ def _stall_speed(aero_name: str, params_name: str) -> float:
 
 
 @functools.lru_cache(maxsize=512)
-def _top_equilibrium(aero_name: str, params_name: str, blend_width_rad: float, eta_deg: float,
-                     throttle: float) -> tuple[float, float, float] | None:  # fmt: skip
+def _top_equilibrium(
+    aero_name: str, params_name: str, blend_width_rad: float, eta_deg: float, throttle: float
+) -> tuple[float, float, float] | None:
     """The highest-alpha symmetric equilibrium above alpha0, or None (cached per process)."""
     from gtm_gym.dynamics.trim import equilibria
 
@@ -127,11 +128,16 @@ class Setup:
                 aero = _aero(name, math.radians(cfg["blend_width_deg"]))
             except ValueError as e:
                 raise config_mod.ConfigError(f"aero: {e}") from e
-            self.models.append(model_cls(
-                aero, _params(pname), surface_lag=cfg["surface_lag"],
-                engine_lag=cfg["engine_lag"], method=cfg["integrator"],
-                dt=1.0 / cfg["physics_hz"],
-            ))  # fmt: skip
+            self.models.append(
+                model_cls(
+                    aero,
+                    _params(pname),
+                    surface_lag=cfg["surface_lag"],
+                    engine_lag=cfg["engine_lag"],
+                    method=cfg["integrator"],
+                    dt=1.0 / cfg["physics_hz"],
+                )
+            )
         self.model = self.models[0]
         self.params = params
         self.n_sub = int(round(cfg["physics_hz"] / cfg["agent_hz"]))
@@ -153,21 +159,47 @@ class Setup:
         self._robustness(cfg, len(self.obs_names))
         # the step's constants, packed once (see core.pack_constants)
         self.si, self.sf = core.pack_constants(
-            self.kind, m.par, m.aero.ints, m.aero.vals, m.dints, m.dvals, m.aero.alpha0,
-            m.aero.blend_width_rad, getattr(m, "six_dof", True), not m.surface_lag,
-            not m.engine_lag, m.dt, self.n_sub, m.method_id, self.cfg_array,
-            wind=self.wind, turbulent=self.turbulence is not None,
+            self.kind,
+            m.par,
+            m.aero.ints,
+            m.aero.vals,
+            m.dints,
+            m.dvals,
+            m.aero.alpha0,
+            m.aero.blend_width_rad,
+            getattr(m, "six_dof", True),
+            not m.surface_lag,
+            not m.engine_lag,
+            m.dt,
+            self.n_sub,
+            m.method_id,
+            self.cfg_array,
+            wind=self.wind,
+            turbulent=self.turbulence is not None,
             noise_sd=None if self.sensor is None else self.sensor[0],
-            delay=self.delay, n_obs=len(self.obs_names),
-            models=tuple((q.aero.ints, q.aero.vals, q.dints, q.dvals, q.aero.alpha0)
-                         for q in self.models) if self.per_table else (),
-        )  # fmt: skip
+            delay=self.delay,
+            n_obs=len(self.obs_names),
+            models=tuple(
+                (q.aero.ints, q.aero.vals, q.dints, q.dvals, q.aero.alpha0) for q in self.models
+            )
+            if self.per_table
+            else (),
+        )
         # the per-episode perturbation draws, batched over the resetting aircraft
         self.episodes = pert.EpisodeDraws(
-            self.models, names, self.kind, self.ranges, self.classes, self.stall_speeds,
-            self.speed_min_factor, self.wind, self.turbulence, self.sensor, self.per_table,
+            self.models,
+            names,
+            self.kind,
+            self.ranges,
+            self.classes,
+            self.stall_speeds,
+            self.speed_min_factor,
+            self.wind,
+            self.turbulence,
+            self.sensor,
+            self.per_table,
             int(self.si[core.SI.TAB_VMAX]),
-        )  # fmt: skip
+        )
 
     def _robustness(self, cfg: dict, n_obs: int) -> None:
         """The perturbation arguments (validated by config.resolve), see gtm_gym.envs.
@@ -184,9 +216,13 @@ class Setup:
         aero_random = any(k.startswith("aero_") for k in self.ranges or ())
         self.per_table = len(self.models) > 1 or aero_random
         self.perturbed = (
-            self.wind is not None or self.turbulence is not None or self.sensor is not None
-            or self.delay > 0 or bool(self.ranges) or len(self.models) > 1
-        )  # fmt: skip
+            self.wind is not None
+            or self.turbulence is not None
+            or self.sensor is not None
+            or self.delay > 0
+            or bool(self.ranges)
+            or len(self.models) > 1
+        )
         self.stall_speeds = [
             _stall_speed(n, q) for n, q in zip(self.aero_names, self.params_names, strict=True)
         ]
@@ -237,7 +273,7 @@ class Setup:
                 self.model.aero.blend_width_rad,
                 float(d),
                 round(throttle, 6),
-            )  # fmt: skip
+            )
             for d in (lo, lo + 1)
         ]
         below, above = rows
@@ -247,8 +283,9 @@ class Setup:
         (a0, v0, g0), (a1, v1, g1) = below, above
         return ((1.0 - w) * a0 + w * a1, (1.0 - w) * v0 + w * v1, (1.0 - w) * g0 + w * g1)
 
-    def build(self, ic: InitialCondition, par: np.ndarray | None = None
-              ) -> tuple[np.ndarray, list, list]:  # fmt: skip
+    def build(
+        self, ic: InitialCondition, par: np.ndarray | None = None
+    ) -> tuple[np.ndarray, list, list]:
         """(state, commands, unit actions of the held commands) for an initial condition;
         ``par``: this episode's (randomised) parameter array, else the nominal ones.
 
@@ -367,16 +404,18 @@ def check_scenario(value: Any) -> str:
 
 
 def check_curriculum(value: Any) -> float:
-    if (not config_mod.is_number(value) or not math.isfinite(float(value))
-            or not 0.0 <= value <= 1.0):  # fmt: skip
+    if (
+        not config_mod.is_number(value)
+        or not math.isfinite(float(value))
+        or not 0.0 <= value <= 1.0
+    ):
         raise config_mod.ConfigError(
             f"options['curriculum'] must be a number in [0, 1], got {value!r}"
         )
     return float(value)
 
 
-def reset_options(options: Any, allowed: tuple[str, ...], variant: str,
-                  equilibrium: Any) -> dict:  # fmt: skip
+def reset_options(options: Any, allowed: tuple[str, ...], variant: str, equilibrium: Any) -> dict:
     """The checked reset ``options`` of the single and the vector env, before anything
     changes: a dict of the ``allowed`` keys; "scenario" becomes (name, Sampler),
     "curriculum" a float in [0, 1]; other keys are left to the caller."""

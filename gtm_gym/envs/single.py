@@ -81,8 +81,9 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
         # options are checked before anything changes, and a reset that fails anyway (no
         # valid draw, a state outside the envelope) leaves the env exactly as it was
         s = self._setup
-        options = reset_options(options, ("scenario", "state", "curriculum"), self.variant,
-                                s.equilibrium)  # fmt: skip
+        options = reset_options(
+            options, ("scenario", "state", "curriculum"), self.variant, s.equilibrium
+        )
         if "state" in options:
             options["state"] = s.initial_condition_from(options["state"])
         snap = self._snapshot()
@@ -197,12 +198,16 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
         """Everything needed to continue this episode exactly (a deep copy): the aircraft,
         the perturbation state (turbulence filters, noise generator, drawn parameters)."""
         state = {key: getattr(self, f"_{key}").copy() for key in self._STATE_KEYS}
-        state.update({
-            "rng": self.np_random.bit_generator.state, "needs_reset": self._needs_reset,
-            "scenario": self._scenario_name, "curriculum": self._curriculum,
-            "prng": None if self._prng is None else self._prng.bit_generator.state,
-            "perturbation": copy.deepcopy(self._perturbation),
-        })  # fmt: skip
+        state.update(
+            {
+                "rng": self.np_random.bit_generator.state,
+                "needs_reset": self._needs_reset,
+                "scenario": self._scenario_name,
+                "curriculum": self._curriculum,
+                "prng": None if self._prng is None else self._prng.bit_generator.state,
+                "perturbation": copy.deepcopy(self._perturbation),
+            }
+        )
         return state
 
     def set_state(self, state: dict) -> None:
@@ -211,8 +216,15 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
         Everything is checked before anything is written: a bad state raises ``ValueError``
         and leaves the env as it was.
         """
-        keys = (*self._STATE_KEYS, "rng", "needs_reset", "scenario", "curriculum", "prng",
-                "perturbation")  # fmt: skip
+        keys = (
+            *self._STATE_KEYS,
+            "rng",
+            "needs_reset",
+            "scenario",
+            "curriculum",
+            "prng",
+            "perturbation",
+        )
         if not isinstance(state, dict):
             raise ValueError(f"set_state: expected a dict from get_state(), got {type(state)}")
         missing = [k for k in keys if k not in state]

@@ -95,11 +95,15 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
     variant = "full"
 
-    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None,
-                 config: str | os.PathLike | Mapping | None = None,
-                 parallel: bool | None = None,
-                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-                 **kwargs: Any) -> None:  # fmt: skip
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int | None = None,
+        config: str | os.PathLike | Mapping | None = None,
+        parallel: bool | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        **kwargs: Any,
+    ) -> None:
         if not config_mod.is_integer(num_envs) or num_envs < 1:
             raise config_mod.ConfigError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         num_envs = int(num_envs)
@@ -206,8 +210,9 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
 
         ``seed``: an int s seeds env i with s + i; a list gives one seed (or None) per env.
         """
-        options = reset_options(options, ("scenario", "curriculum", "reset_mask"), self.variant,
-                                self._setup.equilibrium)  # fmt: skip
+        options = reset_options(
+            options, ("scenario", "curriculum", "reset_mask"), self.variant, self._setup.equilibrium
+        )
         mask = _reset_mask(options.pop("reset_mask", None), self.num_envs)
         seeds: list | None = None
         if seed is not None:
@@ -220,8 +225,9 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
             )
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed list must have {self.num_envs} entries")
-            bad = [sd for sd in seeds if sd is not None and not (config_mod.is_integer(sd)
-                                                                  and sd >= 0)]  # fmt: skip
+            bad = [
+                sd for sd in seeds if sd is not None and not (config_mod.is_integer(sd) and sd >= 0)
+            ]
             if bad:
                 raise ValueError(f"seeds must be integers >= 0 (or None), got {bad[0]!r}")
         curriculum = options.get("curriculum", self._curriculum)
@@ -235,8 +241,9 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
             self._restore(snap)
             raise
 
-    def _reset(self, seeds: list | None, mask: np.ndarray | None, sampler: Sampler,
-               curriculum: float) -> tuple[np.ndarray, dict]:  # fmt: skip
+    def _reset(
+        self, seeds: list | None, mask: np.ndarray | None, sampler: Sampler, curriculum: float
+    ) -> tuple[np.ndarray, dict]:
         first = seeds[0] if seeds else None
         super().reset(seed=first if isinstance(first, int) else None)
         rows = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
@@ -283,8 +290,16 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
             restart = np.flatnonzero(self._ended)
             self._reset_rows(restart)
             # (with the perturbation state: turbulence, noise generator, observation ring)
-            held = (self._X, self._U, self._A_prev, self._EP, self._G, self._OBS, self._PT,
-                    self._HIST)  # fmt: skip
+            held = (
+                self._X,
+                self._U,
+                self._A_prev,
+                self._EP,
+                self._G,
+                self._OBS,
+                self._PT,
+                self._HIST,
+            )
             kept = [a[restart] for a in held]
         if self._step_fn(*self._step_args) < 0:
             raise ValueError("actions must be finite")
