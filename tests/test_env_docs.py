@@ -35,6 +35,14 @@ def test_page_states_the_default_limits_and_weights():
     dense = config.REWARD_PRESETS["dense"]
     for t in TERM_NAMES:
         assert f"``{t}`` {dense[t]:g}" in doc
+    sc = config.REWARD_SCALES
+    assert f"(alpha - success alpha)+ / {sc['alpha_excess_deg']:g} deg" in doc
+    assert f"(success gamma - gamma)+ / {sc['flight_path_deg']:g} deg" in doc
+    assert f"|bank| / {sc['attitude_deg']:g} deg" in doc
+    alt = sc["altitude_loss_m"]
+    assert f"min(new altitude lost, {alt:g} m) / {alt:g} m" in doc
+    assert f"beyond {sc['load_factor_margin_g']:g} g" in doc
+    assert f"at most {sc['load_factor_cap_g']:g} g" in doc
     for layout in OBS_LAYOUT.values():
         assert ", ".join(layout) in doc
     for name, description in OBS_DESCRIPTION.items():
@@ -49,20 +57,42 @@ def test_page_follows_changed_defaults():
     d["agent_hz"] = 25.0
     p = Parameters.seed().replace(thrust_max_n=140.0, xi_max_rad=math.radians(25.0))
     e = Envelope(alpha_max_rad=math.radians(80.0))
-    doc = docs.env_docstring(defaults=d, params=p, envelope=e, physics_hz_by_model={"x": 50.0})
+    scales = dict(config.REWARD_SCALES, alpha_excess_deg=7.5, altitude_loss_m=40.0)
+    scales["load_factor_cap_g"] = 4.25
+    doc = docs.env_docstring(
+        defaults=d,
+        params=p,
+        envelope=e,
+        physics_hz_by_model={"x": 50.0},
+        stall_speeds_mps={"x": 31.04, "y": 26.96},
+        reward_scales=scales,
+    )
     doc = " ".join(doc.split())
     assert "alpha < 13.5 deg" in doc and "(81 m/s)" in doc and "``agent_hz`` (25)" in doc
     assert "(140 N)" in doc and "aileron -20..+25 deg" in doc and "-5..80 deg" in doc
     assert "50 on x, 200 otherwise" in doc
+    assert "stall_speed`: 31.0 m/s on x, 27.0 m/s on y)" in doc
+    assert "success alpha)+ / 7.5 deg" in doc and "lost, 40 m) / 40 m" in doc
+    assert "at most 4.25 g" in doc
     assert doc != docs.ENV_DOC
 
 
 def test_quoted_stall_speeds_are_the_models():
-    """The stall speeds are results of the trim, not defaults: quoted, and checked here."""
+    """The page quotes each built-in model's stall speed as the env computes it (the env's
+    function and cache), and that is the trim's :func:`stall_speed` of the model."""
     from gtm_gym import aero
     from gtm_gym.dynamics import FullModel, stall_speed
+    from gtm_gym.envs import setup
 
-    for name in ("cunis2018", "cunis2019"):
+    quoted = docs.builtin_stall_speeds_mps()
+    assert set(quoted) == set(aero.model.BUILTIN) == {"cunis2018", "cunis2019"}
+    doc = " ".join(docs.ENV_DOC.split())
+    assert ", ".join(f"{v:.1f} m/s on {k}" for k, v in quoted.items()) in doc
+    for name, v in quoted.items():
         params = getattr(Parameters, aero.model.default_params_name(name))()
-        v = stall_speed(FullModel(aero.load(name), params))[0]
-        assert f"{v:.1f} m/s on {name}" in " ".join(docs.ENV_DOC.split())
+        assert v == stall_speed(FullModel(aero.load(name), params))[0]
+        # the success speed of a default env of that model: speed_min_factor x this speed
+        s = setup.Setup("full", None, {"aero": name})
+        assert s.stall_speed_mps == v
+    # the published 1-g stall speed of the GTM is about 28.6 m/s (MODEL_NOTES section 8)
+    assert 27.0 < quoted["cunis2018"] < 28.6 and 27.5 < quoted["cunis2019"] < 29.0

@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 import gtm_gym  # noqa: F401
-from gtm_gym.envs import reward
+from gtm_gym.envs import config, reward
 from gtm_gym.envs.layout import CF, END, END_NAMES, EP, TERM, TERM_NAMES, G
 
 W = {
@@ -38,6 +38,16 @@ W = {
     "failure": 13.0,
 }
 DT = 0.05  # 20 Hz agent step
+#: The terms' fixed scales as documented; the kernel is checked against them below, and so
+#: is ``config.REWARD_SCALES`` (which the env page quotes).
+SCALES = {
+    "alpha_excess_deg": 10.0,
+    "flight_path_deg": 30.0,
+    "attitude_deg": 180.0,
+    "altitude_loss_m": 100.0,
+    "load_factor_margin_g": 0.5,
+    "load_factor_cap_g": 5.0,
+}
 FAILURES = {
     "altitude_floor",
     "envelope_alpha",
@@ -53,21 +63,20 @@ FAILURES = {
 def expected(g, a, a_prev, alt_min_before, reason):
     """The documented terms for flight quantities ``g`` after a step with actions ``a``."""
     a, a_prev = np.clip(a, -1, 1), np.asarray(a_prev)
-    excess = max(0.0, g[G.NZ] - (2.5 - 0.5)) + max(0.0, (-1.0 + 0.5) - g[G.NZ])
+    margin, alt = SCALES["load_factor_margin_g"], SCALES["altitude_loss_m"]
+    excess = max(0.0, g[G.NZ] - (2.5 - margin)) + max(0.0, (-1.0 + margin) - g[G.NZ])
     return {
         "alpha_excess": -W["alpha_excess"]
         * DT
         * max(0.0, g[G.ALPHA] - math.radians(12.0))
-        / math.radians(10.0),
+        / math.radians(SCALES["alpha_excess_deg"]),
         "flight_path": -W["flight_path"]
         * DT
         * max(0.0, math.radians(-5.0) - g[G.GAMMA])
-        / math.radians(30.0),
-        "attitude": -W["attitude"] * DT * abs(g[G.PHI]) / math.pi,
-        "altitude_loss": -W["altitude_loss"]
-        * min(max(0.0, alt_min_before - g[G.ALT]), 100.0)
-        / 100.0,
-        "load_factor": -W["load_factor"] * DT * min(excess, 5.0),
+        / math.radians(SCALES["flight_path_deg"]),
+        "attitude": -W["attitude"] * DT * abs(g[G.PHI]) / math.radians(SCALES["attitude_deg"]),
+        "altitude_loss": -W["altitude_loss"] * min(max(0.0, alt_min_before - g[G.ALT]), alt) / alt,
+        "load_factor": -W["load_factor"] * DT * min(excess, SCALES["load_factor_cap_g"]),
         "control_effort": -W["control_effort"] * DT * float(np.mean(a**2)),
         "control_rate": -W["control_rate"] * float(np.mean((a - a_prev) ** 2)),
         "success": W["success"] if reason == "success" else 0.0,
@@ -275,3 +284,8 @@ def test_peaks_and_new_altitude_lost():
     before = ep.copy()
     assert reward.update_peaks(ep, hand_g(alpha_deg=60.0, nz=40.0, alt_m=500.0), False) == 0.0
     assert (ep == before).all()
+
+
+def test_the_configs_scales_are_the_kernels():
+    """The page quotes ``config.REWARD_SCALES``; the kernel is checked against SCALES above."""
+    assert config.REWARD_SCALES == SCALES

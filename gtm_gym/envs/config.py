@@ -21,7 +21,7 @@ import yaml
 from gtm_gym.aero.model import canonical_name
 from gtm_gym.envs import perturbation
 from gtm_gym.envs.errors import ConfigError, UnknownArgumentError
-from gtm_gym.envs.layout import TERM_NAMES
+from gtm_gym.envs.layout import ALT_SCALE, TERM_NAMES
 
 #: The reward terms (one list: :data:`gtm_gym.envs.layout.TERM_NAMES`).
 REWARD_TERMS = TERM_NAMES
@@ -50,6 +50,18 @@ REWARD_PRESETS: dict[str, dict[str, float]] = {
         "success": 1.0,
         "failure": 1.0,
     },
+}
+
+#: The fixed scales of the shaping reward terms (not arguments: the weights above scale the
+#: terms): the step kernel's (:mod:`gtm_gym.envs.core`), checked against it by
+#: ``tests/test_reward_terms.py``; the env page quotes them from here.
+REWARD_SCALES: dict[str, float] = {
+    "alpha_excess_deg": 10.0,  # alpha above the success limit, per this many degrees
+    "flight_path_deg": 30.0,  # gamma below the success limit, per this many degrees
+    "attitude_deg": 180.0,  # |bank| per this many degrees
+    "altitude_loss_m": ALT_SCALE,  # new altitude lost per step, per (and capped at) this
+    "load_factor_margin_g": 0.5,  # penalised from this far inside the failure limits
+    "load_factor_cap_g": 5.0,  # the excess is capped (a diverging step cannot dominate)
 }
 
 DEFAULTS: dict[str, Any] = {

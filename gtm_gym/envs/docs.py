@@ -4,8 +4,10 @@
 default and weight in it comes from the objects that define them: the argument defaults
 (:data:`gtm_gym.envs.config.DEFAULTS`), the reward presets, the default aircraft parameters
 (:meth:`gtm_gym.dynamics.Parameters.seed`), the aero data's envelope
-(:class:`gtm_gym.aero.model.Envelope`) and the observation layout
-(:mod:`gtm_gym.envs.layout`), so the page cannot drift from the code.
+(:class:`gtm_gym.aero.model.Envelope`), the reward terms' scales
+(:data:`gtm_gym.envs.config.REWARD_SCALES`), the built-in models' stall speeds (computed as
+the envs compute them, :func:`gtm_gym.envs.setup.stall_speed_mps`) and the observation
+layout (:mod:`gtm_gym.envs.layout`), so the page cannot drift from the code.
 """
 
 from __future__ import annotations
@@ -16,9 +18,9 @@ import textwrap
 from collections.abc import Mapping
 from typing import Any
 
-from gtm_gym.aero.model import Envelope
+from gtm_gym.aero.model import BUILTIN, Envelope
 from gtm_gym.dynamics.parameters import Parameters
-from gtm_gym.envs import config
+from gtm_gym.envs import config, setup
 from gtm_gym.envs.layout import (
     FULL,
     LONGITUDINAL,
@@ -68,11 +70,13 @@ ${observation_table}
     A sum of named terms, ``info["reward_terms"]`` each step; weights from ``reward``
     (preset ``"dense"`` default, or ``"sparse"``: success/failure only) and
     ``reward_weights``. Shaping terms are per second of flight (times the agent step):
-    ``alpha_excess`` -w (alpha - success alpha)+ / 10 deg; ``flight_path`` -w (success gamma -
-    gamma)+ / 30 deg; ``attitude`` -w |bank| / 180 deg; ``altitude_loss`` -w (new altitude
-    lost, m) / 100; ``load_factor`` -w by g beyond 0.5 g inside the failure limits;
+    ``alpha_excess`` -w (alpha - success alpha)+ / ${alpha_excess_deg} deg; ``flight_path``
+    -w (success gamma - gamma)+ / ${flight_path_deg} deg; ``attitude`` -w |bank| /
+    ${attitude_deg} deg; ``altitude_loss`` -w min(new altitude lost, ${altitude_loss_m} m) /
+    ${altitude_loss_m} m (per step); ``load_factor`` -w (g beyond ${load_factor_margin_g} g
+    inside the failure limits, at most ${load_factor_cap_g} g);
     ``control_effort`` -w mean(a^2); ``control_rate`` -w mean((a - a_prev)^2) (per step);
-    ``success`` +w once; ``failure`` -w once.
+    ``success`` +w once; ``failure`` -w once (``gtm_gym.envs.config.REWARD_SCALES``).
     The ``"dense"`` weights:
 ${dense_weights}.
 
@@ -89,8 +93,8 @@ ${dense_weights}.
     Terminated on success: alpha < ${alpha_max_deg} deg, |bank| < ${bank_max_deg} deg,
     gamma > ${gamma_min_deg} deg, pitch < ${pitch_max_deg} deg (no longer a nose-high upset),
     |p|, |q|, |r| < ${rate_max_dps} deg/s and V >= ${speed_min_factor} x the model's 1-g stall
-    speed (:func:`gtm_gym.dynamics.stall_speed`: 27.6 m/s on cunis2018, 28.1 m/s on
-    cunis2019), held for ${hold_s} s (``success``); or on failure: altitude below
+    speed (:func:`gtm_gym.dynamics.stall_speed`: ${stall_speeds}), held for ${hold_s} s
+    (``success``); or on failure: altitude below
     ``failure.altitude_floor_m`` (${altitude_floor_m} m), leaving the aero data's envelope
     (alpha ${alpha_min_env}..${alpha_max_env} deg, |beta| ${beta_max_env} deg,
     |p_hat| ${phat_max}, |q_hat| ${qhat_max}, |r_hat| ${rhat_max}), load factor outside
@@ -187,17 +191,37 @@ def _observation_table() -> str:
     return "\n".join(rows)
 
 
+def builtin_stall_speeds_mps() -> dict[str, float]:
+    """The 1-g stall speed of each built-in aero model with its own parameter set (m/s).
+
+    From :func:`gtm_gym.envs.setup.stall_speed_mps`, the function (and cache) the envs use
+    for the success speed.
+    """
+    return {
+        name: setup.stall_speed_mps(name, setup.resolve_params_name(name, None)) for name in BUILTIN
+    }
+
+
 def env_docstring(
     defaults: Mapping[str, Any] | None = None,
     params: Parameters | None = None,
     envelope: Envelope | None = None,
     physics_hz_by_model: Mapping[str, float] | None = None,
+    stall_speeds_mps: Mapping[str, float] | None = None,
+    reward_scales: Mapping[str, float] | None = None,
 ) -> str:
-    """The env class docstring with the numbers of the given (default: the shipped) objects."""
+    """The env class docstring with the numbers of the given (default: the shipped) objects.
+
+    ``stall_speeds_mps``: aero model name -> 1-g stall speed (default
+    :func:`builtin_stall_speeds_mps`); ``reward_scales``: as
+    :data:`gtm_gym.envs.config.REWARD_SCALES` (the default).
+    """
     d = config.DEFAULTS if defaults is None else defaults
     p = Parameters.seed() if params is None else params
     e = Envelope() if envelope is None else envelope
     hz = config.PHYSICS_HZ_BY_MODEL if physics_hz_by_model is None else physics_hz_by_model
+    vs = builtin_stall_speeds_mps() if stall_speeds_mps is None else stall_speeds_mps
+    scales = config.REWARD_SCALES if reward_scales is None else reward_scales
     dense = config.REWARD_PRESETS["dense"]
     s, f = d["success"], d["failure"]
     values = {
@@ -228,6 +252,8 @@ def env_docstring(
         "rhat_max": _num(e.rhat_max),
         "max_episode_seconds": _num(d["max_episode_seconds"]),
         "agent_hz": _num(d["agent_hz"]),
+        "stall_speeds": ", ".join(f"{v:.1f} m/s on {k}" for k, v in vs.items()),
+        **{k: _num(v) for k, v in scales.items()},
         "physics_hz_defaults": ", ".join(
             [f"{_num(v)} on {k}" for k, v in hz.items()]
             + [f"{_num(config.DEFAULT_PHYSICS_HZ)} otherwise"]

@@ -64,7 +64,7 @@ def _aero(name: str, blend_width_rad: float):  # an AeroModel, or a Longitudinal
     return aero_pkg.load(name, blend_width_rad=blend_width_rad)
 
 
-def _params_name(aero_name: str, params_name: str | None) -> str:
+def resolve_params_name(aero_name: str, params_name: str | None) -> str:
     """The parameter set in use: as given, else the one the aero model is meant for."""
     if params_name is not None:
         return params_name
@@ -74,7 +74,7 @@ def _params_name(aero_name: str, params_name: str | None) -> str:
 
 
 @functools.lru_cache(maxsize=16)
-def _stall_speed(aero_name: str, params_name: str) -> float:
+def stall_speed_mps(aero_name: str, params_name: str) -> float:
     """1-g stall speed of the model (:func:`gtm_gym.dynamics.stall_speed`), cached per process."""
     cls = LongitudinalModel if aero_name == REPORT_LONGITUDINAL else FullModel
     return stall_speed(cls(_aero(aero_name, 0.0), _params(params_name)))[0]
@@ -118,7 +118,7 @@ class Setup:
                 f"aero: {REPORT_LONGITUDINAL!r} (another table layout) cannot be in a list"
             )
         # each model flies the parameter set it is meant for unless params= is given
-        self.params_names = [_params_name(n, cfg["params"]) for n in names]
+        self.params_names = [resolve_params_name(n, cfg["params"]) for n in names]
         self.params_name = self.params_names[0]
         params = _params(self.params_name)
         model_cls = FullModel if self.kind == FULL else LongitudinalModel
@@ -143,7 +143,7 @@ class Setup:
         self.n_sub = int(round(cfg["physics_hz"] / cfg["agent_hz"]))
         self.dt_agent = 1.0 / cfg["agent_hz"]
         self.max_steps = int(round(cfg["max_episode_seconds"] * cfg["agent_hz"]))
-        self.stall_speed_mps = _stall_speed(names[0], self.params_name)
+        self.stall_speed_mps = stall_speed_mps(names[0], self.params_name)
         self.n_act = 4 if self.kind == FULL else 2
         obs_mode = layout.OBS_FULL if cfg["observation"] == "full" else layout.OBS_SENSOR
         self.obs_names = OBS_LAYOUT[(self.kind, obs_mode)]
@@ -224,7 +224,7 @@ class Setup:
             or len(self.models) > 1
         )
         self.stall_speeds = [
-            _stall_speed(n, q) for n, q in zip(self.aero_names, self.params_names, strict=True)
+            stall_speed_mps(n, q) for n, q in zip(self.aero_names, self.params_names, strict=True)
         ]
         self.classes = [
             pert.monomial_classes(q.aero.ints, q.aero.table.variables) for q in self.models
