@@ -81,17 +81,25 @@ def _resolve_from(module: str, is_pkg: bool, node: ast.ImportFrom) -> str:
 
 
 def defined_names(tree: ast.AST) -> set[str]:
-    """Private names a module defines: assignments, defs, classes, ``self._x = ...``, fields."""
+    """Private names a module defines: assignments (module, class body), defs, classes,
+    ``self._x = ...``, and identifiers in strings (attributes set by name, e.g. the packed
+    views ``setattr(self, "_X", ...)``)."""
     names: set[str] = set()
     for node in ast.walk(tree):
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
             names.add(node.name)
         elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
             names.add(node.id)
-        elif isinstance(node, ast.Attribute) and isinstance(node.ctx, ast.Store):
-            names.add(node.attr)  # self._x = ..., obj._x = ...
-        elif isinstance(node, ast.arg):
-            names.add(node.arg)
+        elif (
+            isinstance(node, ast.Attribute)
+            and isinstance(node.ctx, ast.Store)
+            and isinstance(node.value, ast.Name)
+            and node.value.id in ("self", "cls")
+        ):
+            names.add(node.attr)  # not obj._x = ...: that is a use of obj's name
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str):
+            if node.value.isidentifier():
+                names.add(node.value)
     return {n for n in names if is_private(n)}
 
 
@@ -294,6 +302,22 @@ def test_the_scanner_finds_each_form():
     # private helpers; only the names that agents alone defines are then foreign.
     own = sorted(u.what for u in private_uses("gtm_gym.envs.single", src, modules, definers))
     assert own == ["env._own"], own
+
+
+def test_what_counts_as_defining_a_name():
+    src = textwrap.dedent(
+        """
+        _a = 1
+        def _b(_arg): pass
+        class _C:
+            _d = 2
+            def f(self):
+                self._e = 3
+                other._f = 4
+                setattr(self, "_g", 5)
+        """
+    )
+    assert defined_names(ast.parse(src)) == {"_a", "_b", "_C", "_d", "_e", "_g"}
 
 
 def test_the_scan_covers_the_project():
