@@ -40,8 +40,15 @@ if hasattr(lib, "omp_display_env"):
 def _run(env: dict) -> tuple[dict, str]:
     e = {k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT")}
     e.update(env, PYTHONPATH=str(ROOT), NUMBA_NUM_THREADS="2")
-    res = subprocess.run([sys.executable, "-c", CHILD], env=e, capture_output=True, text=True,
-                         check=True, cwd=ROOT, timeout=600)  # fmt: skip
+    res = subprocess.run(
+        [sys.executable, "-c", CHILD],
+        env=e,
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=ROOT,
+        timeout=600,
+    )
     out = {line.split()[0]: line.split()[1:] for line in res.stdout.splitlines() if line}
     if out["LAYER"] != ["omp"]:
         pytest.skip(f"numba's threading layer here is {out['LAYER']}, not OpenMP")

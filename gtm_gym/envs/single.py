@@ -151,8 +151,9 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
         self._U[0] = u
         self._A_prev[0] = a
         if s.perturbed:  # the wind, the perturbation row, the episode's info
-            s.episodes.start(self._row0, (ic.altitude_m,), self._pinfo, self._X, self._PAR,
-                             self._PT)  # fmt: skip
+            s.episodes.start(
+                self._row0, (ic.altitude_m,), self._pinfo, self._X, self._PAR, self._PT
+            )
             self._perturbation = s.episodes.info(self._pinfo[0])
         self._ic = ic
         self._TERMS[:] = 0.0

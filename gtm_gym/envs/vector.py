@@ -179,8 +179,14 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
                 self._A_prev[i] = a
                 ics.append(ic)
             if perturbed:  # wind, perturbation rows, turbulence at the start altitudes
-                ep.start(pending, [ic.altitude_m for ic in ics], self._pinfo, self._X, self._PAR,
-                         self._PT)  # fmt: skip
+                ep.start(
+                    pending,
+                    [ic.altitude_m for ic in ics],
+                    self._pinfo,
+                    self._X,
+                    self._PAR,
+                    self._PT,
+                )
             codes = np.empty(pending.size, dtype=np.int64)
             self._observe(pending, codes)
             for i, ic, code in zip(pending.tolist(), ics, codes.tolist(), strict=True):
