@@ -53,8 +53,8 @@ REWARD_PRESETS: dict[str, dict[str, float]] = {
 }
 
 #: The fixed scales of the shaping reward terms (not arguments: the weights above scale the
-#: terms): the step kernel's (:mod:`gtm_gym.envs.core`), checked against it by
-#: ``tests/test_reward_terms.py``; the env page quotes them from here.
+#: terms): the reward kernel's (:func:`gtm_gym.envs.reward.reward_terms`), checked against
+#: it by ``tests/test_reward_terms.py``; the env page quotes them from here.
 REWARD_SCALES: dict[str, float] = {
     "alpha_excess_deg": 10.0,  # alpha above the success limit, per this many degrees
     "flight_path_deg": 30.0,  # gamma below the success limit, per this many degrees
