@@ -148,7 +148,7 @@ class _Setup:
         self.env_id = env_id
         self.scenario = scenario
         env = gym.make(env_id, **kw).unwrapped
-        s = env._setup  # noqa: SLF001 (the env's resolved configuration and model)
+        s = env.setup  # the env's resolved configuration and model
         if s.cfg["action_mode"] != "absolute":
             raise ValueError(
                 "oracle: action_mode must be 'absolute' (delta actions are not supported)"
@@ -166,8 +166,8 @@ class _Setup:
         self.dt = float(s.dt_agent)
         self.n_sub = int(s.n_sub)
         self.max_steps = int(s.max_steps)
-        self.x0 = env._X[0].copy()  # noqa: SLF001
-        self.u0 = env._U[0].copy()  # noqa: SLF001
+        self.x0 = env.model_state.copy()
+        self.u0 = env.commands.copy()
         self.n_state = FS.N if self.full else LS.N
         self.n_ctrl = FC.N if self.full else LC.N
         hold, n = 0.0, 0
@@ -508,20 +508,18 @@ def _rollout(setup: _Setup, predict: Callable, normalizer, n_steps: int,
         a = np.clip(np.asarray(predict(o), dtype=np.float64).reshape(-1), -1.0, 1.0)
         if project and setup.surface_lag:
             c = setup.commands_of_actions(a)
-            x = env._X[0]  # noqa: SLF001
+            x = env.model_state
             for si, ci, lo, hi in setup.surfaces:
                 lim = r_max * RATE_SHRINK / w_s
                 c[ci] = min(max(c[ci], x[si] - lim), x[si] + lim)
                 c[ci] = min(max(c[ci], setup.par[lo]), setup.par[hi])
             a = setup.actions(c[None])[0]
-        env._A0[:] = a  # noqa: SLF001 (the env's own step kernel, past termination)
-        core.env_step(*env._step_args)  # noqa: SLF001
-        obs = env._OBS[0].copy()  # noqa: SLF001
-        x = env._X[0].copy()  # noqa: SLF001
-        if not np.all(np.isfinite(x)) or (X and int(env._CODE[0]) == END.NON_FINITE):  # noqa: SLF001
+        obs, code = env.step_past_end(a)  # the env's own step kernel, past termination
+        x = env.model_state.copy()
+        if not np.all(np.isfinite(x)) or (X and code == END.NON_FINITE):
             x = X[-1].copy() if X else setup.x0.copy()
         X.append(x)
-        U.append(env._U[0].copy())  # noqa: SLF001
+        U.append(env.commands.copy())
         A.append(a.copy())
     env.close()
     return np.array(X), np.array(U), np.array(A)
@@ -622,7 +620,7 @@ def replay(env_id: str, scenario: str | None, seed: int, actions: np.ndarray,
         tr["theta_deg"].append(math.degrees(f["theta_rad"]))
         tr["q_dps"].append(math.degrees(f["q_rad_s"]))
 
-    f0 = dict(zip(_g_names(), u._G[0].tolist(), strict=True))  # noqa: SLF001
+    f0 = dict(zip(_g_names(), u.flight.tolist(), strict=True))
     rec(0.0, f0)
     k = 0
     metrics = None

@@ -39,7 +39,7 @@ PACKAGES = (
 )
 #: Files another engineer is editing now (agents/oracle.py; agents/make_results.py, also
 #: being edited, has no violation); their violations are fixed after that work merges.
-PENDING = {"agents/oracle.py"}
+PENDING: set[str] = set()
 
 
 def package_of(module: str) -> str:

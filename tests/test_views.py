@@ -111,3 +111,32 @@ def test_views_are_documented_angles_in_rad():
     _, info = env.reset(seed=1)
     assert math.degrees(abs(env.flight[G.PHI])) > 30.0  # high_bank starts banked beyond 30 deg
     assert env.flight[G.PHI] == info["flight"]["phi_rad"]
+
+
+def test_model_state_setup_and_step_past_end():
+    """The oracle's needs, without private attributes: the integrator state (read-only), the
+    resolved setup, and a step that goes on past the episode's end with the env's kernel."""
+    env = gym.make("GTMStallRecoveryLongitudinal-v0").unwrapped
+    env.reset(seed=0, options={"state": {"altitude_m": 310.0, "theta_deg": -30.0}})
+    assert env.model_state.shape == (env.setup.model.n_state,)
+    with pytest.raises(ValueError):
+        env.model_state[0] = 1.0
+    dive = np.array([-1.0, -1.0], dtype=np.float32)
+    ref = gym.make("GTMStallRecoveryLongitudinal-v0").unwrapped
+    ref.reset(seed=0, options={"state": {"altitude_m": 310.0, "theta_deg": -30.0}})
+    codes = []
+    while True:  # step() ends at the altitude floor ...
+        obs_ref, _, term, trunc, info = ref.step(dive)
+        obs, code = env.step_past_end(dive)
+        np.testing.assert_array_equal(obs, obs_ref)  # ... and is the same step till then
+        codes.append(code)
+        if term or trunc:
+            break
+    assert info["termination_reason"] == "altitude_floor"
+    with pytest.raises(RuntimeError):
+        ref.step(dive)
+    before = env.model_state.copy()
+    obs, code = env.step_past_end(dive)  # ... step_past_end goes on
+    assert not np.array_equal(env.model_state, before) and np.isfinite(obs).all()
+    with pytest.raises(ValueError, match="shape"):
+        env.step_past_end(np.zeros(3))

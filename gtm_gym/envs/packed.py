@@ -86,7 +86,7 @@ class PackedState:
             setattr(self, name, block if name == "_REW" else block.reshape(n, -1))
         self._step_args = (s.si, s.sf, self._buf, self._OBS, self._CODE)
         rows = 0 if self._SINGLE else slice(None)
-        self._public = tuple(read_only(a[rows]) for a in (self._G, self._U, self._TERMS))
+        self._public = tuple(read_only(a[rows]) for a in (self._G, self._U, self._TERMS, self._X))
 
     # attributes a failed reset or set_state must leave as they were (those present)
     _SNAPSHOT_ATTRS = (
@@ -157,6 +157,19 @@ class PackedState:
         """The last step's reward terms (zero after a reset); names in
         ``reward_term_names``. A live read-only view (one row, or one per env)."""
         return self._public[2]
+
+    @property
+    def model_state(self) -> np.ndarray:
+        """The integrator's state, indexed by :class:`~gtm_gym.dynamics.FS` (6-DoF) or
+        :class:`~gtm_gym.dynamics.LS` (longitudinal): the state the compiled step advances.
+        A live read-only view (one row, or one per env)."""
+        return self._public[3]
+
+    @property
+    def setup(self) -> Setup:
+        """The env's resolved arguments, model, limits and kernel constants (read it, do not
+        change it: the compiled step holds copies)."""
+        return self._setup
 
     @property
     def command_names(self) -> tuple[str, ...]:

@@ -185,6 +185,20 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
             self.render()
         return self._OBS[0].copy(), float(self._REW[0]), terminated, truncated, info
 
+    def step_past_end(self, action: np.ndarray | Sequence[float]) -> tuple[np.ndarray, int]:
+        """One compiled step with ``action`` from the current state, also after the episode
+        has ended (no reset, no info, no render): ``(observation, outcome code)``, the code an
+        :class:`~gtm_gym.envs.layout.END` value. For tools that fly a planned action sequence
+        on to its end, past the env's termination (the oracle's warm starts); a training loop
+        wants :meth:`step`. ``ValueError`` for an action of the wrong shape or not finite."""
+        shape = np.shape(action)
+        if shape != self._act_shape:
+            raise ValueError(f"action must have shape {self._act_shape}, got {shape}")
+        self._A0[:] = action
+        if core.env_step(*self._step_args) < 0:
+            raise ValueError(f"action must be finite, got {action}")
+        return self._OBS[0].copy(), int(self._CODE[0])
+
     def _info(self, code: int) -> dict:
         # G_NAMES / TERM_NAMES have the arrays' lengths by construction (checked at import)
         return {
