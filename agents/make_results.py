@@ -293,12 +293,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="runs/results")
     ap.add_argument("--no-readme", action="store_true", help="leave README.md as it is")
     ap.add_argument("--no-plots", action="store_true", help="skip trajectory plots and maps")
-    ap.add_argument("--reuse", action="store_true",
-                    help="use a run's results.json in OUT when it is of the same suite "
-                         "instead of evaluating again")  # fmt: skip
-    ap.add_argument("--oracle-table", action="store_true",
-                    help="only print the oracle columns (issue 15) of the suites with oracle "
-                         "data, evaluating (with --reuse: reading) just those")  # fmt: skip
+    ap.add_argument(
+        "--reuse",
+        action="store_true",
+        help="use a run's results.json in OUT when it is of the same suite "
+        "instead of evaluating again",
+    )
+    ap.add_argument(
+        "--oracle-table",
+        action="store_true",
+        help="only print the oracle columns (issue 15) of the suites with oracle "
+        "data, evaluating (with --reuse: reading) just those",
+    )
     args = ap.parse_args(argv)
     out = Path(args.out)
     if args.oracle_table:
@@ -316,8 +322,9 @@ def main(argv: list[str] | None = None) -> int:
                 reports[(variant, fit, label)] = rep
         print("\n".join(oracle_table(reports)))
         return 0
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
-                            capture_output=True, text=True).stdout.strip()  # fmt: skip
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
+    ).stdout.strip()
     reports, sections = {}, []
     for variant, (suites, policies) in VARIANTS.items():
         for fit in FITS:

@@ -139,8 +139,14 @@ class OracleResult:
 class _Setup:
     """What the optimiser needs from one env: model, limits, start, action map."""
 
-    def __init__(self, env_id: str, scenario: str | None, seed: int, env_kwargs: dict | None,
-                 state: dict | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        env_id: str,
+        scenario: str | None,
+        seed: int,
+        env_kwargs: dict | None,
+        state: dict | None = None,
+    ) -> None:
         kw = dict(env_kwargs or {})
         if scenario not in (None, CUSTOM):
             kw["scenario"] = scenario
@@ -179,8 +185,11 @@ class _Setup:
         self.n_hold = n
         p = self.par
         if self.full:
-            self.surfaces = ((FS.XI, FC.XI, P.XI_MIN, P.XI_MAX), (FS.ETA, FC.ETA, P.ETA_MIN,
-                             P.ETA_MAX), (FS.ZETA, FC.ZETA, P.ZETA_MIN, P.ZETA_MAX))  # fmt: skip
+            self.surfaces = (
+                (FS.XI, FC.XI, P.XI_MIN, P.XI_MAX),
+                (FS.ETA, FC.ETA, P.ETA_MIN, P.ETA_MAX),
+                (FS.ZETA, FC.ZETA, P.ZETA_MIN, P.ZETA_MAX),
+            )
             self.eng = (FS.ENG1, FS.ENG2)
             self.alt_i = FS.ALT
             self.thr_i = FC.THRUST
@@ -235,8 +244,22 @@ def _state_scale(setup: _Setup) -> tuple[np.ndarray, np.ndarray]:
 
 
 OUT_LONG = ("V", "alpha", "gamma", "theta", "q", "qhat", "nz", "altitude")
-OUT_FULL = ("V", "alpha", "beta", "gamma", "theta", "phi", "p", "q", "r", "phat", "qhat",
-            "rhat", "nz", "altitude")  # fmt: skip
+OUT_FULL = (
+    "V",
+    "alpha",
+    "beta",
+    "gamma",
+    "theta",
+    "phi",
+    "p",
+    "q",
+    "r",
+    "phat",
+    "qhat",
+    "rhat",
+    "nz",
+    "altitude",
+)
 
 
 _INTERVALS: dict = {}  # the interval function per model (and jit), built once per process
@@ -253,9 +276,12 @@ def _jit_options() -> dict:
 
         _JIT_DIR.append(tempfile.mkdtemp(prefix="gtm_oracle_jit_") + os.sep)
     d = _JIT_DIR[0]
-    return {"jit": True, "compiler": "shell", "jit_cleanup": True,
-            "jit_options": {"compiler": "gcc", "flags": ["-O1"], "verbose": False,
-                            "directory": d}}  # fmt: skip
+    return {
+        "jit": True,
+        "compiler": "shell",
+        "jit_cleanup": True,
+        "jit_options": {"compiler": "gcc", "flags": ["-O1"], "verbose": False, "directory": d},
+    }
 
 
 def _interval_function(s: _Setup, jit: bool = False):
@@ -269,9 +295,14 @@ def _interval_function(s: _Setup, jit: bool = False):
     ca = _require_casadi()
     from gtm_gym.dynamics.symbolic import SymbolicModel
 
-    key = (s.env_id, repr(sorted((k, repr(v)) for k, v in s.env_kwargs.items()
-                                 if k != "scenario")),
-           np.asarray(s.par).tobytes(), s.n_sub, s.full, bool(jit))  # fmt: skip
+    key = (
+        s.env_id,
+        repr(sorted((k, repr(v)) for k, v in s.env_kwargs.items() if k != "scenario")),
+        np.asarray(s.par).tobytes(),
+        s.n_sub,
+        s.full,
+        bool(jit),
+    )
     if key in _INTERVALS:
         return _INTERVALS[key]
     sm = SymbolicModel(s.model, rate_limit=False, engine_clip=False)
@@ -288,11 +319,16 @@ def _interval_function(s: _Setup, jit: bool = False):
             thrusts.append(sm.engine_output(xs[s.eng[0]], xs[s.eng[1]], clipped=False))
     out = sm.outputs(xs, u)
     names = OUT_FULL if s.full else OUT_LONG
-    F = ca.Function("interval", [x, v], [
-        ca.vertcat(*xs),
-        ca.vertcat(*(out[k] for k in names)),
-        ca.vertcat(*thrusts) if thrusts else ca.SX(0, 1),
-    ], _jit_options() if jit else {})  # fmt: skip
+    F = ca.Function(
+        "interval",
+        [x, v],
+        [
+            ca.vertcat(*xs),
+            ca.vertcat(*(out[k] for k in names)),
+            ca.vertcat(*thrusts) if thrusts else ca.SX(0, 1),
+        ],
+        _jit_options() if jit else {},
+    )
     _INTERVALS[key] = F
     return F
 
@@ -488,8 +524,9 @@ class _Guess:
     replay: dict | None = None
 
 
-def _rollout(setup: _Setup, predict: Callable, normalizer, n_steps: int,
-             project: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+def _rollout(
+    setup: _Setup, predict: Callable, normalizer, n_steps: int, project: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """States (N, nx), commands (N, nu) and actions (N, n_act) of a policy in the env,
     continued past the episode's end (the compiled step does not care), as a warm start.
 
@@ -536,8 +573,7 @@ def _controllers(setup: _Setup) -> list[tuple[str, Callable, object]]:
         try:
             predict, norm, _ = resolve_policy(str(pol), setup.env_id, setup.env_kwargs)
         except Exception as e:  # a warm start, not a requirement: say why and go on
-            print(f"oracle: no policy guess from {pol}: {type(e).__name__}: {e}",
-                  file=sys.stderr)  # fmt: skip
+            print(f"oracle: no policy guess from {pol}: {type(e).__name__}: {e}", file=sys.stderr)
         else:
             out.append(("policy_guess", predict, norm))
     names = setup.env.observation_names
@@ -577,9 +613,14 @@ def _guesses(setup: _Setup, n_steps: int) -> list[_Guess]:
     for source, predict, norm in _controllers(setup):
         for project in (True, False):
             X, U, A = _rollout(setup, predict, norm, n_steps, project=project)
-            rp = replay(setup.env_id, setup.scenario, setup.seed, A,
-                        {k: v for k, v in setup.env_kwargs.items() if k != "scenario"},
-                        setup.state)  # fmt: skip
+            rp = replay(
+                setup.env_id,
+                setup.scenario,
+                setup.seed,
+                A,
+                {k: v for k, v in setup.env_kwargs.items() if k != "scenario"},
+                setup.state,
+            )
             out.append(_Guess(source, project, X, U, A, rp["metrics"], rp))
     return out
 
@@ -595,8 +636,14 @@ def _decision_controls(setup: _Setup, U: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- replay
-def replay(env_id: str, scenario: str | None, seed: int, actions: np.ndarray,
-           env_kwargs: dict | None = None, state: dict | None = None) -> dict:  # fmt: skip
+def replay(
+    env_id: str,
+    scenario: str | None,
+    seed: int,
+    actions: np.ndarray,
+    env_kwargs: dict | None = None,
+    state: dict | None = None,
+) -> dict:
     """Step the actions through ``gym.make`` from the same seed (and ``state``, the reset
     option); the env's metrics plus the trajectory. After the last action it holds it
     until the episode ends."""
@@ -606,8 +653,20 @@ def replay(env_id: str, scenario: str | None, seed: int, actions: np.ndarray,
     env = gym.make(env_id, **kw)
     env.reset(seed=seed, options={"state": state} if state else None)
     u = env.unwrapped
-    tr: dict[str, list] = {k: [] for k in ("t", "altitude_m", "alpha_deg", "nz", "eta_deg",
-                                            "thrust_n", "V_mps", "theta_deg", "q_dps")}  # fmt: skip
+    tr: dict[str, list] = {
+        k: []
+        for k in (
+            "t",
+            "altitude_m",
+            "alpha_deg",
+            "nz",
+            "eta_deg",
+            "thrust_n",
+            "V_mps",
+            "theta_deg",
+            "q_dps",
+        )
+    }
 
     def rec(t, f):
         tr["t"].append(t)
@@ -635,8 +694,11 @@ def replay(env_id: str, scenario: str | None, seed: int, actions: np.ndarray,
             metrics = info["episode_metrics"]
             break
     env.close()
-    return {"metrics": metrics, "trajectory": {k: np.array(v) for k, v in tr.items()},
-            "actions": np.array(used)}  # fmt: skip
+    return {
+        "metrics": metrics,
+        "trajectory": {k: np.array(v) for k, v in tr.items()},
+        "actions": np.array(used),
+    }
 
 
 def _g_names():
@@ -646,10 +708,20 @@ def _g_names():
 
 
 # --------------------------------------------------------------------------- solve
-def solve(env_id: str, scenario: str, seed: int, env_kwargs: dict | None = None,  # noqa: C901 (formulation, probe and replay in one documented sequence)
-          time_limit_s: float | None = None, *, max_iter: int = 600,
-          max_wall_s: float = 3600.0, state: dict | None = None, guesses: bool = True,
-          jit: bool = False, verbose: bool = False) -> OracleResult:  # fmt: skip
+def solve(  # noqa: C901 (formulation, probe and replay in one documented sequence)
+    env_id: str,
+    scenario: str,
+    seed: int,
+    env_kwargs: dict | None = None,
+    time_limit_s: float | None = None,
+    *,
+    max_iter: int = 600,
+    max_wall_s: float = 3600.0,
+    state: dict | None = None,
+    guesses: bool = True,
+    jit: bool = False,
+    verbose: bool = False,
+) -> OracleResult:
     """The least-altitude-loss recovery of one start (see the module docstring).
 
     ``state``: start from this exact state instead of the scenario's draw (the env's
@@ -676,16 +748,19 @@ def solve(env_id: str, scenario: str, seed: int, env_kwargs: dict | None = None,
     hold_s = setup.n_hold * setup.dt
     if time_limit_s is not None:
         if not (isinstance(time_limit_s, (int, float)) and 0 < time_limit_s <= limit + 1e-9):
-            raise ValueError(f"time_limit_s must be in (0, {limit}] s (the env's limit), "
-                             f"got {time_limit_s!r}")  # fmt: skip
+            raise ValueError(
+                f"time_limit_s must be in (0, {limit}] s (the env's limit), got {time_limit_s!r}"
+            )
     log = (lambda *a: print(*a, file=sys.stderr)) if verbose else (lambda *a: None)
     flights = _guesses(setup, setup.max_steps) if guesses else []
     recovering = [g for g in flights if g.metrics and g.metrics["recovered"]]
     for g in flights:
         m = g.metrics or {}
         how = "projected" if g.projected else "as flown"
-        log(f"  {g.source} ({how}): {m.get('termination_reason')}, "
-            f"loss {m.get('altitude_loss_m', float('nan')):.2f} m")  # fmt: skip
+        log(
+            f"  {g.source} ({how}): {m.get('termination_reason')}, "
+            f"loss {m.get('altitude_loss_m', float('nan')):.2f} m"
+        )
     best_guess = min(recovering, key=lambda g: float(g.metrics["altitude_loss_m"]), default=None)
     if time_limit_s is not None:
         horizons = [float(time_limit_s)]
@@ -697,9 +772,11 @@ def solve(env_id: str, scenario: str, seed: int, env_kwargs: dict | None = None,
         horizons = sorted({min(h, limit) for h in DEFAULT_HORIZONS_S})
     # the warm start: the best recovering projected flight, else the first projected one
     projected = [g for g in flights if g.projected]
-    warm = min((g for g in projected if g in recovering),
-               key=lambda g: float(g.metrics["altitude_loss_m"]),
-               default=projected[0] if projected else None)  # fmt: skip
+    warm = min(
+        (g for g in projected if g in recovering),
+        key=lambda g: float(g.metrics["altitude_loss_m"]),
+        default=projected[0] if projected else None,
+    )
     iters = 0
     last = None
     for h in horizons:
@@ -742,17 +819,23 @@ def solve(env_id: str, scenario: str, seed: int, env_kwargs: dict | None = None,
                         probe["least_peak_airspeed_mps"] = round(peak, 3)
                         lim = setup.cfg[CF.F_OVERSPEED]
                         if peak > lim:
-                            res = dict(pr, certificate=f"least peak airspeed {peak:.1f} m/s > "
-                                       f"overspeed limit {lim:.1f} m/s")  # fmt: skip
+                            res = dict(
+                                pr,
+                                certificate=f"least peak airspeed {peak:.1f} m/s > "
+                                f"overspeed limit {lim:.1f} m/s",
+                            )
                             break
                     else:
                         low = float(np.min(X[:, setup.alt_i]))
                         probe["least_loss_lowest_altitude_m"] = round(low, 3)
                         floor = setup.cfg[CF.F_ALT_FLOOR]
                         if low < floor:
-                            res = dict(pr, certificate=f"least-loss recovery reaches "
-                                       f"{low:.1f} m, below the altitude floor "
-                                       f"{floor:.1f} m")  # fmt: skip
+                            res = dict(
+                                pr,
+                                certificate=f"least-loss recovery reaches "
+                                f"{low:.1f} m, below the altitude floor "
+                                f"{floor:.1f} m",
+                            )
                             break
                     # feasible for the real problem up to the probed limit: warm start from it
                     again = _attempt(prob, "main", prob.pack(X, Vc, "main"), log)
@@ -780,9 +863,12 @@ def _ipopt_candidate(setup: _Setup, prob: _Problem, res: dict) -> dict:
     alt0 = float(setup.x0[setup.alt_i])
     kw = {k: v for k, v in setup.env_kwargs.items() if k != "scenario"}
     rp = replay(setup.env_id, setup.scenario, setup.seed, actions, kw, setup.state)
-    return {"recovered": bool(rp["metrics"]["recovered"]), "replay": rp,
-            "loss": max(0.0, alt0 - float(X[:, setup.alt_i].min())),
-            "peak_nz": float(out[:, prob.oi["nz"]].max())}  # fmt: skip
+    return {
+        "recovered": bool(rp["metrics"]["recovered"]),
+        "replay": rp,
+        "loss": max(0.0, alt0 - float(X[:, setup.alt_i].min())),
+        "peak_nz": float(out[:, prob.oi["nz"]].max()),
+    }
 
 
 def _attempt(prob: _Problem, mode: str, w0: np.ndarray, log) -> dict:
@@ -791,33 +877,52 @@ def _attempt(prob: _Problem, mode: str, w0: np.ndarray, log) -> dict:
     sol = solver(x0=w0, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
     st = solver.stats()
     status = str(st.get("return_status", "?"))
-    ok = bool(st.get("success", False)) or status in ("Solve_Succeeded",
-                                                      "Solved_To_Acceptable_Level")  # fmt: skip
+    ok = bool(st.get("success", False)) or status in (
+        "Solve_Succeeded",
+        "Solved_To_Acceptable_Level",
+    )
     it = int(st.get("iter_count", 0))
-    log(f"  {mode}: {status} in {it} iterations, {time.perf_counter() - t0:.1f} s, "
-        f"f = {float(sol['f']):.4f}")  # fmt: skip
-    return {"ok": ok, "status": status, "iter": it, "w": np.array(sol["x"]).ravel(),
-            "mode": mode}  # fmt: skip
+    log(
+        f"  {mode}: {status} in {it} iterations, {time.perf_counter() - t0:.1f} s, "
+        f"f = {float(sol['f']):.4f}"
+    )
+    return {"ok": ok, "status": status, "iter": it, "w": np.array(sol["x"]).ravel(), "mode": mode}
 
 
-def _result(setup: _Setup, res: dict, probe: dict, horizon: float, iters: int,
-            wall: tuple[float, float], cand: dict | None,
-            recovering: list[_Guess]) -> OracleResult:  # fmt: skip
+def _result(
+    setup: _Setup,
+    res: dict,
+    probe: dict,
+    horizon: float,
+    iters: int,
+    wall: tuple[float, float],
+    cand: dict | None,
+    recovering: list[_Guess],
+) -> OracleResult:
     """The outcome: the least replayed altitude loss among the recovering candidates (IPOPT's
     final iterate and the guesses), else "infeasible by probe" / "none found"."""
     scenario, seed = setup.scenario, setup.seed
-    base = dict(env_id=setup.env_id, scenario=scenario, seed=int(seed), status=res["status"],
-                horizon_s=horizon, iterations=iters, wall_time_s=wall[0], cpu_time_s=wall[1],
-                probe=probe,
-                env_kwargs={k: v for k, v in setup.env_kwargs.items() if k != "scenario"},
-                state=setup.state)  # fmt: skip
+    base = dict(
+        env_id=setup.env_id,
+        scenario=scenario,
+        seed=int(seed),
+        status=res["status"],
+        horizon_s=horizon,
+        iterations=iters,
+        wall_time_s=wall[0],
+        cpu_time_s=wall[1],
+        probe=probe,
+        env_kwargs={k: v for k, v in setup.env_kwargs.items() if k != "scenario"},
+        state=setup.state,
+    )
     nan = float("nan")
     # (replay loss, preference, source, replay, optimiser's loss, planned peak nz)
     options = []
     if cand is not None and cand["recovered"]:
         m = cand["replay"]["metrics"]
-        options.append((float(m["altitude_loss_m"]), 0, "ipopt", cand["replay"], cand["loss"],
-                        cand["peak_nz"]))  # fmt: skip
+        options.append(
+            (float(m["altitude_loss_m"]), 0, "ipopt", cand["replay"], cand["loss"], cand["peak_nz"])
+        )
     for g in recovering:
         lost = float(g.metrics["altitude_loss_m"])
         rank = 1 + GUESS_SOURCES.index(g.source)
@@ -831,26 +936,48 @@ def _result(setup: _Setup, res: dict, probe: dict, horizon: float, iters: int,
             end = cand["replay"]["metrics"]["termination_reason"]
             ipopt_note = f"; IPOPT's iterate {'recovered' if cand['recovered'] else end}"
         return OracleResult(
-            outcome=FOUND, found=True, source=source,
+            outcome=FOUND,
+            found=True,
+            source=source,
             reason=f"replayed through the env: recovered ({source}; recovering: {others}"
-                   f"{ipopt_note})",
-            actions=rp["actions"], altitude_loss_m=loss, replay_altitude_loss_m=loss_rp,
-            time_to_recover_s=float(m["time_to_recover_s"]), peak_nz=peak,
-            replay_nz_max=float(m["nz_max"]), replay_termination_reason=m["termination_reason"],
-            trajectory=rp["trajectory"], **base,
-        )  # fmt: skip
-    empty = dict(actions=np.zeros((0, setup.n_ctrl)), altitude_loss_m=nan, source="",
-                 replay_altitude_loss_m=nan, time_to_recover_s=nan, peak_nz=nan,
-                 replay_nz_max=nan, replay_termination_reason="")  # fmt: skip
+            f"{ipopt_note})",
+            actions=rp["actions"],
+            altitude_loss_m=loss,
+            replay_altitude_loss_m=loss_rp,
+            time_to_recover_s=float(m["time_to_recover_s"]),
+            peak_nz=peak,
+            replay_nz_max=float(m["nz_max"]),
+            replay_termination_reason=m["termination_reason"],
+            trajectory=rp["trajectory"],
+            **base,
+        )
+    empty = dict(
+        actions=np.zeros((0, setup.n_ctrl)),
+        altitude_loss_m=nan,
+        source="",
+        replay_altitude_loss_m=nan,
+        time_to_recover_s=nan,
+        peak_nz=nan,
+        replay_nz_max=nan,
+        replay_termination_reason="",
+    )
     if "certificate" in res:
-        return OracleResult(outcome=INFEASIBLE, found=False, reason=res["certificate"],
-                            **empty, **base)  # fmt: skip
-    why = (f"IPOPT: {res['status']}" if not res["ok"] else
-           f"IPOPT: {res['status']} but the replay did not recover: "
-           f"{cand['replay']['metrics']['termination_reason'] if cand else '?'}")  # fmt: skip
-    return OracleResult(outcome=NONE_FOUND, found=False,
-                        reason=f"{why}; no guess recovered; probes: {probe or '-'}",
-                        **empty, **base)  # fmt: skip
+        return OracleResult(
+            outcome=INFEASIBLE, found=False, reason=res["certificate"], **empty, **base
+        )
+    why = (
+        f"IPOPT: {res['status']}"
+        if not res["ok"]
+        else f"IPOPT: {res['status']} but the replay did not recover: "
+        f"{cand['replay']['metrics']['termination_reason'] if cand else '?'}"
+    )
+    return OracleResult(
+        outcome=NONE_FOUND,
+        found=False,
+        reason=f"{why}; no guess recovered; probes: {probe or '-'}",
+        **empty,
+        **base,
+    )
 
 
 # --------------------------------------------------------------------------- tables
@@ -911,8 +1038,11 @@ def _by_guess(c: dict) -> str:
 
 def comparison_markdown(columns: dict) -> str:
     """A Markdown table of :func:`compare`'s columns."""
-    lines = ["| scenario | starts | oracle success | policy success on oracle-recovered "
-             "| policy / oracle altitude loss (mean) |", "|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        "| scenario | starts | oracle success | policy success on oracle-recovered "
+        "| policy / oracle altitude loss (mean) |",
+        "|---|---|---|---|---|",
+    ]
     for sc, c in columns.items():
         ps = c["policy_success_on_oracle_recovered"]
         lr = c["loss_ratio_mean"]
@@ -926,21 +1056,56 @@ def comparison_markdown(columns: dict) -> str:
 
 
 # --------------------------------------------------------------------------- suites
-CSV_FIELDS = ("env_id", "scenario", "seed", "outcome", "found", "source", "altitude_loss_m",
-              "replay_altitude_loss_m", "time_to_recover_s", "peak_nz", "replay_nz_max",
-              "replay_termination_reason", "status", "reason", "probe", "horizon_s",
-              "iterations", "wall_time_s", "cpu_time_s", "n_actions")  # fmt: skip
+CSV_FIELDS = (
+    "env_id",
+    "scenario",
+    "seed",
+    "outcome",
+    "found",
+    "source",
+    "altitude_loss_m",
+    "replay_altitude_loss_m",
+    "time_to_recover_s",
+    "peak_nz",
+    "replay_nz_max",
+    "replay_termination_reason",
+    "status",
+    "reason",
+    "probe",
+    "horizon_s",
+    "iterations",
+    "wall_time_s",
+    "cpu_time_s",
+    "n_actions",
+)
 
 
 def _solve_task(args: tuple) -> dict:
     env_id, scenario, seed, env_kwargs, time_limit_s, max_iter, max_wall_s, jit = args
     try:
-        r = solve(env_id, scenario, seed, env_kwargs, time_limit_s, max_iter=max_iter,
-                  max_wall_s=max_wall_s, jit=jit)  # fmt: skip
+        r = solve(
+            env_id,
+            scenario,
+            seed,
+            env_kwargs,
+            time_limit_s,
+            max_iter=max_iter,
+            max_wall_s=max_wall_s,
+            jit=jit,
+        )
     except Exception as e:
-        return {"row": {"env_id": env_id, "scenario": scenario, "seed": seed,
-                        "outcome": NONE_FOUND, "found": False, "status": "error",
-                        "reason": f"{type(e).__name__}: {e}"}, "actions": []}  # fmt: skip
+        return {
+            "row": {
+                "env_id": env_id,
+                "scenario": scenario,
+                "seed": seed,
+                "outcome": NONE_FOUND,
+                "found": False,
+                "status": "error",
+                "reason": f"{type(e).__name__}: {e}",
+            },
+            "actions": [],
+        }
     return {"row": r.row(), "actions": r.actions.tolist()}
 
 
@@ -955,9 +1120,12 @@ def _write_results(out: Path, rows: list[dict], actions: dict, command: str) -> 
     for r in rows:
         w.writerow({k: _fmt_cell(r.get(k, "")) for k in CSV_FIELDS})
     atomic_write_text(out / "oracle.csv", buf.getvalue())
-    data = {"command": command, "results": [
-        dict(r, actions=actions.get((str(r["scenario"]), int(r["seed"])), [])) for r in rows
-    ]}  # fmt: skip
+    data = {
+        "command": command,
+        "results": [
+            dict(r, actions=actions.get((str(r["scenario"]), int(r["seed"])), [])) for r in rows
+        ],
+    }
     atomic_write_text(out / "oracle.json", json.dumps(data, indent=None, default=float))
 
 
@@ -973,8 +1141,16 @@ def read_results(path: str | os.PathLike) -> list[dict]:
     lines = [ln for ln in text.splitlines() if not ln.startswith("#")]
     rows = []
     for r in csv.DictReader(lines):
-        for k in ("altitude_loss_m", "replay_altitude_loss_m", "time_to_recover_s", "peak_nz",
-                  "replay_nz_max", "horizon_s", "wall_time_s", "cpu_time_s"):  # fmt: skip
+        for k in (
+            "altitude_loss_m",
+            "replay_altitude_loss_m",
+            "time_to_recover_s",
+            "peak_nz",
+            "replay_nz_max",
+            "horizon_s",
+            "wall_time_s",
+            "cpu_time_s",
+        ):
             r[k] = float(r[k]) if r.get(k) not in (None, "") else float("nan")
         for k in ("seed", "iterations", "n_actions"):
             r[k] = int(r[k]) if r.get(k) not in (None, "") else 0
@@ -989,8 +1165,10 @@ def _map_tasks(tasks: list[tuple], workers: int, done: Callable[[dict], None]) -
         try:
             import ray
         except ImportError:
-            print("gtm-oracle: RAY_ADDRESS is set but ray is not installed; using local "
-                  "processes", file=sys.stderr)  # fmt: skip
+            print(
+                "gtm-oracle: RAY_ADDRESS is set but ray is not installed; using local processes",
+                file=sys.stderr,
+            )
         else:
             ray.init(address=os.environ["RAY_ADDRESS"])
             remote = ray.remote(num_cpus=1)(_solve_task)
@@ -1009,10 +1187,19 @@ def _map_tasks(tasks: list[tuple], workers: int, done: Callable[[dict], None]) -
     return f"{workers} processes"
 
 
-def run_suite(suite: dict, out: Path, workers: int = 1, scenarios: Sequence[str] | None = None,
-              max_starts: int | None = None, time_limit_s: float | None = None,
-              max_iter: int = 600, max_wall_s: float = 3600.0, command: str = "",
-              resume: bool = True, jit: bool = False) -> list[dict]:  # fmt: skip
+def run_suite(
+    suite: dict,
+    out: Path,
+    workers: int = 1,
+    scenarios: Sequence[str] | None = None,
+    max_starts: int | None = None,
+    time_limit_s: float | None = None,
+    max_iter: int = 600,
+    max_wall_s: float = 3600.0,
+    command: str = "",
+    resume: bool = True,
+    jit: bool = False,
+) -> list[dict]:
     """Solve every start of a suite (or the first ``max_starts`` per scenario), writing
     ``oracle.csv`` / ``oracle.json`` in ``out`` after each start (atomically)."""
     env_id, env_kwargs = suite["env_id"], dict(suite.get("env_kwargs") or {})
@@ -1026,11 +1213,13 @@ def run_suite(suite: dict, out: Path, workers: int = 1, scenarios: Sequence[str]
     per_scenario = []
     for name in scenarios or list(suite["scenarios"]):  # in the order asked for
         seeds = suite["scenarios"][name]
-        per_scenario.append([
-            (env_id, name, int(seed), env_kwargs, time_limit_s, max_iter, max_wall_s, jit)
-            for seed in (seeds[:max_starts] if max_starts else seeds)
-            if (name, int(seed)) not in have
-        ])  # fmt: skip
+        per_scenario.append(
+            [
+                (env_id, name, int(seed), env_kwargs, time_limit_s, max_iter, max_wall_s, jit)
+                for seed in (seeds[:max_starts] if max_starts else seeds)
+                if (name, int(seed)) not in have
+            ]
+        )
     # round robin over scenarios: a run stopped early still covers every scenario
     tasks = [t for group in itertools.zip_longest(*per_scenario) for t in group if t]
     out.mkdir(parents=True, exist_ok=True)
@@ -1040,13 +1229,15 @@ def run_suite(suite: dict, out: Path, workers: int = 1, scenarios: Sequence[str]
         rows.append(r)
         actions[(str(r["scenario"]), int(r["seed"]))] = res["actions"]
         _write_results(out, rows, actions, command)
-        print(f"{r['scenario']:>12} seed {r['seed']:>3}: {r['outcome']:<19} "
-              f"loss {_num(r.get('altitude_loss_m'))} m (replay "
-              f"{_num(r.get('replay_altitude_loss_m'))} m)  {r.get('status', '')}  "
-              f"{_num(r.get('wall_time_s'))} s", flush=True)  # fmt: skip
+        print(
+            f"{r['scenario']:>12} seed {r['seed']:>3}: {r['outcome']:<19} "
+            f"loss {_num(r.get('altitude_loss_m'))} m (replay "
+            f"{_num(r.get('replay_altitude_loss_m'))} m)  {r.get('status', '')}  "
+            f"{_num(r.get('wall_time_s'))} s",
+            flush=True,
+        )
 
-    print(f"gtm-oracle: {len(tasks)} starts to solve ({len(have)} already in {out})",
-          flush=True)  # fmt: skip
+    print(f"gtm-oracle: {len(tasks)} starts to solve ({len(have)} already in {out})", flush=True)
     _map_tasks(tasks, workers, done)
     if tasks or not (out / "oracle.csv").is_file():
         _write_results(out, rows, actions, command)
@@ -1066,27 +1257,43 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--out", required=True, help="directory for oracle.csv and oracle.json")
     ap.add_argument("--workers", type=int, default=1, help="local solver processes")
     ap.add_argument("--scenarios", default=None, help="comma-separated subset of the suite's")
-    ap.add_argument("--max-starts", type=int, default=None,
-                    help="only the first N seeds of each scenario")  # fmt: skip
-    ap.add_argument("--time-limit", type=float, default=None,
-                    help="horizon in s (default: 8 s, then 15 s if nothing is found)")  # fmt: skip
+    ap.add_argument(
+        "--max-starts", type=int, default=None, help="only the first N seeds of each scenario"
+    )
+    ap.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        help="horizon in s (default: 8 s, then 15 s if nothing is found)",
+    )
     ap.add_argument("--max-iter", type=int, default=600, help="IPOPT iterations per solve")
-    ap.add_argument("--max-wall", type=float, default=3600.0,
-                    help="IPOPT wall time per solve (s): a safety net; the iteration cap "
-                         "keeps results independent of the machine's load")  # fmt: skip
-    ap.add_argument("--jit", action="store_true",
-                    help="compile the model's step with gcc (about a minute per process, "
-                         "then faster iterations)")  # fmt: skip
-    ap.add_argument("--no-resume", action="store_true",
-                    help="solve every start again (default: keep those in OUT)")  # fmt: skip
+    ap.add_argument(
+        "--max-wall",
+        type=float,
+        default=3600.0,
+        help="IPOPT wall time per solve (s): a safety net; the iteration cap "
+        "keeps results independent of the machine's load",
+    )
+    ap.add_argument(
+        "--jit",
+        action="store_true",
+        help="compile the model's step with gcc (about a minute per process, "
+        "then faster iterations)",
+    )
+    ap.add_argument(
+        "--no-resume",
+        action="store_true",
+        help="solve every start again (default: keep those in OUT)",
+    )
     args = ap.parse_args(argv)
     for name, v, lo in (("--workers", args.workers, 1), ("--max-iter", args.max_iter, 1)):
         if v < lo:
             print(f"gtm-oracle: error: {name} must be >= {lo}, got {v}", file=sys.stderr)
             return 2
     if args.max_starts is not None and args.max_starts < 1:
-        print(f"gtm-oracle: error: --max-starts must be >= 1, got {args.max_starts}",
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"gtm-oracle: error: --max-starts must be >= 1, got {args.max_starts}", file=sys.stderr
+        )
         return 2
     try:
         _require_casadi()
@@ -1103,13 +1310,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     scen = args.scenarios.split(",") if args.scenarios else None
     unknown = [s for s in scen or () if s not in suite["scenarios"]]
     if unknown:
-        print(f"gtm-oracle: error: --scenarios {unknown} not in the suite "
-              f"({', '.join(suite['scenarios'])})", file=sys.stderr)  # fmt: skip
+        print(
+            f"gtm-oracle: error: --scenarios {unknown} not in the suite "
+            f"({', '.join(suite['scenarios'])})",
+            file=sys.stderr,
+        )
         return 2
     command = "gtm-oracle " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:]))
-    run_suite(suite, Path(args.out), args.workers, scen, args.max_starts, args.time_limit,
-              args.max_iter, args.max_wall, command, resume=not args.no_resume,
-              jit=args.jit)  # fmt: skip
+    run_suite(
+        suite,
+        Path(args.out),
+        args.workers,
+        scen,
+        args.max_starts,
+        args.time_limit,
+        args.max_iter,
+        args.max_wall,
+        command,
+        resume=not args.no_resume,
+        jit=args.jit,
+    )
     return 0
 
 
@@ -1117,5 +1337,15 @@ if __name__ == "__main__":
     sys.exit(main())
 
 
-__all__ = ["FOUND", "INFEASIBLE", "NONE_FOUND", "OracleResult", "compare",
-           "comparison_markdown", "read_results", "replay", "run_suite", "solve"]  # fmt: skip
+__all__ = [
+    "FOUND",
+    "INFEASIBLE",
+    "NONE_FOUND",
+    "OracleResult",
+    "compare",
+    "comparison_markdown",
+    "read_results",
+    "replay",
+    "run_suite",
+    "solve",
+]

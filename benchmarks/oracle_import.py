@@ -39,8 +39,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("src", help="folder of the run (oracle.json)")
     ap.add_argument("dst", help="results folder to update")
-    ap.add_argument("--replace", action="store_true",
-                    help="drop DST's rows when they were made by another command")  # fmt: skip
+    ap.add_argument(
+        "--replace",
+        action="store_true",
+        help="drop DST's rows when they were made by another command",
+    )
     args = ap.parse_args(argv)
     src = json.loads((Path(args.src) / "oracle.json").read_text(encoding="utf-8"))
     dst_dir = Path(args.dst)
@@ -58,8 +61,11 @@ def main(argv=None) -> int:
                 actions[(str(r["scenario"]), int(r["seed"]))] = r.pop("actions")
                 rows.append(r)
         elif not args.replace:
-            print(f"oracle_import: {dst_dir} holds rows of another command "
-                  f"({old['command']!r}); use --replace", file=sys.stderr)  # fmt: skip
+            print(
+                f"oracle_import: {dst_dir} holds rows of another command "
+                f"({old['command']!r}); use --replace",
+                file=sys.stderr,
+            )
             return 2
     by_key = {(str(r["scenario"]), int(r["seed"])): r for r in rows}
     for r in src["results"]:
@@ -68,8 +74,10 @@ def main(argv=None) -> int:
         by_key[key] = r
     dst_dir.mkdir(parents=True, exist_ok=True)
     oracle._write_results(dst_dir, list(by_key.values()), actions, command)
-    print(f"{len(src['results'])} rows from {args.src}; {len(by_key)} rows in {dst_dir}; "
-          f"command: {command}")  # fmt: skip
+    print(
+        f"{len(src['results'])} rows from {args.src}; {len(by_key)} rows in {dst_dir}; "
+        f"command: {command}"
+    )
     return 0
 
 

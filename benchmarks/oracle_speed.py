@@ -47,8 +47,15 @@ def run(setup, n: int, iters: int, jit: bool) -> dict:
     for k in ("nlp_jac_g", "nlp_hess_l", "nlp_grad_f", "nlp_g"):
         calls = st.get(f"n_call_{k}", 0)
         per[k] = st.get(f"t_proc_{k}", float("nan")) / max(calls, 1)
-    return {"wall_s": t2 - t0, "gcc_s": k2 - k0, "build_s": c1 - c0, "solve_s": c2 - c1,
-            "iters": st["iter_count"], "per": per, "status": st["return_status"]}  # fmt: skip
+    return {
+        "wall_s": t2 - t0,
+        "gcc_s": k2 - k0,
+        "build_s": c1 - c0,
+        "solve_s": c2 - c1,
+        "iters": st["iter_count"],
+        "per": per,
+        "status": st["return_status"],
+    }
 
 
 def main() -> None:
@@ -62,15 +69,21 @@ def main() -> None:
     n = int(round(args.horizon / setup.dt))
     print(f"{args.scenario} seed {args.seed}, N = {n} agent steps, {args.iters} iterations")
     n2 = int(round(1.5 * n))
-    for label, jit, nn in (("virtual machine", False, n), ("jit, first", True, n),
-                           ("jit, reused", True, n), ("jit, 1.5x horizon", True, n2)):  # fmt: skip
+    for label, jit, nn in (
+        ("virtual machine", False, n),
+        ("jit, first", True, n),
+        ("jit, reused", True, n),
+        ("jit, 1.5x horizon", True, n2),
+    ):
         r = run(setup, nn, args.iters, jit)
         p = r["per"]
-        print(f"{label:>16}: build {r['build_s']:7.2f} s CPU, {r['iters']} iterations "
-              f"{r['solve_s']:7.2f} s CPU ({r['solve_s'] / max(r['iters'], 1):.3f} s each); "
-              f"per call: jac_g {1e3 * p['nlp_jac_g']:.1f} ms, hess_l "
-              f"{1e3 * p['nlp_hess_l']:.1f} ms, g {1e3 * p['nlp_g']:.2f} ms  "
-              f"({r['status']}); gcc {r['gcc_s']:.0f} s CPU, wall {r['wall_s']:.0f} s")  # fmt: skip
+        print(
+            f"{label:>16}: build {r['build_s']:7.2f} s CPU, {r['iters']} iterations "
+            f"{r['solve_s']:7.2f} s CPU ({r['solve_s'] / max(r['iters'], 1):.3f} s each); "
+            f"per call: jac_g {1e3 * p['nlp_jac_g']:.1f} ms, hess_l "
+            f"{1e3 * p['nlp_hess_l']:.1f} ms, g {1e3 * p['nlp_g']:.2f} ms  "
+            f"({r['status']}); gcc {r['gcc_s']:.0f} s CPU, wall {r['wall_s']:.0f} s"
+        )
     print(f"(numpy {np.__version__}; CPU time of this process)")
 
 

@@ -37,21 +37,43 @@ def test_oracle_table_states_its_coverage(tmp_path, monkeypatch):
     the policy's over the oracle's recovered starts, and a recovery that is a guess's flight
     is counted as such (nose_low seed 1: the policy's 30 m over its own 30 m = 1)."""
     rows = [
-        {"env_id": "GTMStallRecoveryLongitudinal-v0", "scenario": "nose_low", "seed": 0,
-         "outcome": oracle.FOUND, "found": True, "source": "ipopt",
-         "replay_altitude_loss_m": 20.0, "status": "Solve_Succeeded"},
-        {"env_id": "GTMStallRecoveryLongitudinal-v0", "scenario": "nose_low", "seed": 1,
-         "outcome": oracle.FOUND, "found": True, "source": "policy_guess",
-         "replay_altitude_loss_m": 30.0, "status": "Maximum_Iterations_Exceeded"},
-        {"env_id": "GTMStallRecoveryLongitudinal-v0", "scenario": "stall", "seed": 3,
-         "outcome": oracle.NONE_FOUND, "found": False, "source": "",
-         "replay_altitude_loss_m": float("nan"), "status": "Maximum_Iterations_Exceeded"},
-    ]  # fmt: skip
+        {
+            "env_id": "GTMStallRecoveryLongitudinal-v0",
+            "scenario": "nose_low",
+            "seed": 0,
+            "outcome": oracle.FOUND,
+            "found": True,
+            "source": "ipopt",
+            "replay_altitude_loss_m": 20.0,
+            "status": "Solve_Succeeded",
+        },
+        {
+            "env_id": "GTMStallRecoveryLongitudinal-v0",
+            "scenario": "nose_low",
+            "seed": 1,
+            "outcome": oracle.FOUND,
+            "found": True,
+            "source": "policy_guess",
+            "replay_altitude_loss_m": 30.0,
+            "status": "Maximum_Iterations_Exceeded",
+        },
+        {
+            "env_id": "GTMStallRecoveryLongitudinal-v0",
+            "scenario": "stall",
+            "seed": 3,
+            "outcome": oracle.NONE_FOUND,
+            "found": False,
+            "source": "",
+            "replay_altitude_loss_m": float("nan"),
+            "status": "Maximum_Iterations_Exceeded",
+        },
+    ]
     oracle._write_results(tmp_path, rows, {}, "gtm-oracle --suite x --out y")
     monkeypatch.setattr(
-        make_results, "ORACLE_DATA",
+        make_results,
+        "ORACLE_DATA",
         {("longitudinal", "cunis2018"): (str(tmp_path / "oracle.csv"), SUITE)},
-    )  # fmt: skip
+    )
     suite = load_suite(make_results.ROOT / SUITE)
     reports = {
         ("longitudinal", "cunis2018", "policy 2018"): _report(suite, True, 30.0),

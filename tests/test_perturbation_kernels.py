@@ -30,26 +30,62 @@ WIND = {
     "gusts": [{"start_s": 1.0, "length_m": 40.0, "w_mps": 2.0}],
 }
 CASES = [
-    (FULL_ID, {"randomize": "strong", "turbulence": "moderate", "sensor_noise": "high",
-               "wind": WIND, "aero": ["cunis2018", "cunis2019"]}),
-    (LONG_ID, {"randomize": "strong", "turbulence": "moderate", "sensor_noise": "moderate",
-               "wind": WIND, "aero": ["cunis2018", "cunis2019"]}),
+    (
+        FULL_ID,
+        {
+            "randomize": "strong",
+            "turbulence": "moderate",
+            "sensor_noise": "high",
+            "wind": WIND,
+            "aero": ["cunis2018", "cunis2019"],
+        },
+    ),
+    (
+        LONG_ID,
+        {
+            "randomize": "strong",
+            "turbulence": "moderate",
+            "sensor_noise": "moderate",
+            "wind": WIND,
+            "aero": ["cunis2018", "cunis2019"],
+        },
+    ),
     (FULL_ID, {"randomize": "mild", "turbulence": {"w20_mps": 20.0}}),
-    (FULL_ID, {"randomize": {"mass": [0.8, 1.2], "aero_control_m": [0.5, 1.5]},
-               "turbulence": {"sigma_u_mps": 1.0, "sigma_v_mps": 2.0, "sigma_w_mps": 0.5,
-                              "length_u_m": 200.0, "length_v_m": 100.0, "length_w_m": 50.0}}),
+    (
+        FULL_ID,
+        {
+            "randomize": {"mass": [0.8, 1.2], "aero_control_m": [0.5, 1.5]},
+            "turbulence": {
+                "sigma_u_mps": 1.0,
+                "sigma_v_mps": 2.0,
+                "sigma_w_mps": 0.5,
+                "length_u_m": 200.0,
+                "length_v_m": 100.0,
+                "length_w_m": 50.0,
+            },
+        },
+    ),
     (LONG_ID, {"turbulence": "severe", "aero": ["cunis2019", "cunis2018"]}),
     (FULL_ID, {"sensor_noise": "low", "observation_delay_steps": 2}),
     (LONG_ID, {"randomize": {"cg_x_m": [-0.02, 0.02], "inertia_y": [0.7, 1.3]}}),
-]  # fmt: skip
+]
 
 
 def _episodes(s) -> pert.EpisodeDraws:
     return pert.EpisodeDraws(
-        s.models, s.aero_names, s.kind, s.ranges, s.classes, s.stall_speeds,
-        s.speed_min_factor, s.wind, s.turbulence, s.sensor, s.per_table,
+        s.models,
+        s.aero_names,
+        s.kind,
+        s.ranges,
+        s.classes,
+        s.stall_speeds,
+        s.speed_min_factor,
+        s.wind,
+        s.turbulence,
+        s.sensor,
+        s.per_table,
         int(s.si[core.SI.TAB_VMAX]),
-    )  # fmt: skip
+    )
 
 
 def _reference(s, rng, ic_altitude, x):
@@ -150,8 +186,9 @@ def test_batched_draws_equal_the_python_reference(env_id, kwargs):
             assert _same(PTB[i], pt), (rnd, i, np.flatnonzero(PTB[i] != pt))
             got = ep.info(rec[i])
             assert got == info
-            assert all(type(v) is float for d in got.values() if isinstance(d, dict)
-                       for v in d.values())  # fmt: skip
+            assert all(
+                type(v) is float for d in got.values() if isinstance(d, dict) for v in d.values()
+            )
         # the generators are where the reference left them
         for i in rows:
             assert rngs[i].random() == ref_rngs[i].random()

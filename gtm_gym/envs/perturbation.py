@@ -530,11 +530,21 @@ class EpisodeDraws:
     ``info["perturbation"]`` is built (:meth:`info`, :meth:`stacked_info`).
     """
 
-    def __init__(self, models: Sequence, model_names: Sequence[str], kind: int,
-                 ranges: dict[str, tuple[float, float]] | None, classes: Sequence[np.ndarray],
-                 stall_speeds: Sequence[float], speed_min_factor: float,
-                 wind: np.ndarray | None, turbulence: tuple[str, Any] | None,
-                 sensor: np.ndarray | None, per_table: bool, tab_vmax: int) -> None:  # fmt: skip
+    def __init__(
+        self,
+        models: Sequence,
+        model_names: Sequence[str],
+        kind: int,
+        ranges: dict[str, tuple[float, float]] | None,
+        classes: Sequence[np.ndarray],
+        stall_speeds: Sequence[float],
+        speed_min_factor: float,
+        wind: np.ndarray | None,
+        turbulence: tuple[str, Any] | None,
+        sensor: np.ndarray | None,
+        per_table: bool,
+        tab_vmax: int,
+    ) -> None:
         from gtm_gym.aero.model import RATE_JACOBIAN_LAYOUT
         from gtm_gym.envs import perturbation_kernels as pk
         from gtm_gym.envs.layout import FULL
@@ -549,12 +559,19 @@ class EpisodeDraws:
         col = {k: j for j, k in enumerate(self.param_keys)}
         self.pcol = np.full(pk.N_PCOL, -1, dtype=np.int64)
         for slot, key in (
-            (pk.C_MASS, "mass"), (pk.C_RHO, "air_density"), (pk.C_CGX, "cg_x_m"),
-            (pk.C_CGZ, "cg_z_m"), (pk.C_IX, "inertia_x"), (pk.C_IY, "inertia_y"),
-            (pk.C_IZ, "inertia_z"), (pk.C_SERVO_W, "servo_bandwidth"),
-            (pk.C_SERVO_RATE, "servo_rate_limit"), (pk.C_LAG, "engine_lag"),
-            (pk.C_THRUST, "thrust_max"), (pk.C_STATIC_Z, "aero_static_Z"),
-        ):  # fmt: skip
+            (pk.C_MASS, "mass"),
+            (pk.C_RHO, "air_density"),
+            (pk.C_CGX, "cg_x_m"),
+            (pk.C_CGZ, "cg_z_m"),
+            (pk.C_IX, "inertia_x"),
+            (pk.C_IY, "inertia_y"),
+            (pk.C_IZ, "inertia_z"),
+            (pk.C_SERVO_W, "servo_bandwidth"),
+            (pk.C_SERVO_RATE, "servo_rate_limit"),
+            (pk.C_LAG, "engine_lag"),
+            (pk.C_THRUST, "thrust_max"),
+            (pk.C_STATIC_Z, "aero_static_Z"),
+        ):
             self.pcol[slot] = col.get(key, -1)
         self.par_nom = np.array([q.par for q in models], dtype=np.float64)
         self.speed_nom = np.array([speed_min_factor * v for v in stall_speeds])
@@ -567,8 +584,9 @@ class EpisodeDraws:
         ndc = [int(q.dints[3]) for q in models]
         self.vals_m = np.zeros((self.n_models, max(nv)))
         self.dvals_m = np.zeros((self.n_models, max(nd)))
-        self.cls_m = np.zeros((self.n_models, max(v // c for v, c in zip(nv, nc, strict=True))),
-                              dtype=np.int64)  # fmt: skip
+        self.cls_m = np.zeros(
+            (self.n_models, max(v // c for v, c in zip(nv, nc, strict=True))), dtype=np.int64
+        )
         self.tcol_m = np.full((self.n_models, len(AERO_CLASSES), max(nc)), -1, dtype=np.int64)
         self.dcol_m = np.full((self.n_models, max(ndc)), -1, dtype=np.int64)
         for m, (q, cls) in enumerate(zip(models, classes, strict=True)):
@@ -611,8 +629,14 @@ class EpisodeDraws:
         """Zeroed records for ``n`` aircraft."""
         return np.zeros((n, self.width))
 
-    def draw(self, rngs: Sequence[np.random.Generator], rows: npt.ArrayLike, rec: np.ndarray,
-             PAR: np.ndarray, TAB: np.ndarray) -> None:  # fmt: skip
+    def draw(
+        self,
+        rngs: Sequence[np.random.Generator],
+        rows: npt.ArrayLike,
+        rec: np.ndarray,
+        PAR: np.ndarray,
+        TAB: np.ndarray,
+    ) -> None:
         """New aircraft for ``rows``: draws from ``rngs[i]`` for row i, written into the
         records, the parameter rows and (per-aircraft tables) the table rows."""
         rows_a = np.asarray(rows, dtype=np.int64)
@@ -634,18 +658,46 @@ class EpisodeDraws:
         from gtm_gym.envs.perturbation_kernels import write_draws
 
         write_draws(
-            rows_a, model, u, z, self.low, self.span, self.pcol, self.par_nom, self.speed_nom,
-            self.vals_m, self.nvals_m, self.dvals_m, self.ndvals_m, self.ncols_m, self.ndcols_m,
-            self.cls_m, self.tcol_m, self.dcol_m, self.tab_vmax, self.per_table, sensor,
-            self.bias_sd, rec, PAR, TAB,
-        )  # fmt: skip
+            rows_a,
+            model,
+            u,
+            z,
+            self.low,
+            self.span,
+            self.pcol,
+            self.par_nom,
+            self.speed_nom,
+            self.vals_m,
+            self.nvals_m,
+            self.dvals_m,
+            self.ndvals_m,
+            self.ncols_m,
+            self.ndcols_m,
+            self.cls_m,
+            self.tcol_m,
+            self.dcol_m,
+            self.tab_vmax,
+            self.per_table,
+            sensor,
+            self.bias_sd,
+            rec,
+            PAR,
+            TAB,
+        )
         if k_par:  # the inverse inertias, all rows in one (per-matrix identical) numpy call
             j0, ji = int(P.J), int(P.JINV)
             J = PAR[rows_a, j0 : j0 + 9].reshape(m, 3, 3)
             PAR[rows_a, ji : ji + 9] = np.linalg.inv(J).reshape(m, 9)
 
-    def start(self, rows: npt.ArrayLike, altitudes: npt.ArrayLike, rec: np.ndarray,
-              X: np.ndarray, PAR: np.ndarray, PTB: np.ndarray) -> None:  # fmt: skip
+    def start(
+        self,
+        rows: npt.ArrayLike,
+        altitudes: npt.ArrayLike,
+        rec: np.ndarray,
+        X: np.ndarray,
+        PAR: np.ndarray,
+        PTB: np.ndarray,
+    ) -> None:
         """Episode starts of ``rows`` (states already in ``X``, relative to the air) from
         the initial altitudes: the steady wind added to the velocity, the perturbation rows
         and the turbulence values of the records."""
@@ -664,9 +716,19 @@ class EpisodeDraws:
         from gtm_gym.envs.perturbation_kernels import write_starts
 
         write_starts(
-            rows_a, np.asarray(altitudes, dtype=np.float64), self.n_par, self.full_wind,
-            self.wind_ned, self.turb_kind, self.turb, self.sensor, rec, X, PAR, PTB,
-        )  # fmt: skip
+            rows_a,
+            np.asarray(altitudes, dtype=np.float64),
+            self.n_par,
+            self.full_wind,
+            self.wind_ned,
+            self.turb_kind,
+            self.turb,
+            self.sensor,
+            rec,
+            X,
+            PAR,
+            PTB,
+        )
 
     def info(self, row: np.ndarray) -> dict:
         """``info["perturbation"]`` of one aircraft's record (Python floats)."""

@@ -54,8 +54,20 @@ class I(IntEnum):  # noqa: E742  (the project's slot-enum naming)
 N_TURB = 7  # sigma_u, sigma_v, sigma_w, L_u, L_v, L_w (SI), sigma_p (rad/s)
 
 # parameter slots of ``pcol`` (the drawn-value column of each, or -1)
-(C_MASS, C_RHO, C_CGX, C_CGZ, C_IX, C_IY, C_IZ, C_SERVO_W, C_SERVO_RATE, C_LAG, C_THRUST,
- C_STATIC_Z) = range(12)  # fmt: skip
+(
+    C_MASS,
+    C_RHO,
+    C_CGX,
+    C_CGZ,
+    C_IX,
+    C_IY,
+    C_IZ,
+    C_SERVO_W,
+    C_SERVO_RATE,
+    C_LAG,
+    C_THRUST,
+    C_STATIC_Z,
+) = range(12)
 N_PCOL = 12
 
 
@@ -95,8 +107,9 @@ def _apply_parameters(p, v, pcol):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _scale_tables(t, m, v, vals_m, nvals_m, dvals_m, ndvals_m, ncols_m, ndcols_m, cls_m, tcol_m,
-                  dcol_m, vmax, fac):  # fmt: skip
+def _scale_tables(
+    t, m, v, vals_m, nvals_m, dvals_m, ndvals_m, ncols_m, ndcols_m, cls_m, tcol_m, dcol_m, vmax, fac
+):
     """:meth:`gtm_gym.envs.perturbation.TableScaler.write` of model ``m`` into row ``t``:
     each entry times the drawn factor of its monomial's class and its column."""
     nc = ncols_m[m]
@@ -122,9 +135,33 @@ def _scale_tables(t, m, v, vals_m, nvals_m, dvals_m, ndvals_m, ncols_m, ndcols_m
 
 
 @njit(cache=True, nogil=True)
-def write_draws(rows, model, u, z, low, span, pcol, par_nom, speed_nom, vals_m, nvals_m,
-                dvals_m, ndvals_m, ncols_m, ndcols_m, cls_m, tcol_m, dcol_m, vmax, per_table,
-                sensor, bias_sd, rec, PAR, TAB):  # fmt: skip
+def write_draws(
+    rows,
+    model,
+    u,
+    z,
+    low,
+    span,
+    pcol,
+    par_nom,
+    speed_nom,
+    vals_m,
+    nvals_m,
+    dvals_m,
+    ndvals_m,
+    ncols_m,
+    ndcols_m,
+    cls_m,
+    tcol_m,
+    dcol_m,
+    vmax,
+    per_table,
+    sensor,
+    bias_sd,
+    rec,
+    PAR,
+    TAB,
+):
     """One episode's draws for aircraft ``rows[k]`` (k-th row of ``model``, ``u``, ``z``).
 
     ``u``: the uniform numbers (one per drawn parameter, in ``low``/``span`` order), ``z``:
@@ -154,8 +191,22 @@ def write_draws(rows, model, u, z, low, span, pcol, par_nom, speed_nom, vals_m, 
             for j in range(N_NOISE):
                 r[b0 + j] = z[k, j] * bias_sd[j]
         if per_table:
-            _scale_tables(TAB[i], m, v, vals_m, nvals_m, dvals_m, ndvals_m, ncols_m, ndcols_m,
-                          cls_m, tcol_m, dcol_m, vmax, fac)  # fmt: skip
+            _scale_tables(
+                TAB[i],
+                m,
+                v,
+                vals_m,
+                nvals_m,
+                dvals_m,
+                ndvals_m,
+                ncols_m,
+                ndcols_m,
+                cls_m,
+                tcol_m,
+                dcol_m,
+                vmax,
+                fac,
+            )
 
 
 @njit(cache=True, nogil=True)
@@ -179,9 +230,14 @@ def dryden_scales(altitude_m, w20):
         return hsu, hsu, hsw, _HIGH_L, _HIGH_L, _HIGH_L
     w = (h - 1000.0) / 1000.0
     su, sw, lu, lw = _dryden_low(1000.0, w20)
-    return ((1.0 - w) * su + w * hsu, (1.0 - w) * su + w * hsu, (1.0 - w) * sw + w * hsw,
-            (1.0 - w) * lu + w * _HIGH_L, (1.0 - w) * lu + w * _HIGH_L,
-            (1.0 - w) * lw + w * _HIGH_L)  # fmt: skip
+    return (
+        (1.0 - w) * su + w * hsu,
+        (1.0 - w) * su + w * hsu,
+        (1.0 - w) * sw + w * hsw,
+        (1.0 - w) * lu + w * _HIGH_L,
+        (1.0 - w) * lu + w * _HIGH_L,
+        (1.0 - w) * lw + w * _HIGH_L,
+    )
 
 
 @njit(cache=True, nogil=True)
@@ -198,8 +254,9 @@ def sigma_p(sigma_w, length_w_m, span_m):
 
 
 @njit(cache=True, nogil=True)
-def write_starts(rows, altitude, n_par, full_wind, wind_ned, turb_kind, turb, sensor, rec, X,
-                 PAR, PTB):  # fmt: skip
+def write_starts(
+    rows, altitude, n_par, full_wind, wind_ned, turb_kind, turb, sensor, rec, X, PAR, PTB
+):
     """The start of an episode for aircraft ``rows[k]`` from initial altitude
     ``altitude[k]``: with ``full_wind`` the steady wind (north, east, down) added to the
     6-DoF body velocity in ``X``; the perturbation row in ``PTB`` (generator key, shear
