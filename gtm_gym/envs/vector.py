@@ -85,11 +85,12 @@ class GTMStallRecoveryVectorEnv(PackedState, gym.vector.VectorEnv):
     reset with seed s equals a single env reset with seed s + i in every mode.
 
     ``parallel``: step the aircraft on numba's threads (bit-identical results). Default:
-    from ``PARALLEL_MIN_ENVS`` aircraft on a multi-core machine; pass ``False`` when a learner shares the
-    cores (it measured 2.4 times slower there, before idle threads slept), ``True`` to
-    force it. The threads wait passively between steps (:mod:`gtm_gym.envs.threads`: no
-    core spins while Python resets aircraft; set ``OMP_WAIT_POLICY`` or ``GOMP_SPINCOUNT``
-    yourself to choose otherwise). Other keyword arguments are the single env's.
+    from ``PARALLEL_MIN_ENVS`` aircraft on a multi-core machine; pass ``False`` when a
+    learner shares the cores (it measured 2.4 times slower there, before idle threads
+    slept), ``True`` to force it. The threads wait passively between steps
+    (:mod:`gtm_gym.envs.threads`: no core spins while Python resets aircraft; set
+    ``OMP_WAIT_POLICY`` or ``GOMP_SPINCOUNT`` yourself to choose otherwise). Other keyword
+    arguments are the single env's.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
