@@ -583,24 +583,11 @@ def test_diverging_step_ends_non_finite_with_finite_obs():
     """A benign-looking state (found by the fuzz) whose seed-aero roll/yaw moments make the
     integration diverge within one agent step: float64-finite but beyond float32, so it must end
     as "non_finite" with a finite (zero) observation, not return inf."""
+    from test_runaway import RUNAWAY_ACTION, RUNAWAY_STATE  # the same start, found once
+
     env = gym.make(FULL_ID)
-    state = {
-        "V": 36.5444,
-        "alpha": 0.0209,
-        "beta": -0.0884,
-        "phi": -1.8985,
-        "theta": 0.1129,
-        "p": 0.1975,
-        "q": 0.0871,
-        "r": -0.285,
-        "altitude": 1083.0,
-        "xi": 0.1551,
-        "eta": -0.1862,
-        "zeta": 0.3958,
-        "throttle": 0.476,
-    }
-    env.reset(seed=0, options={"state": state})
-    obs, r, te, tr, info = env.step(np.array([-0.31048033, 0.64582151, 0.48216369, -0.67975139]))
+    env.reset(seed=0, options={"state": RUNAWAY_STATE})
+    obs, r, te, tr, info = env.step(RUNAWAY_ACTION)
     assert np.isfinite(obs).all() and np.isfinite(r)
     # the runaway leaves the data's envelope within the step (or overflows): it must end here,
     # as a failure of that kind, with the failure penalty

@@ -9,7 +9,14 @@ run ``python benchmarks/trajectory_hash.py`` on the new commit, replace ``EXPECT
 with the printed value, and say in the commit message and in CHANGELOG.md what changed
 numerically and why (a retrained policy and regenerated result tables may be needed).
 
-The value is for float64 on x86-64 Linux with the pinned numpy/numba (libm and numpy's SIMD
+``python benchmarks/trajectory_hash.py --perturbed`` does the same for the robustness arguments
+(parameter draws, aero model choice and table scaling, wind and gusts, Dryden turbulence,
+sensor noise and delay): 16-env vector envs of both ids (300 random-action steps with
+autoresets) under the settings of ``PERTURBED`` there, and single envs with everything on;
+observations, rewards, terminations, truncations and ``info["perturbation"]``
+(``EXPECTED_PERTURBED``).
+
+The values are for float64 on x86-64 Linux with the pinned numpy/numba (libm and numpy's SIMD
 trigonometry may differ in the last bit on other platforms): the test runs only there.
 """
 
@@ -26,6 +33,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: benchmarks/trajectory_hash.py on main e3347cc (the redo to the crossing; issue 11 keeps it).
 EXPECTED = "edaa9d7c7c5ea5c92b2175bfe3cdb2eeb7e9317dafff59dff912b1619631c5f4"
+#: benchmarks/trajectory_hash.py --perturbed on main 194c2c8 (before the compiled reset path).
+EXPECTED_PERTURBED = "5d5d587cf45570508a1161e5ce9fcf867bff02e1bdefed6d40c82242d002a482"
 
 
 def _load_script():
@@ -37,14 +46,28 @@ def _load_script():
     return mod
 
 
-@pytest.mark.skipif(
+pinned_platform = pytest.mark.skipif(
     not (sys.platform == "linux" and platform.machine() == "x86_64"),
     reason="the golden fingerprint is pinned for x86-64 Linux",
 )
+
+
+@pinned_platform
 def test_trajectory_fingerprint_is_unchanged():
     got = _load_script().fingerprint()
     assert got == EXPECTED, (
         f"trajectory fingerprint changed: {got} (expected {EXPECTED}). If the numbers changed "
         "on purpose, update EXPECTED in tests/test_golden_trajectory.py (see its docstring); "
         "otherwise a refactor changed the physics, the observation or the reward."
+    )
+
+
+@pinned_platform
+def test_perturbed_trajectory_fingerprint_is_unchanged():
+    got = _load_script().perturbed_fingerprint()
+    assert got == EXPECTED_PERTURBED, (
+        f"perturbed trajectory fingerprint changed: {got} (expected {EXPECTED_PERTURBED}). If "
+        "the numbers changed on purpose, update EXPECTED_PERTURBED in "
+        "tests/test_golden_trajectory.py; otherwise a change altered the perturbation draws, "
+        "the wind, the turbulence, the sensor noise or the physics under them."
     )

@@ -209,21 +209,8 @@ def test_moving_air_is_the_still_air_integrator():
     """One integrator: in air that does not move, the moving-air step equals the still-air
     step bit for bit, the runaway stop included (so the catch covers both)."""
     env, x, u = _runaway_start()
-    m, a = env._setup.model, env._setup.model.aero
-    args = (
-        m.par,
-        a.ints,
-        a.vals,
-        m.dints,
-        m.dvals,
-        a.alpha0,
-        a.blend_width_rad,
-        False,
-        False,
-        m.dt,
-        10,
-        m.method_id,
-    )
+    m = env._setup.model
+    args = (*m._step_consts, False, False, m.dt, 10, m.method_id)
     st = np.empty(K.STEP_SCRATCH)
     x1, x2 = x.copy(), x.copy()
     f1 = K.full_step(x1, u, *args, st)
@@ -237,7 +224,7 @@ def test_runaway_in_moving_air_is_caught():
     so the same runaway): the moving-air step rejects the runaway step and stops before it
     (the old moving-air integrator had no catch and returned the runaway state)."""
     env, x, u = _runaway_start()
-    m, a = env._setup.model, env._setup.model.aero
+    m = env._setup.model
     st = np.empty(K.STEP_SCRATCH)
     wind = np.array([8.0, 0.0, 0.0])  # north, east, down
     wc, t = _air(wind_n_mps=wind[0])
@@ -247,13 +234,7 @@ def test_runaway_in_moving_air_is_caught():
     flag = K.full_step_wind(
         x,
         u,
-        m.par,
-        a.ints,
-        a.vals,
-        m.dints,
-        m.dvals,
-        a.alpha0,
-        a.blend_width_rad,
+        *m._step_consts,
         False,
         False,
         m.dt,
