@@ -22,12 +22,12 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-try:  # installed: the repository's agents/ folder is the package gtm_gym_agents
-    from gtm_gym_agents import oracle
-    from gtm_gym_agents.evaluate import atomic_write, resolve_policy
-except ImportError:  # a checkout run with PYTHONPATH=.
+try:  # a checkout (PYTHONPATH=.): its own agents/ first, not an older installed copy
     from agents import oracle
     from agents.evaluate import atomic_write, resolve_policy
+except ImportError:  # installed: the repository's agents/ folder is the package gtm_gym_agents
+    from gtm_gym_agents import oracle
+    from gtm_gym_agents.evaluate import atomic_write, resolve_policy
 
 
 def policy_trajectory(
