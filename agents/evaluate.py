@@ -39,6 +39,7 @@ from gtm_gym.policies import (  # noqa: F401  (public here too, for the tools an
     load_model,
     load_policy,
     load_vecnormalize,
+    policy_sha256,
 )
 
 from .stats import bootstrap_ci, wilson_interval
@@ -166,6 +167,23 @@ def resolve_policy(policy, env_id: str, env_kwargs: dict | None = None, normaliz
         policy, normalize=normalize, observation_shape=obs_shape, action_shape=act_shape
     )
     return loaded.predict, loaded.normalizer, loaded.description
+
+
+def policy_fingerprint(policy, normalize: bool = True) -> str | None:
+    """What a results file records as the policy it flew: "baseline", the sha256 of a
+    model's files (:func:`gtm_gym.policies.policy_sha256`), or None for an in-memory model
+    or an RLlib checkpoint (not fingerprinted)."""
+    if isinstance(policy, str) and policy == "baseline":
+        return "baseline"
+    if not isinstance(policy, (str, os.PathLike)):
+        return None
+    path = Path(policy)
+    if path.is_dir() and (path / "checkpoint").is_dir():
+        return None
+    try:
+        return policy_sha256(path, normalize=normalize)
+    except (OSError, PolicyLoadError):
+        return None
 
 
 # --------------------------------------------------------------------------- rollouts
@@ -578,6 +596,7 @@ def run_suite(
             )
     report = {
         "policy": desc,
+        "policy_sha256": policy_fingerprint(policy, normalize),
         "env_id": env_id,
         "env_kwargs": env_kwargs,
         "summary": summaries,

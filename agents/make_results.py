@@ -15,7 +15,7 @@ import json
 import subprocess
 from pathlib import Path
 
-from .evaluate import atomic_write_text, load_suite, run_suite
+from .evaluate import atomic_write_text, load_suite, policy_fingerprint, run_suite
 
 ROOT = Path(__file__).resolve().parents[1]
 FITS = ("cunis2018", "cunis2019")
@@ -165,7 +165,7 @@ def robust_table(out: Path, reports: dict, reuse: bool = False) -> tuple[list[st
             suite = load_suite(ROOT / suite_path)
             suite["scenarios"] = {"mixed": suite["scenarios"]["mixed"]}
             run_dir = out / f"{suite_name}-mixed-{Path(policy).name}"
-            rep = load_cached(run_dir, suite) if reuse else None
+            rep = load_cached(run_dir, suite, policy) if reuse else None
             if rep is None or not (run_dir / "results.md").is_file():
                 print(f"== {policy} on {suite_path} (mixed)")
                 rep = run_suite(policy, suite, run_dir, plots=False, n_rerun=0)
@@ -193,15 +193,19 @@ def robust_table(out: Path, reports: dict, reuse: bool = False) -> tuple[list[st
     return lines, sections
 
 
-def load_cached(run_dir: Path, suite: dict) -> dict | None:
+def load_cached(run_dir: Path, suite: dict, policy: str) -> dict | None:
     """A ``gtm-eval`` report in ``run_dir`` if it is of this suite (same env, env kwargs,
-    scenarios and seeds), else None: a cache that cannot be a stale other suite's."""
+    scenarios and seeds) and of this policy's current files (``policy_sha256``), else None:
+    a cache that cannot be a stale other suite's or an older policy's."""
     path = run_dir / "results.json"
     if not path.is_file():
         return None
     try:
         rep = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
+        return None
+    fingerprint = policy_fingerprint(policy if policy == "baseline" else ROOT / policy)
+    if fingerprint is None or rep.get("policy_sha256") != fingerprint:
         return None
     if rep.get("env_id") != suite["env_id"] or dict(rep.get("env_kwargs") or {}) != dict(
         suite.get("env_kwargs") or {}
@@ -315,7 +319,7 @@ def main(argv: list[str] | None = None) -> int:
             suite = load_suite(ROOT / suite_path)
             for label in (own_policy(fit), "baseline"):
                 run_dir = out / f"{suites[fit]}-{Path(policies[label]).name}"
-                rep = load_cached(run_dir, suite) if args.reuse else None
+                rep = load_cached(run_dir, suite, policies[label]) if args.reuse else None
                 if rep is None:
                     print(f"== {policies[label]} on {suite_path}")
                     rep = run_suite(policies[label], suite, run_dir, plots=False)
@@ -332,7 +336,7 @@ def main(argv: list[str] | None = None) -> int:
             for label, policy in policies.items():
                 run_dir = out / f"{suites[fit]}-{Path(policy).name}"
                 suite = load_suite(ROOT / suite_path)
-                cached = load_cached(run_dir, suite) if args.reuse else None
+                cached = load_cached(run_dir, suite, policy) if args.reuse else None
                 if cached is not None and (run_dir / "results.md").is_file():
                     print(f"== {policy} on {suite_path}: reusing {run_dir / 'results.json'}")
                     reports[(variant, fit, label)] = cached

@@ -15,6 +15,7 @@ required unless ``normalize=False`` or the run's ``config.yaml`` says ``normaliz
 
 from __future__ import annotations
 
+import hashlib
 import os
 import pickle
 import zipfile
@@ -159,6 +160,29 @@ def model_path(policy: str | os.PathLike) -> Path:
     return path
 
 
+def _normalizer_candidates(model_file: Path) -> list[Path]:
+    """The normalisation files that may belong to a model file, in the order tried."""
+    parent = model_file.parent
+    if model_file.name == "best_model.zip":
+        return [parent / "best_vecnormalize.pkl", parent / "vecnormalize.pkl"]
+    return [parent / "vecnormalize.pkl"]
+
+
+def policy_sha256(policy: str | os.PathLike, *, normalize: bool = True) -> str:
+    """A fingerprint of the files :func:`load_policy` reads for ``policy``: the model file
+    and (with ``normalize``) the normalisation file beside it, names and bytes. Results made
+    with another policy file carry another fingerprint (a results cache can tell)."""
+    path = model_path(policy)
+    files = [path]
+    if normalize:
+        files += [p for p in _normalizer_candidates(path) if p.is_file()][:1]
+    digest = hashlib.sha256()
+    for f in files:
+        digest.update(f.name.encode() + b"\0")
+        digest.update(f.read_bytes())
+    return digest.hexdigest()
+
+
 def load_policy(
     policy: str | os.PathLike,
     *,
@@ -182,11 +206,7 @@ def load_policy(
     if not zipfile.is_zipfile(path):
         raise PolicyLoadError(f"model file {path} is corrupt (not a zip archive)")
     cfg = run_config(path)
-    candidates = (
-        [path.parent / "best_vecnormalize.pkl", path.parent / "vecnormalize.pkl"]
-        if path.name == "best_model.zip"
-        else [path.parent / "vecnormalize.pkl"]
-    )
+    candidates = _normalizer_candidates(path)
     vn_path = next((p for p in candidates if p.is_file()), None) if normalize else None
     if normalize and vn_path is None and cfg.get("normalize", True) is not False:
         raise PolicyLoadError(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -258,6 +259,24 @@ def test_suite_cli_writes_results(tmp_path):
     )
     for name in ("results.json", "results.md", "trajectories.png", "recoverability_map.png"):
         assert (tmp_path / name).is_file(), name
+    # the policy it flew is recorded (make_results reuses a report only for the same policy)
+    assert json.loads((tmp_path / "results.json").read_text())["policy_sha256"] == "baseline"
+
+
+def test_policy_fingerprint_is_of_the_files_loaded(tmp_path):
+    """A run folder's fingerprint covers model.zip and vecnormalize.pkl: a policy folder
+    and its model.zip path are the same policy; other normalisation, another policy."""
+    src = ROOT / "agents" / "pretrained" / "longitudinal"
+    pol = tmp_path / "pol"
+    pol.mkdir()
+    for name in ("model.zip", "vecnormalize.pkl"):
+        (pol / name).write_bytes((src / name).read_bytes())
+    fp = ev.policy_fingerprint(str(pol))
+    assert fp == ev.policy_fingerprint(str(pol / "model.zip")) == ev.policy_sha256(src)
+    assert ev.policy_fingerprint(str(pol), normalize=False) != fp
+    (pol / "vecnormalize.pkl").write_bytes(b"other")
+    assert ev.policy_fingerprint(str(pol)) != fp
+    assert ev.policy_fingerprint(str(tmp_path / "missing")) is None
 
 
 # --------------------------------------------------------------------------- baseline

@@ -6,6 +6,7 @@ import json
 
 from agents import make_results, oracle
 from agents.evaluate import load_suite
+from gtm_gym.policies import policy_sha256
 
 SUITE = "configs/benchmarks/longitudinal.yaml"
 
@@ -23,13 +24,38 @@ def _report(suite: dict, recovered: bool, loss_m: float) -> dict:
 
 def test_load_cached_only_for_the_same_suite(tmp_path):
     suite = load_suite(make_results.ROOT / SUITE)
-    rep = _report(suite, True, 10.0)
+    rep = dict(_report(suite, True, 10.0), policy_sha256="baseline")
     (tmp_path / "results.json").write_text(json.dumps(rep))
-    assert make_results.load_cached(tmp_path, suite) is not None
+    assert make_results.load_cached(tmp_path, suite, "baseline") is not None
     other = dict(suite, scenarios=dict(suite["scenarios"], stall=[1, 2, 3]))
-    assert make_results.load_cached(tmp_path, other) is None  # other seeds
-    assert make_results.load_cached(tmp_path, dict(suite, env_kwargs={"aero": "cunis2019"})) is None
-    assert make_results.load_cached(tmp_path / "missing", suite) is None
+    assert make_results.load_cached(tmp_path, other, "baseline") is None  # other seeds
+    kwargs = dict(suite, env_kwargs={"aero": "cunis2019"})
+    assert make_results.load_cached(tmp_path, kwargs, "baseline") is None
+    assert make_results.load_cached(tmp_path / "missing", suite, "baseline") is None
+
+
+def test_load_cached_only_for_the_same_policy_files(tmp_path):
+    """A report made with other policy files (a retrained model.zip or its normalisation),
+    or with no fingerprint at all (an older gtm-eval), is not reused."""
+    suite = load_suite(make_results.ROOT / SUITE)
+    pol = tmp_path / "policy"
+    pol.mkdir()
+    (pol / "model.zip").write_bytes(b"model one")
+    (pol / "vecnormalize.pkl").write_bytes(b"stats one")
+    run = tmp_path / "run"
+    run.mkdir()
+    rep = _report(suite, True, 10.0)
+    (run / "results.json").write_text(json.dumps(rep))
+    assert make_results.load_cached(run, suite, str(pol)) is None  # no fingerprint recorded
+    rep["policy_sha256"] = policy_sha256(pol)
+    (run / "results.json").write_text(json.dumps(rep))
+    assert make_results.load_cached(run, suite, str(pol)) is not None
+    assert make_results.load_cached(run, suite, "baseline") is None  # another policy
+    (pol / "vecnormalize.pkl").write_bytes(b"stats two")
+    assert make_results.load_cached(run, suite, str(pol)) is None
+    (pol / "vecnormalize.pkl").write_bytes(b"stats one")
+    (pol / "model.zip").write_bytes(b"model two")
+    assert make_results.load_cached(run, suite, str(pol)) is None
 
 
 def test_oracle_table_states_its_coverage(tmp_path, monkeypatch):
