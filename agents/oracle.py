@@ -1238,7 +1238,8 @@ def run_suite(
         )
 
     print(f"gtm-oracle: {len(tasks)} starts to solve ({len(have)} already in {out})", flush=True)
-    _map_tasks(tasks, workers, done)
+    mode = _map_tasks(tasks, workers, done)
+    print(f"gtm-oracle: {len(tasks)} starts solved on {mode}", flush=True)
     if tasks or not (out / "oracle.csv").is_file():
         _write_results(out, rows, actions, command)
     return rows
