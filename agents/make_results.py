@@ -58,6 +58,10 @@ ORACLE_DATA = {
         "benchmarks/results/oracle_longitudinal/oracle.csv",
         "configs/benchmarks/longitudinal.yaml",
     ),
+    ("longitudinal", "cunis2019"): (
+        "benchmarks/results/oracle_longitudinal_cunis2019/oracle.csv",
+        "configs/benchmarks/longitudinal_cunis2019.yaml",
+    ),
 }
 README_BEGIN = "<!-- results:begin (python -m agents.make_results) -->"
 README_END = "<!-- results:end -->"
