@@ -9,7 +9,7 @@ env_kwargs:
     altitude_loss: 3.0
 algo: ppo
 n_envs: 64
-n_timesteps: 3000000.0
+n_timesteps: 6000000
 seed: 0
 normalize: true
 progress_bar: false
