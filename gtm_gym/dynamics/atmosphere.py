@@ -128,7 +128,12 @@ def sigma_p(sigma_w: float, length_w_m: float, span_m: float) -> float:
 @njit(cache=True, nogil=True, inline="always")
 def _ou(x, d, n):
     """Exact step of the unit-variance first-order process over d = distance / length."""
-    a = math.exp(-d)
+    return _ou_a(x, math.exp(-d), d, n)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _ou_a(x, a, d, n):
+    """:func:`_ou` with its pole a = exp(-d) given."""
     return a * x + math.sqrt(-math.expm1(-2.0 * d)) * n
 
 
@@ -184,14 +189,17 @@ def turbulence_advance(t, ds, span):
         return
     n1, n2 = normal_pair(t, T.KEY, T.CTR)
     t[T.XU] = _ou(t[T.XU], ds / t[T.LU], n1)
-    t[T.XP] = _ou(t[T.XP], ds * math.pi / (4.0 * span), n2)
+    # the p filter and the q_g pole share length 4b/pi: one exp for both
+    # (exp(-ds pi / 4b) below is bit for bit exp(-dp): negation is exact)
+    dp = ds * math.pi / (4.0 * span)
+    aq = math.exp(-dp)
+    t[T.XP] = _ou_a(t[T.XP], aq, dp, n2)
     n1, n2 = normal_pair(t, T.KEY, T.CTR)
     t[T.XV1], t[T.XV2] = _cascade(t[T.XV1], t[T.XV2], ds / t[T.LV], n1, n2)
     n1, n2 = normal_pair(t, T.KEY, T.CTR)
     t[T.XW1], t[T.XW2] = _cascade(t[T.XW1], t[T.XW2], ds / t[T.LW], n1, n2)
     wg = t[T.SW] * (_SQRT3 * t[T.XW1] + (1.0 - _SQRT3) * t[T.XW2])
     vg = t[T.SV] * (_SQRT3 * t[T.XV1] + (1.0 - _SQRT3) * t[T.XV2])
-    aq = math.exp(-ds * math.pi / (4.0 * span))
     ar = math.exp(-ds * math.pi / (3.0 * span))
     t[T.XQ] = aq * t[T.XQ] - (1.0 - aq) * (wg - t[T.WPREV]) / ds
     t[T.XR] = ar * t[T.XR] + (1.0 - ar) * (vg - t[T.VPREV]) / ds

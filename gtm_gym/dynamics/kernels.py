@@ -228,12 +228,20 @@ def full_rhs(x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, xdot, wk)
 def full_motion(x, u, par, surf_ideal, eng_ideal, FX, FY, FZ, L, M, N, T, xdot):
     """Rigid body and actuators of :func:`full_rhs` for given forces and moments (body axes,
     about the CG): the kinematics use the state's (inertial) velocity and rates."""
+    dcm = dcm_terms(x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3])
+    full_motion_dcm(x, u, par, surf_ideal, eng_ideal, FX, FY, FZ, L, M, N, T, dcm, xdot)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def full_motion_dcm(x, u, par, surf_ideal, eng_ideal, FX, FY, FZ, L, M, N, T, dcm, xdot):
+    """:func:`full_motion` with the body -> NED matrix of ``x`` given (``dcm_terms``: the
+    moving-air rhs computes it once for the wind and the kinematics)."""
     m = par[P.M]
     g = par[P.G]
     uu, vv, ww = x[FS.U], x[FS.V], x[FS.W]
     q0, q1, q2, q3 = x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3]
     p, q, r = x[FS.P], x[FS.Q], x[FS.R]
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm_terms(q0, q1, q2, q3)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm
     # position
     xdot[FS.NORTH] = r00 * uu + r01 * vv + r02 * ww
     xdot[FS.EAST] = r10 * uu + r11 * vv + r12 * ww
@@ -430,20 +438,64 @@ def long_air_state(x, wc, t, f, xa):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _gust_parts(t, f):
+    """The gust at fraction ``f`` of the agent step as :func:`full_air_state` adds it:
+    the velocity increments f (G1 - G0) (the G0 term is added first, in that order) and
+    the whole rotation rates. The same for both rhs calls of a substep: computed once."""
+    g0, g1 = T.G0, T.G1
+    return (
+        f * (t[g1] - t[g0]),
+        f * (t[g1 + 1] - t[g0 + 1]),
+        f * (t[g1 + 2] - t[g0 + 2]),
+        t[g0 + 3] + f * (t[g1 + 3] - t[g0 + 3]),
+        t[g0 + 4] + f * (t[g1 + 4] - t[g0 + 4]),
+        t[g0 + 5] + f * (t[g1 + 5] - t[g0 + 5]),
+    )
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _air_state_forces(x, wc, t, gust, dcm, xa):
+    """The slots of :func:`full_air_state`'s ``xa`` that :func:`full_forces` and
+    :func:`full_rate_jacobian` read (velocity, rates, actuators), the same operations in
+    the same order, from the rotation matrix ``dcm`` of ``x`` and :func:`_gust_parts`."""
+    wn, we, wd = _steady_ned(wc, t[T.H_REF], x[FS.ALT])
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm
+    du, dv, dw, gp, gq, gr = gust
+    g0 = T.G0
+    xa[FS.U] = x[FS.U] - (r00 * wn + r10 * we + r20 * wd + t[g0] + du)
+    xa[FS.V] = x[FS.V] - (r01 * wn + r11 * we + r21 * wd + t[g0 + 1] + dv)
+    xa[FS.W] = x[FS.W] - (r02 * wn + r12 * we + r22 * wd + t[g0 + 2] + dw)
+    xa[FS.P] = x[FS.P] - gp
+    xa[FS.Q] = x[FS.Q] - gq
+    xa[FS.R] = x[FS.R] - gr
+    for k in range(FS.XI, FS.N):
+        xa[k] = x[k]
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _full_rhs_wind(
-    x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, moving, wc, t, f, xdot, wk, xa
+    x, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, moving, wc, t, gust, xdot, wk, xa
 ):
     """:func:`full_rhs`, in moving air if ``moving`` (the forces at the air-relative state,
-    written to ``xa``; the gust at fraction ``f`` of the agent step), else ``wc, t, xa``
-    are not read."""
+    written to ``xa``: the slots the forces read; the gust ``gust`` of
+    :func:`_gust_parts`), else ``wc, t, gust, xa`` are not read."""
     xf = x
     if moving:
-        full_air_state(x, wc, t, f, xa)
+        # one rotation matrix for the wind and the kinematics (the same operations as
+        # full_air_state and full_motion each computing it)
+        dcm = dcm_terms(x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3])
+        _air_state_forces(x, wc, t, gust, dcm, xa)
         xf = xa
+    else:
+        dcm = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # set below
     FX, FY, FZ, L, M, N, T_, V, alpha, beta, xi, eta, zeta = full_forces(
         xf, u, par, ints, vals, alpha0, bw, surf_ideal, eng_ideal, wk
     )
-    full_motion(x, u, par, surf_ideal, eng_ideal, FX, FY, FZ, L, M, N, T_, xdot)
+    if not moving:
+        # in still air after the forces, as full_motion does: nine values kept live across
+        # the forces measured slower
+        dcm = dcm_terms(x[FS.Q0], x[FS.Q1], x[FS.Q2], x[FS.Q3])
+    full_motion_dcm(x, u, par, surf_ideal, eng_ideal, FX, FY, FZ, L, M, N, T_, dcm, xdot)
 
 
 # A step whose result has a body rate beyond this, or an airspeed outside (0, V_BAIL), ran
@@ -615,7 +667,10 @@ def full_step_wind(
         for i in range(n):
             x0[i] = x[i]
         gh = _GAMMA_ROS2 * h
-        f = (done + 0.5) / n_sub  # the gust's fraction of the agent step (moving air)
+        if moving:  # the gust at the middle of the substep (held within it)
+            gust = _gust_parts(t, (done + 0.5) / n_sub)
+        else:
+            gust = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         if method == RK4:
             # stages in a loop: one call site, so the inlined rhs is compiled once for RK4
             for stage in range(4):
@@ -633,7 +688,7 @@ def full_step_wind(
                     moving,
                     wc,
                     t,
-                    f,
+                    gust,
                     st[stage * n : (stage + 1) * n],
                     wk,
                     xa,
@@ -655,7 +710,7 @@ def full_step_wind(
                 moving,
                 wc,
                 t,
-                f,
+                gust,
                 k1,
                 wk,
                 xa,
@@ -685,7 +740,7 @@ def full_step_wind(
                 moving,
                 wc,
                 t,
-                f,
+                gust,
                 k2,
                 wk,
                 xa,

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from gtm_gym.dynamics import atmosphere as atm
@@ -63,6 +64,9 @@ NOISE_G = (
     int(G.NZ),
 )
 N_NOISE = len(NOISE_G)
+# the same as an array for the compiled code (a tuple indexed by a loop variable compiles
+# to a branch per entry)
+_NOISE_G = np.array(NOISE_G, dtype=np.int64)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -142,8 +146,8 @@ def emit_observation(
             gn[k] = g[k]
         for c in range(0, N_NOISE, 2):
             n1, n2 = atm.normal_pair(rng, T.KEY, T.CTR)
-            gn[NOISE_G[c]] += bias[c] + noise_sd[c] * n1
-            gn[NOISE_G[c + 1]] += bias[c + 1] + noise_sd[c + 1] * n2
+            gn[_NOISE_G[c]] += bias[c] + noise_sd[c] * n1
+            gn[_NOISE_G[c + 1]] += bias[c + 1] + noise_sd[c + 1] * n2
         src = gn
     write_observation(kind, src, ep, par, cfg, obs)
     if delay > 0:
