@@ -74,7 +74,7 @@ def uniform(key, ctr):
     return (float(z >> uint64(11)) + 1.0) * (1.0 / 9007199254740992.0)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def normal_pair(state, k_key, k_ctr):
     """Two independent standard normals (Box-Muller); advances the counter by 2."""
     key, ctr = state[k_key], state[k_ctr]

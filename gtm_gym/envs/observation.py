@@ -140,7 +140,6 @@ def emit_observation(
     ring ``hist`` of ``delay + 1`` observations, position ``hist_k`` (the ring is filled
     with the first observation at an episode ``start``).
     """
-    src = g
     if noise:
         for k in range(g.shape[0]):
             gn[k] = g[k]
@@ -148,8 +147,9 @@ def emit_observation(
             n1, n2 = atm.normal_pair(rng, T.KEY, T.CTR)
             gn[_NOISE_G[c]] += bias[c] + noise_sd[c] * n1
             gn[_NOISE_G[c + 1]] += bias[c + 1] + noise_sd[c + 1] * n2
-        src = gn
-    write_observation(kind, src, ep, par, cfg, obs)
+        write_observation(kind, gn, ep, par, cfg, obs)  # (a call per branch: measured faster)
+    else:
+        write_observation(kind, g, ep, par, cfg, obs)
     if delay > 0:
         m = obs.shape[0]
         d1 = delay + 1
