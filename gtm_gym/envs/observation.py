@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from gtm_gym.dynamics import atmosphere as atm
@@ -63,6 +64,9 @@ NOISE_G = (
     int(G.NZ),
 )
 N_NOISE = len(NOISE_G)
+# the same as an array for the compiled code (a tuple indexed by a loop variable compiles
+# to a branch per entry)
+_NOISE_G = np.array(NOISE_G, dtype=np.int64)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -136,16 +140,16 @@ def emit_observation(
     ring ``hist`` of ``delay + 1`` observations, position ``hist_k`` (the ring is filled
     with the first observation at an episode ``start``).
     """
-    src = g
     if noise:
         for k in range(g.shape[0]):
             gn[k] = g[k]
         for c in range(0, N_NOISE, 2):
             n1, n2 = atm.normal_pair(rng, T.KEY, T.CTR)
-            gn[NOISE_G[c]] += bias[c] + noise_sd[c] * n1
-            gn[NOISE_G[c + 1]] += bias[c + 1] + noise_sd[c + 1] * n2
-        src = gn
-    write_observation(kind, src, ep, par, cfg, obs)
+            gn[_NOISE_G[c]] += bias[c] + noise_sd[c] * n1
+            gn[_NOISE_G[c + 1]] += bias[c + 1] + noise_sd[c + 1] * n2
+        write_observation(kind, gn, ep, par, cfg, obs)  # (a call per branch: measured faster)
+    else:
+        write_observation(kind, g, ep, par, cfg, obs)
     if delay > 0:
         m = obs.shape[0]
         d1 = delay + 1
