@@ -9,6 +9,14 @@ the command that regenerates (or, resumed, completes) the data there. The rows a
 ``DST`` are kept only if they were made by the same command (the same options but
 ``--out``); otherwise they are replaced (``--replace`` required: data of two settings is
 never mixed under one command). Written atomically.
+
+    python benchmarks/oracle_import.py /work/oracle_runs/deep2018 \
+        benchmarks/results/oracle_longitudinal --replace-scenarios
+
+replaces only the rows of the scenarios the run solved (its ``--scenarios``) and keeps
+``DST``'s other rows and its command; the two commands must agree but for ``--out`` and
+``--scenarios`` (the run's scenarios among ``DST``'s), so ``DST``'s command regenerates
+every row. Rows of other scenarios stay as they were made (by the code of their run).
 """
 
 from __future__ import annotations
@@ -36,6 +44,48 @@ def _without_out(command: str) -> tuple[list[str], str | None]:
     return args, out
 
 
+def _without(args: list[str], flag: str) -> tuple[list[str], str | None]:
+    args = list(args)
+    if flag not in args:
+        return args, None
+    i = args.index(flag)
+    value = args[i + 1]
+    del args[i : i + 2]
+    return args, value
+
+
+def _replace_scenarios(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str] | str:
+    """DST's rows with SRC's scenarios replaced by SRC's rows, and DST's command; or an error."""
+    if not (dst_dir / "oracle.json").is_file():
+        return f"{dst_dir} has no oracle.json to update"
+    old = json.loads((dst_dir / "oracle.json").read_text(encoding="utf-8"))
+    src_opts, src_sc = _without(_without_out(src["command"])[0], "--scenarios")
+    dst_opts, dst_sc = _without(_without_out(old["command"])[0], "--scenarios")
+    if src_opts != dst_opts:
+        return (
+            f"the commands differ beyond --out and --scenarios: {src['command']!r} "
+            f"and {old['command']!r}"
+        )
+    if src_sc is None:
+        return "the source command has no --scenarios (use --replace for a whole run)"
+    names = src_sc.split(",")
+    outside = [n for n in names if dst_sc is not None and n not in dst_sc.split(",")]
+    if outside:
+        return f"scenarios {outside} are not among {dst_dir}'s ({dst_sc})"
+    got = {str(r["scenario"]) for r in src["results"]}
+    if not got <= set(names):
+        return f"the source has rows of scenarios {sorted(got - set(names))} it was not run on"
+    rows, actions = [], {}
+    for r in old["results"]:
+        if str(r["scenario"]) not in names:
+            actions[(str(r["scenario"]), int(r["seed"]))] = r.pop("actions")
+            rows.append(r)
+    for r in src["results"]:
+        actions[(str(r["scenario"]), int(r["seed"]))] = r.pop("actions")
+        rows.append(r)
+    return rows, actions, old["command"]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("src", help="folder of the run (oracle.json)")
@@ -45,9 +95,33 @@ def main(argv=None) -> int:
         action="store_true",
         help="drop DST's rows when they were made by another command",
     )
+    ap.add_argument(
+        "--replace-scenarios",
+        action="store_true",
+        help="replace only the rows of SRC's --scenarios, keep DST's others and its command",
+    )
     args = ap.parse_args(argv)
     src = json.loads((Path(args.src) / "oracle.json").read_text(encoding="utf-8"))
     dst_dir = Path(args.dst)
+    if args.replace_scenarios:
+        if args.replace:
+            print(
+                "oracle_import: --replace and --replace-scenarios exclude each other",
+                file=sys.stderr,
+            )
+            return 2
+        got = _replace_scenarios(src, dst_dir)
+        if isinstance(got, str):
+            print(f"oracle_import: {got}", file=sys.stderr)
+            return 2
+        rows, actions, command = got
+        oracle._write_results(dst_dir, rows, actions, command)
+        print(
+            f"{len(src['results'])} rows from {args.src} replace their scenarios' rows; "
+            f"{len(rows)} rows in {dst_dir}; command: {command}"
+        )
+        print(summary(rows))
+        return 0
     opts, _ = _without_out(src["command"])
     if "--out" not in shlex.split(src["command"]):
         print("oracle_import: the source command has no --out", file=sys.stderr)

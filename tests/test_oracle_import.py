@@ -38,3 +38,60 @@ def test_report_replays_on_the_suites_fit():
     assert mod.suite_env_kwargs(cmd, ROOT) == {"aero": "cunis2019"}
     assert mod.suite_env_kwargs(cmd.replace("_cunis2019", ""), ROOT) == {}
     assert mod.suite_env_kwargs("gtm-oracle --out x", ROOT) == {}
+
+
+def _load():
+    spec = importlib.util.spec_from_file_location(
+        "oracle_import", ROOT / "benchmarks" / "oracle_import.py"
+    )
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _run(folder: Path, command: str, rows: list[tuple[str, int, float]]) -> None:
+    import json
+
+    folder.mkdir(parents=True, exist_ok=True)
+    results = [
+        {"scenario": sc, "seed": seed, "outcome": "found", "wall_time_s": wall, "actions": [[wall]]}
+        for sc, seed, wall in rows
+    ]
+    (folder / "oracle.json").write_text(json.dumps({"command": command, "results": results}))
+
+
+def test_replace_scenarios_keeps_the_other_rows_and_the_command(tmp_path, capsys):
+    """--replace-scenarios swaps one scenario's rows (and actions) for a run's and keeps
+    the results folder's other rows and its command; a run with other options is refused."""
+    import json
+
+    mod = _load()
+    opts = "--suite s.yaml --workers 1 --max-iter 300"
+    dst_cmd = f"gtm-oracle {opts} --out {tmp_path / 'dst'} --scenarios stall,deep_stall"
+    _run(
+        tmp_path / "dst",
+        dst_cmd,
+        [("stall", 0, 1.0), ("deep_stall", 0, 2.0), ("deep_stall", 1, 3.0)],
+    )
+    src_cmd = f"gtm-oracle {opts} --scenarios deep_stall --out {tmp_path / 'src'}"
+    _run(tmp_path / "src", src_cmd, [("deep_stall", 0, 20.0), ("deep_stall", 1, 30.0)])
+    assert mod.main([str(tmp_path / "src"), str(tmp_path / "dst"), "--replace-scenarios"]) == 0
+    data = json.loads((tmp_path / "dst" / "oracle.json").read_text())
+    assert data["command"] == dst_cmd
+    got = {(r["scenario"], r["seed"]): (r["wall_time_s"], r["actions"]) for r in data["results"]}
+    assert got == {
+        ("stall", 0): (1.0, [[1.0]]),
+        ("deep_stall", 0): (20.0, [[20.0]]),
+        ("deep_stall", 1): (30.0, [[30.0]]),
+    }
+    csv_text = (tmp_path / "dst" / "oracle.csv").read_text()
+    assert csv_text.splitlines()[0] == f"# regenerate: {dst_cmd}"
+    # other options (another iteration cap): refused, the folder unchanged
+    _run(tmp_path / "other", src_cmd.replace("300", "600"), [("deep_stall", 0, 5.0)])
+    assert mod.main([str(tmp_path / "other"), str(tmp_path / "dst"), "--replace-scenarios"]) == 2
+    assert "differ beyond --out and --scenarios" in capsys.readouterr().err
+    assert json.loads((tmp_path / "dst" / "oracle.json").read_text()) == data
+    # a scenario the folder's command does not run: refused
+    _run(tmp_path / "nl", src_cmd.replace("deep_stall", "nose_low"), [("nose_low", 0, 5.0)])
+    assert mod.main([str(tmp_path / "nl"), str(tmp_path / "dst"), "--replace-scenarios"]) == 2
+    assert "not among" in capsys.readouterr().err
