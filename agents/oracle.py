@@ -7,16 +7,21 @@ finds the sequence of the env's own 20 Hz actions that reaches the env's success
 and holds it, and minimises the altitude lost, under the limits the env enforces. Method:
 multiple shooting with CasADi and IPOPT on the env's discrete step, written symbolically
 from the same coefficient tables (:mod:`gtm_gym.dynamics.symbolic`: ten 5 ms ROS2 steps
-per agent step, servos, engine lag). Decision variables: the commands of every agent step
-(surfaces in rad, throttle 0..1; converted to the env's action scale exactly) and the
-state at every agent step. Constraints at every agent step, as the env tests them:
+per agent step, servos, engine lag). The env clips the engine's output (the second-order
+lag's ``b0 * e1 + b1 * e2``) to idle..max while the lag states are free, and with its zero
+(``b1 < 0``) that output dips below idle whenever the throttle opens from idle and
+overshoots past the maximum; the NLP's step clips it the same way, with each kink of the
+clip rounded over :data:`ENGINE_CLIP_WIDTHS_N` (its thrust within half that width of the
+env's, so the two step functions agree to that; IPOPT stalls on the exact clip at idle).
+Decision variables: the commands of every agent step (surfaces in rad, throttle 0..1;
+converted to the env's action scale exactly) and the state at every agent step.
+Constraints at every agent step, as the env tests them:
 
 - failure limits (altitude floor, load factor, overspeed) and the data's envelope (alpha,
   |beta|, |p_hat|, |q_hat|, |r_hat|), with a small margin so the env's strict tests pass;
 - the servo rate limit, as a constraint on the servo's demand at the start of each step
   (where it is largest: a first-order servo closes on a held command), instead of the
-  simulator's clip; the engine output within idle..max after every 5 ms step, instead of
-  the clip (IPOPT stalls on the clip at idle);
+  simulator's clip;
 - the success condition (alpha, pitch, bank, flight path, rates, speed) on the last
   ``hold_s / dt`` steps of the horizon, so the env declares success at the horizon's end
   at the latest.
@@ -32,7 +37,9 @@ bound on the optimum, so the result is the least replayed altitude loss among IP
 final iterate and those flights (``source`` says which), even when IPOPT stops at its cap.
 
 The proof is the env: the solution's actions are replayed through ``gym.make`` with the
-same seed; a start counts as recovered (``outcome == "found"``) only if the env says so.
+same seed; a start counts as recovered (``outcome == "found"``) only if the env says so,
+and the reported loss of IPOPT's answer is the replay's (``altitude_loss_m`` keeps the
+plan's: they differ by the rounded clip's effect, a few millimetres).
 When the optimiser finds nothing, probes try to certify that nothing exists: the least
 peak airspeed with every other limit kept (above the overspeed limit: "infeasible by
 probe"), and the least altitude loss with the altitude floor lifted (below the floor:
@@ -78,6 +85,10 @@ MARGIN_M = 1e-3
 MARGIN_QHAT = 1e-6
 # command-change penalty (per step, commands in action-scale units): small next to metres
 SMOOTHING = 1e-3
+# the engine output's idle/maximum clip, smoothed (gtm_gym.dynamics.symbolic.smooth_clip):
+# the widths (N) of the continuation, each solve from the previous answer; the last one's
+# thrust is within width / 2 of the env's clipped thrust (benchmarks/results/oracle.md)
+ENGINE_CLIP_WIDTHS_N = (0.05,)
 
 
 def _require_casadi():
@@ -285,8 +296,10 @@ def _jit_options() -> dict:
 
 
 def _interval_function(s: _Setup, jit: bool = False):
-    """One agent step of the env (``n_sub`` physics steps, no rate clip, unclipped engine
-    output) as a CasADi function ``(x, v) -> (x_next, outputs, engine outputs)``.
+    """One agent step of the env (``n_sub`` physics steps, no rate clip, the engine output's
+    idle/maximum clip smoothed) as a CasADi function ``(x, v, width) -> (x_next, outputs)``;
+    ``width`` (N) is the :func:`~gtm_gym.dynamics.symbolic.smooth_clip` width (0: the env's
+    clip exactly).
 
     It depends on the model only (not on the start), so it is built once per process and
     model; with ``jit`` it and the derivatives IPOPT asks for are compiled by gcc (-O1)
@@ -305,28 +318,20 @@ def _interval_function(s: _Setup, jit: bool = False):
     )
     if key in _INTERVALS:
         return _INTERVALS[key]
-    sm = SymbolicModel(s.model, rate_limit=False, engine_clip=False)
+    width = ca.SX.sym("width")  # the engine clip's smoothing width (N)
+    sm = SymbolicModel(s.model, rate_limit=False, engine_clip_width_n=width)
     nx, nu = s.n_state, s.n_ctrl
     x = ca.SX.sym("x", nx)
     v = ca.SX.sym("v", nu)  # decision controls (throttle 0..1)
     u = [v[i] for i in range(nu)]
     u[s.thr_i] = s.t_idle + v[s.thr_i] * (s.t_max - s.t_idle)
-    xs = [x[i] for i in range(nx)]
-    thrusts = []
-    for _ in range(s.n_sub):
-        xs = sm.step(xs, u, 1)
-        if s.engine_lag:
-            thrusts.append(sm.engine_output(xs[s.eng[0]], xs[s.eng[1]], clipped=False))
+    xs = sm.step([x[i] for i in range(nx)], u, s.n_sub)
     out = sm.outputs(xs, u)
     names = OUT_FULL if s.full else OUT_LONG
     F = ca.Function(
         "interval",
-        [x, v],
-        [
-            ca.vertcat(*xs),
-            ca.vertcat(*(out[k] for k in names)),
-            ca.vertcat(*thrusts) if thrusts else ca.SX(0, 1),
-        ],
+        [x, v, width],
+        [ca.vertcat(*xs), ca.vertcat(*(out[k] for k in names))],
         _jit_options() if jit else {},
     )
     _INTERVALS[key] = F
@@ -351,9 +356,10 @@ class _Problem:
         Z = ca.MX.sym("Z", nx, N)
         V = ca.MX.sym("V", nu, N)
         e = ca.MX.sym("e", 1)  # the epigraph variable: lowest altitude or peak airspeed
+        self.p = ca.MX.sym("width", 1)  # the engine clip's smoothing width (N), a parameter
         X = ca.repmat(ca.DM(off), 1, N) + ca.repmat(ca.DM(sc), 1, N) * Z
         Xprev = ca.horzcat(ca.DM(s.x0), X[:, : N - 1])
-        Xn, Out, Thr = Fm(Xprev, V)
+        Xn, Out = Fm(Xprev, V, self.p)
         self.w = ca.vertcat(ca.vec(Z), ca.vec(V), e)
         self.nZ, self.nV = nx * N, nu * N
         g_dyn = ca.vec((Xn - X) / ca.repmat(ca.DM(sc), 1, N))
@@ -366,7 +372,7 @@ class _Problem:
             for si, ci, _, _ in s.surfaces:
                 rows.append(ca.vec(w_s * (V[ci, :] - Xprev[si, :])).T)
         self.g_core = ca.vertcat(*[ca.vec(r) for r in rows])
-        self.Out, self.Thr, self.X, self.V_ = Out, Thr, X, V
+        self.Out, self.X, self.V_ = Out, X, V
         self.e = e
         # smoothing: command changes in action-scale units
         scale_u = np.ones(nu)
@@ -425,10 +431,6 @@ class _Problem:
             ubg.append(np.full(N * len(s.surfaces), r))
         lbg.append(lo.T.ravel())  # ca.vec is column-major: node by node
         ubg.append(hi.T.ravel())
-        if s.engine_lag:
-            g.append(ca.vec(self.Thr))
-            lbg.append(np.full(N * s.n_sub, s.t_idle))
-            ubg.append(np.full(N * s.n_sub, s.t_max))
         alt0 = float(s.x0[s.alt_i])
         if mode == "probe_speed":
             # e = peak airspeed: V_k <= e
@@ -443,7 +445,7 @@ class _Problem:
             ubg.append(np.zeros(N))
             f = -self.e + self.smooth
         G = ca.vertcat(*g)
-        nlp = {"x": self.w, "f": f, "g": G}
+        nlp = {"x": self.w, "p": self.p, "f": f, "g": G}
         opts = {
             "ipopt.print_level": 0,
             "print_time": False,
@@ -494,10 +496,10 @@ class _Problem:
         Vc = w[self.nZ : self.nZ + self.nV].reshape(N, nu)
         return self.off + self.sc * Z, Vc, float(w[-1])
 
-    def outputs(self, w: np.ndarray) -> np.ndarray:
-        """Planned node outputs (N, n_out)."""
-        f = self.ca.Function("o", [self.w], [self.Out])
-        return np.array(f(w)).T
+    def outputs(self, w: np.ndarray, width_n: float = 0.0) -> np.ndarray:
+        """Planned node outputs (N, n_out), with the engine clip of that width (0: exact)."""
+        f = self.ca.Function("o", [self.w, self.p], [self.Out])
+        return np.array(f(w, width_n)).T
 
 
 # --------------------------------------------------------------------------- guesses
@@ -533,7 +535,8 @@ def _rollout(
     ``project``: each surface command is moved towards the servo's position until its
     demand at the start of the step is inside the servo rate limit (the NLP's constraint),
     so the env's rate clip never acts and the flight is a trajectory of the NLP's own
-    dynamics (zero defects): a feasible point for the dynamics, not just a nearby one."""
+    dynamics (defects only from the engine clip's rounding, ``width / 2`` in thrust): a
+    feasible point for the dynamics, not just a nearby one."""
     env = gym.make(setup.env_id, **setup.env_kwargs).unwrapped
     obs, _ = env.reset(seed=setup.seed, options=setup.reset_options)
     X, U, A = [], [], []
@@ -858,7 +861,7 @@ def solve(  # noqa: C901 (formulation, probe and replay in one documented sequen
 def _ipopt_candidate(setup: _Setup, prob: _Problem, res: dict) -> dict:
     """IPOPT's final iterate (converged or not) as actions, replayed through the env."""
     X, Vc, _ = prob.unpack(res["w"])
-    out = prob.outputs(res["w"])
+    out = prob.outputs(res["w"], res.get("width_n", 0.0))
     actions = setup.actions(setup.commands(Vc))
     alt0 = float(setup.x0[setup.alt_i])
     kw = {k: v for k, v in setup.env_kwargs.items() if k != "scenario"}
@@ -871,22 +874,39 @@ def _ipopt_candidate(setup: _Setup, prob: _Problem, res: dict) -> dict:
     }
 
 
-def _attempt(prob: _Problem, mode: str, w0: np.ndarray, log) -> dict:
+def _attempt(
+    prob: _Problem,
+    mode: str,
+    w0: np.ndarray,
+    log,
+    widths_n: Sequence[float] | None = None,
+) -> dict:
+    """Solve one mode from ``w0``: once per engine-clip width in ``widths_n`` (default
+    :data:`ENGINE_CLIP_WIDTHS_N`), each from the previous answer (a continuation towards
+    the env's clip); the last solve's answer, the iterations of all."""
     solver, lbg, ubg, lbx, ubx = prob.build(mode)
-    t0 = time.perf_counter()
-    sol = solver(x0=w0, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
-    st = solver.stats()
-    status = str(st.get("return_status", "?"))
-    ok = bool(st.get("success", False)) or status in (
-        "Solve_Succeeded",
-        "Solved_To_Acceptable_Level",
-    )
-    it = int(st.get("iter_count", 0))
-    log(
-        f"  {mode}: {status} in {it} iterations, {time.perf_counter() - t0:.1f} s, "
-        f"f = {float(sol['f']):.4f}"
-    )
-    return {"ok": ok, "status": status, "iter": it, "w": np.array(sol["x"]).ravel(), "mode": mode}
+    widths = tuple(ENGINE_CLIP_WIDTHS_N if widths_n is None else widths_n)
+    if not prob.s.engine_lag:
+        widths = widths[-1:]  # no engine lag, no clip to smooth: one solve
+    w, it, res = np.asarray(w0, dtype=float), 0, None
+    for width in widths:
+        t0 = time.perf_counter()
+        sol = solver(x0=w, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx, p=width)
+        st = solver.stats()
+        status = str(st.get("return_status", "?"))
+        ok = bool(st.get("success", False)) or status in (
+            "Solve_Succeeded",
+            "Solved_To_Acceptable_Level",
+        )
+        it += int(st.get("iter_count", 0))
+        w = np.array(sol["x"]).ravel()
+        log(
+            f"  {mode} (engine clip width {width:g} N): {status} in "
+            f"{int(st.get('iter_count', 0))} iterations, {time.perf_counter() - t0:.1f} s, "
+            f"f = {float(sol['f']):.4f}"
+        )
+        res = {"ok": ok, "status": status, "iter": it, "w": w, "mode": mode, "width_n": width}
+    return res
 
 
 def _result(

@@ -272,11 +272,16 @@ def test_projected_guess_is_a_trajectory_of_the_nlp_dynamics():
     """The rate-projected flight of the baseline keeps every servo demand inside the rate
     limit, so the env's clip never acts and the NLP's multiple-shooting defects vanish
     (the NLP's step has no rate clip; it equals model.step to 1e-12 where the clip is
-    inactive). The flight as flown hits the rate limit on this start (the baseline pulls
-    hard): its defects are not small. Tolerance 1e-9 in scaled units (states of order 1)."""
+    inactive; its engine clip is the env's at width 0). The flight as flown hits the rate
+    limit on this start (the baseline pulls hard): its defects are not small. Tolerance
+    1e-9 in scaled units (states of order 1)."""
     setup = oracle._Setup(LONG, "nose_low", 0, None)
     prob = oracle._Problem(setup, 60)
-    defects = ca.Function("d", [prob.w], [prob.g_core])
+    g_core = ca.Function("d", [prob.w, prob.p], [prob.g_core])
+
+    def defects(w):
+        return g_core(w, 0.0)
+
     w_s, r = setup.par[oracle.P.SERVO_W], setup.par[oracle.P.SERVO_RATE]
     _, predict, _ = next(c for c in oracle._controllers(setup) if c[0] == "baseline_guess")
     out = {}
@@ -317,3 +322,57 @@ def test_jit_gives_the_same_recovery():
     b = oracle.solve(LONG, "custom", 0, time_limit_s=4.5, state=MILD, jit=True)
     _check_replay(b)
     assert abs(a.replay_altitude_loss_m - b.replay_altitude_loss_m) < 0.05
+
+
+ENGINE_CASES = [(LONG, {}), (LONG, {"aero": "cunis2019"}), (FULL, {})]
+
+
+@pytest.mark.parametrize(("env_id", "kwargs"), ENGINE_CASES)
+def test_nlp_engine_clip_equals_the_env_when_the_output_leaves_idle_max(env_id, kwargs):
+    """The env clips the engine lag's output b0 e1 + b1 e2 to idle..max while the lag
+    states are free; with its zero (b1 < 0) the output dips below idle when the throttle
+    opens from idle and overshoots the maximum. On such a throttle history (from the
+    deep_stall start, at idle: 7 s full, 6.5 s idle) the oracle's interval function with
+    the clip's width 0 equals ``model.step`` (1e-12 relative longitudinal, 1e-10 6-DoF, as
+    the interval test above); with the oracle's width its thrust is within width / 2 of
+    the kernels' (the smooth clip's bound) at every 5 ms state, and the unclipped output
+    (the old formulation's thrust) is not: it is more than 1 N away."""
+    from gtm_gym.dynamics.kernels import _engine_thrust
+
+    setup = oracle._Setup(env_id, "deep_stall", 0, kwargs)
+    model, par = setup.model, setup.par
+    F = oracle._interval_function(setup)
+    width = oracle.ENGINE_CLIP_WIDTHS_N[-1]
+    sm = symbolic.SymbolicModel(model, rate_limit=False, engine_clip_width_n=width)
+    e1s, e2s = ca.SX.sym("e1"), ca.SX.sym("e2")
+    thrust_nlp = ca.Function("t", [e1s, e2s], [sm.engine_output(e1s, e2s)])
+    i1, i2 = setup.eng
+    x = setup.x0.copy()
+    assert abs(_engine_thrust.py_func(x[i1], x[i2], par) - setup.t_idle) < 1e-9  # at idle
+    tol = 1e-10 if setup.full else 1e-12
+    raw, worst, worst_raw = [], 0.0, 0.0
+    history = [1.0] * 140 + [0.0] * 130  # throttle 0..1, 20 Hz (7 s full, 6.5 s idle)
+    for thr in history:
+        v = np.array(setup.u0, dtype=float)  # surfaces held, in rad
+        # the elevator towards 0.1 rad up (a flight that stays sane), inside the servo rate
+        # limit (the NLP imposes that limit as a constraint, its step has no rate clip)
+        si, ci = setup.surfaces[1 if setup.full else 0][:2]
+        step = 0.9 * par[oracle.P.SERVO_RATE] / par[oracle.P.SERVO_W]
+        v[ci] = x[si] + np.clip(-0.1 - x[si], -step, step)
+        v[setup.thr_i] = thr
+        u = setup.commands(v[None])[0]
+        want = x.copy()
+        for _ in range(setup.n_sub):  # the env's 5 ms steps, to see the output after each
+            want = model.step(want, u, n_sub=1)
+            t_env = _engine_thrust.py_func(want[i1], want[i2], par)
+            r = par[oracle.P.ENG_B0] * want[i1] + par[oracle.P.ENG_B1] * want[i2]
+            raw.append(r)
+            worst = max(worst, abs(float(thrust_nlp(want[i1], want[i2])) - t_env))
+            worst_raw = max(worst_raw, abs(r - t_env))
+        got = np.array(F(x, v, 0.0)[0]).ravel()
+        assert np.all(np.abs(got - want) <= tol * np.maximum(np.abs(want), 1.0)), got - want
+        x = want
+    raw = np.array(raw)
+    assert raw.min() < setup.t_idle - 1.0 and raw.max() > setup.t_max + 1.0, (raw.min(), raw.max())
+    assert worst <= width / 2 + 1e-12, worst
+    assert worst_raw > 1.0, worst_raw

@@ -12,11 +12,13 @@ recovery oracle, :mod:`agents.oracle`). Nothing here is used by the environments
   the ROS2 step with the same approximate Jacobian); ``outputs(x, u)`` the flight quantities
   the environment tests (V, alpha, gamma, theta, phi, rates, normalised rates, nz, thrust).
 
-Two switches turn the actuators' clips into smooth expressions for an optimiser, which then
-imposes them as constraints instead (at the start of each agent step, where they bind):
-``rate_limit=False`` drops the servo rate limit (a first-order servo toward the command),
-``engine_clip=False`` drops the engine's idle/maximum clip of the lagged thrust. With both
-on (the default) the expressions are exactly the simulator's.
+Switches turn the actuators' clips into smooth expressions for an optimiser:
+``rate_limit=False`` drops the servo rate limit (a first-order servo toward the command;
+the optimiser imposes the limit as a constraint instead), ``engine_clip=False`` drops the
+engine's idle/maximum clip of the lagged thrust, and ``engine_clip_width_n=w`` (a float or
+an ``SX`` symbol) replaces that clip by :func:`smooth_clip` of width ``w`` (within ``w / 2``
+of the clip everywhere, the clip itself at ``w = 0``). With the defaults the expressions
+are exactly the simulator's.
 """
 
 from __future__ import annotations
@@ -42,6 +44,19 @@ _H = kernel.HEADER_SIZE
 def clip(x, lo: float, hi: float):
     """``lo if x < lo else (hi if x > hi else x)`` (the kernels' clip) for SX or floats."""
     return ca.fmax(lo, ca.fmin(x, hi))
+
+
+def smooth_clip(x, lo: float, hi: float, width):
+    """The clip ``max(lo, min(x, hi))`` with each kink rounded by a hyperbola of width ``width``.
+
+    ``min(x, hi) ~ (x + hi - sqrt((x - hi)^2 + width^2)) / 2``, then the same for the max
+    with ``lo``: smooth (C-infinity) for ``width > 0``, within ``width / 2`` of the clip
+    (the largest error is at a kink; ``width^2 / (4 d)`` at a distance ``d`` from it),
+    and the clip itself for ``width = 0``. For SX or floats; ``width`` may be a symbol.
+    """
+    w2 = width * width
+    m = 0.5 * (x + hi - ca.sqrt((x - hi) * (x - hi) + w2))
+    return 0.5 * (m + lo + ca.sqrt((m - lo) * (m - lo) + w2))
 
 
 def _piece(ints: np.ndarray, vals: np.ndarray, pw: list, piece: int) -> list:
@@ -116,6 +131,7 @@ class SymbolicModel:
         *,
         rate_limit: bool = True,
         engine_clip: bool = True,
+        engine_clip_width_n=None,
     ) -> None:
         self.model = model
         self.full = isinstance(model, FullModel)
@@ -128,6 +144,9 @@ class SymbolicModel:
         self.eng_ideal = not model.engine_lag
         self.rate_limit = bool(rate_limit)
         self.engine_clip = bool(engine_clip)
+        self.engine_clip_width_n = engine_clip_width_n
+        if engine_clip_width_n is not None and not self.engine_clip:
+            raise ValueError("engine_clip_width_n needs engine_clip=True (it smooths that clip)")
         self.n_state = FS.N if self.full else LS.N
         self.n_controls = FC.N if self.full else LC.N
         self.dt = float(model.dt)
@@ -138,10 +157,13 @@ class SymbolicModel:
         return float(self.par[int(i)])
 
     def engine_output(self, e1, e2, clipped: bool | None = None):
-        """Thrust (N) of the engine-lag states (clipped to idle..max unless switched off)."""
+        """Thrust (N) of the engine-lag states: clipped to idle..max (as the simulator, or
+        :func:`smooth_clip` of width ``engine_clip_width_n`` if given) unless switched off."""
         t = self._p(P.ENG_B0) * e1 + self._p(P.ENG_B1) * e2
         if self.engine_clip if clipped is None else clipped:
-            t = clip(t, self._p(P.T_IDLE), self._p(P.T_MAX))
+            lo, hi = self._p(P.T_IDLE), self._p(P.T_MAX)
+            w = self.engine_clip_width_n
+            t = clip(t, lo, hi) if w is None else smooth_clip(t, lo, hi, w)
         return t
 
     def _engine_rates(self, cmd, e1, e2):
@@ -575,4 +597,12 @@ OUTPUT_NAMES = (
     "altitude",
 )
 
-__all__ = ["OUTPUT_NAMES", "SymbolicModel", "aero_coefficients", "clip", "functions", "table_expr"]
+__all__ = [
+    "OUTPUT_NAMES",
+    "SymbolicModel",
+    "aero_coefficients",
+    "clip",
+    "functions",
+    "smooth_clip",
+    "table_expr",
+]
