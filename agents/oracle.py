@@ -89,6 +89,8 @@ SMOOTHING = 1e-3
 # the widths (N) of the continuation, each solve from the previous answer; the last one's
 # thrust is within width / 2 of the env's clipped thrust (benchmarks/results/oracle.md)
 ENGINE_CLIP_WIDTHS_N = (0.05,)
+# the width of one more solve when IPOPT converged but the replay missed the success test
+ENGINE_CLIP_REFINE_N = 0.005
 
 
 def _require_casadi():
@@ -850,6 +852,14 @@ def solve(  # noqa: C901 (formulation, probe and replay in one documented sequen
                     res = _attempt(prob, "main", prob.pack(Xg, Vg, "main"), log)
                     iters += res["iter"]
         cand = None if "certificate" in res else _ipopt_candidate(setup, prob, res)
+        if cand is not None and not cand["recovered"] and res["ok"] and setup.engine_lag:
+            # converged, but the rounded clip's thrust (within width / 2 of the env's) was
+            # enough to miss the env's success test by its margins: once more, sharper
+            again = _attempt(prob, res["mode"], res["w"], log, (ENGINE_CLIP_REFINE_N,))
+            iters += again["iter"]
+            if again["ok"]:
+                res = again
+                cand = _ipopt_candidate(setup, prob, res)
         last = (prob, res, probe, h, cand)
         if (cand is not None and cand["recovered"]) or "certificate" in res or recovering:
             break
