@@ -144,8 +144,9 @@ def _check_replay(r: oracle.OracleResult) -> None:
     # every action was used: the episode ended on the plan's last action, not on a held one
     assert len(rp["actions"]) == len(r.actions)
     assert np.all(np.abs(r.actions) <= 1.0)
-    # optimiser and replay agree: the clips the plan avoids by constraints stay inactive,
-    # so the two differ by rounding only (measured < 1e-8 m); 0.05 m is "a fraction of a metre"
+    # optimiser and replay agree: the servo clip the plan avoids by a constraint stays
+    # inactive, and the plan's engine clip is the env's within 0.025 N (its rounding), so the
+    # two differ by that (measured 1.5e-4 m on deep_stall); 0.05 m is "a fraction of a metre"
     assert abs(m["altitude_loss_m"] - r.replay_altitude_loss_m) == 0.0
     assert r.replay_altitude_loss_m <= r.altitude_loss_m + 0.05
     assert r.replay_nz_max <= 2.5 and m["nz_min"] >= -1.0
