@@ -14,9 +14,10 @@ never mixed under one command). Written atomically.
         benchmarks/results/oracle_longitudinal --replace-scenarios
 
 replaces only the rows of the scenarios the run solved (its ``--scenarios``) and keeps
-``DST``'s other rows and its command; the two commands must agree but for ``--out`` and
-``--scenarios`` (the run's scenarios among ``DST``'s), so ``DST``'s command regenerates
-every row. Rows of other scenarios stay as they were made (by the code of their run).
+``DST``'s other rows and its command (a scenario new to ``DST`` is added to that command's
+``--scenarios``); the two commands must agree but for ``--out`` and ``--scenarios``, so
+``DST``'s command regenerates every row. Rows of other scenarios stay as they were made
+(by the code of their run).
 """
 
 from __future__ import annotations
@@ -69,9 +70,13 @@ def _replace_scenarios(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str]
     if src_sc is None:
         return "the source command has no --scenarios (use --replace for a whole run)"
     names = src_sc.split(",")
+    command = old["command"]
     outside = [n for n in names if dst_sc is not None and n not in dst_sc.split(",")]
-    if outside:
-        return f"scenarios {outside} are not among {dst_dir}'s ({dst_sc})"
+    if outside:  # new scenarios: DST's command runs them too from now on
+        args = shlex.split(command)
+        i = args.index("--scenarios")
+        args[i + 1] = ",".join([*dst_sc.split(","), *outside])
+        command = " ".join(shlex.quote(a) for a in args)
     got = {str(r["scenario"]) for r in src["results"]}
     if not got <= set(names):
         return f"the source has rows of scenarios {sorted(got - set(names))} it was not run on"
@@ -83,7 +88,7 @@ def _replace_scenarios(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str]
     for r in src["results"]:
         actions[(str(r["scenario"]), int(r["seed"]))] = r.pop("actions")
         rows.append(r)
-    return rows, actions, old["command"]
+    return rows, actions, command
 
 
 def main(argv=None) -> int:

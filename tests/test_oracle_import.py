@@ -62,7 +62,8 @@ def _run(folder: Path, command: str, rows: list[tuple[str, int, float]]) -> None
 
 def test_replace_scenarios_keeps_the_other_rows_and_the_command(tmp_path, capsys):
     """--replace-scenarios swaps one scenario's rows (and actions) for a run's and keeps
-    the results folder's other rows and its command; a run with other options is refused."""
+    the results folder's other rows and its command (a new scenario joins the command's
+    --scenarios); a run with other options is refused."""
     import json
 
     mod = _load()
@@ -91,7 +92,9 @@ def test_replace_scenarios_keeps_the_other_rows_and_the_command(tmp_path, capsys
     assert mod.main([str(tmp_path / "other"), str(tmp_path / "dst"), "--replace-scenarios"]) == 2
     assert "differ beyond --out and --scenarios" in capsys.readouterr().err
     assert json.loads((tmp_path / "dst" / "oracle.json").read_text()) == data
-    # a scenario the folder's command does not run: refused
+    # a scenario the folder's command does not run yet: added, and to the command
     _run(tmp_path / "nl", src_cmd.replace("deep_stall", "nose_low"), [("nose_low", 0, 5.0)])
-    assert mod.main([str(tmp_path / "nl"), str(tmp_path / "dst"), "--replace-scenarios"]) == 2
-    assert "not among" in capsys.readouterr().err
+    assert mod.main([str(tmp_path / "nl"), str(tmp_path / "dst"), "--replace-scenarios"]) == 0
+    data = json.loads((tmp_path / "dst" / "oracle.json").read_text())
+    assert data["command"] == dst_cmd.replace("stall,deep_stall", "stall,deep_stall,nose_low")
+    assert len(data["results"]) == 4
