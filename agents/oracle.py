@@ -39,7 +39,9 @@ final iterate and those flights (``source`` says which), even when IPOPT stops a
 The proof is the env: the solution's actions are replayed through ``gym.make`` with the
 same seed; a start counts as recovered (``outcome == "found"``) only if the env says so,
 and the reported loss of IPOPT's answer is the replay's (``altitude_loss_m`` keeps the
-plan's: they differ by the rounded clip's effect, a few millimetres).
+plan's: they differ by the rounded clip's effect, 1.5e-4 m on deep_stall where IPOPT
+converged; a converged solve whose replay misses the success test is repeated once with
+the clip rounded over :data:`ENGINE_CLIP_REFINE_N`).
 When the optimiser finds nothing, probes try to certify that nothing exists: the least
 peak airspeed with every other limit kept (above the overspeed limit: "infeasible by
 probe"), and the least altitude loss with the altitude floor lifted (below the floor:
