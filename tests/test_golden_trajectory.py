@@ -22,12 +22,12 @@ trigonometry may differ in the last bit on other platforms): the test runs only 
 
 from __future__ import annotations
 
-import importlib.util
 import platform
 import sys
 from pathlib import Path
 
 import pytest
+from script_util import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -38,12 +38,7 @@ EXPECTED_PERTURBED = "5d5d587cf45570508a1161e5ce9fcf867bff02e1bdefed6d40c82242d0
 
 
 def _load_script():
-    spec = importlib.util.spec_from_file_location(
-        "trajectory_hash", ROOT / "benchmarks" / "trajectory_hash.py"
-    )
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("benchmarks/trajectory_hash.py")
 
 
 pinned_platform = pytest.mark.skipif(
