@@ -1202,7 +1202,8 @@ def _map_tasks(tasks: list[tuple], workers: int, done: Callable[[dict], None]) -
                 file=sys.stderr,
             )
         else:
-            ray.init(address=os.environ["RAY_ADDRESS"])
+            if not ray.is_initialized():  # a caller's own connection is used as it is
+                ray.init(address=os.environ["RAY_ADDRESS"])
             remote = ray.remote(num_cpus=1)(_solve_task)
             pending = [remote.remote(t) for t in tasks]
             while pending:

@@ -30,6 +30,8 @@ def test_suite_on_a_local_ray_instance_equals_local_processes(tmp_path, monkeypa
     (local,) = oracle.run_suite(suite, tmp_path / "local", **kw)
 
     monkeypatch.setenv("RAY_ADDRESS", "local")
+    if ray.is_initialized():  # (another test's Ray, e.g. RLlib's): start from RAY_ADDRESS
+        ray.shutdown()
     capsys.readouterr()
     try:
         (remote,) = oracle.run_suite(suite, tmp_path / "ray", **kw)
