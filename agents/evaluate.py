@@ -155,7 +155,7 @@ def resolve_policy(policy, env_id: str, env_kwargs: dict | None = None, normaliz
     if hasattr(policy, "predict"):
         return (lambda o: policy.predict(o, deterministic=True)[0]), None, type(policy).__name__
     path = Path(policy)
-    if path.is_dir() and (path / "checkpoint" / "rllib_checkpoint.json").is_file():
+    if _is_rllib_run(path):
         # a gtm-train --engine rllib run (needs gtm-gym[rllib])
         from .rllib_policy import load_checkpoint_policy
 
@@ -169,6 +169,11 @@ def resolve_policy(policy, env_id: str, env_kwargs: dict | None = None, normaliz
     return loaded.predict, loaded.normalizer, loaded.description
 
 
+def _is_rllib_run(path: Path) -> bool:
+    """A ``gtm-train --engine rllib`` run folder (its policy is an RLlib checkpoint)."""
+    return path.is_dir() and (path / "checkpoint" / "rllib_checkpoint.json").is_file()
+
+
 def policy_fingerprint(policy, normalize: bool = True) -> str | None:
     """What a results file records as the policy it flew: "baseline", the sha256 of a
     model's files (:func:`gtm_gym.policies.policy_sha256`), or None for an in-memory model
@@ -178,7 +183,7 @@ def policy_fingerprint(policy, normalize: bool = True) -> str | None:
     if not isinstance(policy, (str, os.PathLike)):
         return None
     path = Path(policy)
-    if path.is_dir() and (path / "checkpoint").is_dir():
+    if _is_rllib_run(path):
         return None
     try:
         return policy_sha256(path, normalize=normalize)
