@@ -60,6 +60,7 @@ import json
 import math
 import os
 import shlex
+import statistics
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -1167,6 +1168,26 @@ def _fmt_cell(v):
     return v
 
 
+def coverage_summary(rows: Sequence[dict]) -> str:
+    """Outcomes per scenario and the wall time per start of ``rows`` (the figures that
+    ``benchmarks/results/oracle.md`` and the README quote; printed by
+    ``benchmarks/oracle_import.py`` and ``benchmarks/oracle_summary.py``)."""
+    lines = []
+    for name in sorted({str(r["scenario"]) for r in rows}):
+        counts: dict[str, int] = {}
+        for r in rows:
+            if str(r["scenario"]) == name:
+                counts[str(r["outcome"])] = counts.get(str(r["outcome"]), 0) + 1
+        lines.append(f"{name}: " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())))
+    wall = sorted(float(r["wall_time_s"]) for r in rows)
+    if wall:
+        lines.append(
+            f"wall time: {sum(wall):.0f} s over {len(wall)} starts, median "
+            f"{statistics.median(wall):.1f} s, mean {statistics.fmean(wall):.1f} s per start"
+        )
+    return "\n".join(lines)
+
+
 def read_results(path: str | os.PathLike) -> list[dict]:
     """Rows of an ``oracle.csv`` (numbers parsed; the comment line skipped)."""
     text = Path(path).read_text(encoding="utf-8")
@@ -1377,6 +1398,7 @@ __all__ = [
     "NONE_FOUND",
     "OracleResult",
     "compare",
+    "coverage_summary",
     "comparison_markdown",
     "read_results",
     "replay",

@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import json
 import shlex
-import statistics
 import sys
 from pathlib import Path
 
@@ -125,7 +124,7 @@ def main(argv=None) -> int:
             f"{len(src['results'])} rows from {args.src} replace their scenarios' rows; "
             f"{len(rows)} rows in {dst_dir}; command: {command}"
         )
-        print(summary(rows))
+        print(oracle.coverage_summary(rows))
         return 0
     opts, _ = _without_out(src["command"])
     if "--out" not in shlex.split(src["command"]):
@@ -158,27 +157,8 @@ def main(argv=None) -> int:
         f"{len(src['results'])} rows from {args.src}; {len(by_key)} rows in {dst_dir}; "
         f"command: {command}"
     )
-    print(summary(list(by_key.values())))
+    print(oracle.coverage_summary(list(by_key.values())))
     return 0
-
-
-def summary(rows: list[dict]) -> str:
-    """Outcomes per scenario and the wall time per start of ``rows`` (the figures that
-    ``benchmarks/results/oracle.md`` and the README quote)."""
-    lines = []
-    for name in sorted({str(r["scenario"]) for r in rows}):
-        counts: dict[str, int] = {}
-        for r in rows:
-            if str(r["scenario"]) == name:
-                counts[str(r["outcome"])] = counts.get(str(r["outcome"]), 0) + 1
-        lines.append(f"{name}: " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())))
-    wall = sorted(float(r["wall_time_s"]) for r in rows)
-    if wall:
-        lines.append(
-            f"wall time: {sum(wall):.0f} s over {len(wall)} starts, median "
-            f"{statistics.median(wall):.1f} s, mean {statistics.fmean(wall):.1f} s per start"
-        )
-    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -10,7 +10,6 @@ The figures the README and ``benchmarks/results/oracle.md`` quote, from each fol
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import sys
 from pathlib import Path
 
@@ -18,13 +17,6 @@ try:  # a checkout run with PYTHONPATH=. first (the installed package may be ano
     from agents import oracle
 except ImportError:
     from gtm_gym_agents import oracle
-
-_spec = importlib.util.spec_from_file_location(
-    "oracle_import", Path(__file__).with_name("oracle_import.py")
-)
-assert _spec is not None and _spec.loader is not None
-_import = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_import)
 
 
 def main(argv=None) -> int:
@@ -37,7 +29,7 @@ def main(argv=None) -> int:
             print(f"oracle_summary: no {path}", file=sys.stderr)
             return 2
         print(f"{folder}: {path.read_text(encoding='utf-8').splitlines()[0]}")
-        print(_import.summary(oracle.read_results(path)))
+        print(oracle.coverage_summary(oracle.read_results(path)))
     return 0
 
 

@@ -1,4 +1,5 @@
-"""benchmarks/oracle_import.py's summary: the coverage figures the oracle page quotes."""
+"""benchmarks/oracle_import.py and oracle_report.py, and the coverage figures the oracle page
+quotes (agents.oracle.coverage_summary)."""
 
 from __future__ import annotations
 
@@ -10,13 +11,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_summary_counts_outcomes_per_scenario_and_wall_time():
-    mod = load_script("benchmarks/oracle_import.py")
+    from agents.oracle import coverage_summary
+
     rows = [
         {"scenario": "stall", "outcome": "found", "wall_time_s": 10.0},
         {"scenario": "nose_low", "outcome": "found", "wall_time_s": 2.0},
         {"scenario": "nose_low", "outcome": "infeasible_by_probe", "wall_time_s": 30.0},
     ]
-    assert mod.summary(rows).splitlines() == [
+    assert coverage_summary(rows).splitlines() == [
         "nose_low: 1 found, 1 infeasible_by_probe",
         "stall: 1 found",
         "wall time: 42 s over 3 starts, median 10.0 s, mean 14.0 s per start",
