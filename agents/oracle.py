@@ -1188,6 +1188,19 @@ def coverage_summary(rows: Sequence[dict]) -> str:
     return "\n".join(lines)
 
 
+def suite_env_kwargs(command: str, root: str | os.PathLike = ".") -> dict:
+    """The env arguments of the suite named by a ``gtm-oracle`` command (its ``--suite``): the
+    rows do not repeat them, and without them a corrected-fit row would be replayed on the
+    default 2018 fit. ``{}`` when the command names no suite."""
+    from .evaluate import load_suite
+
+    args = shlex.split(command.removeprefix("gtm-oracle "))
+    if "--suite" not in args or args.index("--suite") + 1 >= len(args):
+        return {}
+    suite = load_suite(Path(root) / args[args.index("--suite") + 1])
+    return dict(suite.get("env_kwargs") or {})
+
+
 def read_results(path: str | os.PathLike) -> list[dict]:
     """Rows of an ``oracle.csv`` (numbers parsed; the comment line skipped)."""
     text = Path(path).read_text(encoding="utf-8")
@@ -1404,4 +1417,5 @@ __all__ = [
     "replay",
     "run_suite",
     "solve",
+    "suite_env_kwargs",
 ]

@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import shlex
 import sys
 from pathlib import Path
 
@@ -25,10 +24,10 @@ import numpy as np
 
 try:  # a checkout (PYTHONPATH=.): its own agents/ first, not an older installed copy
     from agents import oracle
-    from agents.evaluate import atomic_write, load_suite, resolve_policy
+    from agents.evaluate import atomic_write, resolve_policy
 except ImportError:  # installed: the repository's agents/ folder is the package gtm_gym_agents
     from gtm_gym_agents import oracle
-    from gtm_gym_agents.evaluate import atomic_write, load_suite, resolve_policy
+    from gtm_gym_agents.evaluate import atomic_write, resolve_policy
 
 
 def policy_trajectory(
@@ -101,17 +100,6 @@ def plot(path: Path, title: str, runs: dict[str, dict]) -> None:
     plt.close(fig)
 
 
-def suite_env_kwargs(command: str, root: Path = Path(".")) -> dict:
-    """The env arguments of the suite named by a ``gtm-oracle`` command (its ``--suite``): the
-    rows do not repeat them, and without them a corrected-fit row would be replayed on the
-    default 2018 fit. ``{}`` when the command names no suite."""
-    args = shlex.split(command.removeprefix("gtm-oracle "))
-    if "--suite" not in args or args.index("--suite") + 1 >= len(args):
-        return {}
-    suite = load_suite(root / args[args.index("--suite") + 1])
-    return dict(suite.get("env_kwargs") or {})
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("results", help="folder with oracle.json (gtm-oracle --out)")
@@ -125,7 +113,7 @@ def main(argv=None) -> int:
         print("no results", file=sys.stderr)
         return 1
     env_id = rows[0]["env_id"]
-    suite_kw = suite_env_kwargs(data.get("command", ""))
+    suite_kw = oracle.suite_env_kwargs(data.get("command", ""))
     predict, norm, desc = resolve_policy(args.policy, env_id, suite_kw)
     bpredict, _, _ = resolve_policy("baseline", env_id, suite_kw)
     policy_eps: dict[str, list] = {}

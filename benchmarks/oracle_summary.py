@@ -4,14 +4,21 @@
         benchmarks/results/oracle_longitudinal_cunis2019
 
 The figures the README and ``benchmarks/results/oracle.md`` quote, from each folder's
-``oracle.csv`` (``benchmarks/oracle_import.py`` prints the same after an import).
+``oracle.csv`` (``benchmarks/oracle_import.py`` prints the same after an import). With
+``--pitch``, also the range of the start's pitch per scenario and outcome (each start reset
+through ``gym.make`` with the suite's env arguments): the figures the scenario files quote.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
+
+import gymnasium as gym
+
+import gtm_gym  # noqa: F401  (registers the ids)
 
 try:  # a checkout run with PYTHONPATH=. first (the installed package may be another checkout's)
     from agents import oracle
@@ -19,9 +26,25 @@ except ImportError:
     from gtm_gym_agents import oracle
 
 
+def pitch_ranges(rows: list[dict], env_kwargs: dict) -> list[str]:
+    """Per scenario and outcome: how many starts, and their start pitch range (deg)."""
+    by: dict[tuple[str, str], list[float]] = {}
+    for r in rows:
+        env = gym.make(str(r["env_id"]), scenario=str(r["scenario"]), **env_kwargs)
+        _, info = env.reset(seed=int(r["seed"]))
+        env.close()
+        theta = math.degrees(info["initial_condition"]["theta_rad"])
+        by.setdefault((str(r["scenario"]), str(r["outcome"])), []).append(theta)
+    return [
+        f"{sc} {out}: {len(v)} starts, pitch {min(v):.1f} to {max(v):.1f} deg"
+        for (sc, out), v in sorted(by.items())
+    ]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+", help="results folders with oracle.csv")
+    ap.add_argument("--pitch", action="store_true", help="start pitch range per outcome")
     args = ap.parse_args(argv)
     for folder in args.folders:
         path = Path(folder) / "oracle.csv"
@@ -29,7 +52,13 @@ def main(argv=None) -> int:
             print(f"oracle_summary: no {path}", file=sys.stderr)
             return 2
         print(f"{folder}: {path.read_text(encoding='utf-8').splitlines()[0]}")
-        print(oracle.coverage_summary(oracle.read_results(path)))
+        rows = oracle.read_results(path)
+        print(oracle.coverage_summary(rows))
+        if args.pitch:
+            command = (
+                path.read_text(encoding="utf-8").splitlines()[0].removeprefix("# regenerate: ")
+            )
+            print("\n".join(pitch_ranges(rows, oracle.suite_env_kwargs(command))))
     return 0
 
 

@@ -28,11 +28,12 @@ def test_summary_counts_outcomes_per_scenario_and_wall_time():
 def test_report_replays_on_the_suites_fit():
     """oracle_report.py replays each stored row with the env arguments of the suite its
     command names (the rows do not repeat them): the corrected fit's rows on cunis2019."""
-    mod = load_script("benchmarks/oracle_report.py")
+    from agents.oracle import suite_env_kwargs
+
     cmd = "gtm-oracle --suite configs/benchmarks/longitudinal_cunis2019.yaml --out x --jit"
-    assert mod.suite_env_kwargs(cmd, ROOT) == {"aero": "cunis2019"}
-    assert mod.suite_env_kwargs(cmd.replace("_cunis2019", ""), ROOT) == {}
-    assert mod.suite_env_kwargs("gtm-oracle --out x", ROOT) == {}
+    assert suite_env_kwargs(cmd, ROOT) == {"aero": "cunis2019"}
+    assert suite_env_kwargs(cmd.replace("_cunis2019", ""), ROOT) == {}
+    assert suite_env_kwargs("gtm-oracle --out x", ROOT) == {}
 
 
 def _load():

@@ -1,7 +1,8 @@
 # What is recoverable (the recovery oracle, benchmarks/results/oracle.md; data in
 # benchmarks/results/oracle_longitudinal*/oracle.csv, longitudinal frozen suite, 50 starts):
-# on the 2018 fit it found no recovery for 16 of the 50, all with pitch above 47 deg (it
-# recovers some up to 55 deg); IPOPT stopped on a non-finite model value (15) or in
+# on the 2018 fit it found no recovery for 16 of the 50, pitch 47.6 to 59.7 deg (it recovers
+# some up to 55.1 deg: `python benchmarks/oracle_summary.py --pitch
+# benchmarks/results/oracle_longitudinal`); IPOPT stopped on a non-finite model value (15) or in
 # restoration (1), so these are "none found", not evidence that no recovery exists. On the
 # corrected 2019 fit it recovers all 50, with no altitude lost.
 name: nose_high

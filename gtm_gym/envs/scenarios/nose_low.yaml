@@ -1,8 +1,9 @@
 # What is recoverable (the recovery oracle, benchmarks/results/oracle.md; data in
 # benchmarks/results/oracle_longitudinal*/oracle.csv, longitudinal frozen suite, 50 starts):
 # on the 2018 fit 18 of the 50 are beyond recovery by the oracle's probe (even the least peak
-# airspeed is above the overspeed limit): the steep draws, pitch -26 to -60 deg; every start it
-# recovers has pitch above -41 deg. On the corrected 2019 fit it recovers all 50. The draw is
+# airspeed is above the overspeed limit): the steep draws, pitch -25.5 to -59.7 deg; every
+# start it recovers has pitch -40.3 deg or above (`python benchmarks/oracle_summary.py --pitch
+# benchmarks/results/oracle_longitudinal`). On the corrected 2019 fit it recovers all 50. The draw is
 # kept (changing it would change every benchmark); a 2018 success rate near 62 % is the ceiling.
 name: nose_low
 description: >
