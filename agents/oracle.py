@@ -1178,7 +1178,20 @@ def coverage_summary(rows: Sequence[dict]) -> str:
         for r in rows:
             if str(r["scenario"]) == name:
                 counts[str(r["outcome"])] = counts.get(str(r["outcome"]), 0) + 1
-        lines.append(f"{name}: " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())))
+        line = f"{name}: " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items()))
+        loss = [
+            float(r["replay_altitude_loss_m"])
+            for r in rows
+            if str(r["scenario"]) == name
+            and _truthy(r.get("found"))
+            and "replay_altitude_loss_m" in r
+        ]
+        if loss:  # the replayed loss of the recoveries (what the env confirmed)
+            line += (
+                f"; replayed loss of the found mean {statistics.fmean(loss):.2f} m "
+                f"({min(loss):.2f}-{max(loss):.2f})"
+            )
+        lines.append(line)
     wall = sorted(float(r["wall_time_s"]) for r in rows)
     if wall:
         lines.append(

@@ -90,3 +90,34 @@ def test_replace_scenarios_keeps_the_other_rows_and_the_command(tmp_path, capsys
     data = json.loads((tmp_path / "dst" / "oracle.json").read_text())
     assert data["command"] == dst_cmd.replace("stall,deep_stall", "stall,deep_stall,nose_low")
     assert len(data["results"]) == 4
+
+
+def test_summary_gives_the_replayed_loss_of_the_found_starts_only():
+    from agents.oracle import coverage_summary
+
+    rows = [
+        {
+            "scenario": "stall",
+            "outcome": "found",
+            "found": True,
+            "wall_time_s": 1.0,
+            "replay_altitude_loss_m": 2.0,
+        },
+        {
+            "scenario": "stall",
+            "outcome": "found",
+            "found": "True",
+            "wall_time_s": 1.0,
+            "replay_altitude_loss_m": 4.0,
+        },
+        {
+            "scenario": "stall",
+            "outcome": "none_found",
+            "found": False,
+            "wall_time_s": 1.0,
+            "replay_altitude_loss_m": 99.0,
+        },
+    ]
+    assert coverage_summary(rows).splitlines()[0] == (
+        "stall: 2 found, 1 none_found; replayed loss of the found mean 3.00 m (2.00-4.00)"
+    )
