@@ -13,7 +13,8 @@ value is parsed as YAML); ``--env-kwargs KEY=VALUE ...`` overrides ``env_kwargs`
 
 The run directory ``runs/<name>-<YYYYmmdd-HHMMSS>/`` gets: config.yaml (resolved),
 command.txt, TensorBoard logs, model.zip, vecnormalize.pkl, best_model.zip (+
-best_vecnormalize.pkl), metrics.csv (the evaluation curve), each written atomically;
+best_vecnormalize.pkl: the first validation point with the highest success, ties going to the
+lower mean altitude loss), metrics.csv (the evaluation curve), each written atomically;
 model.zip and vecnormalize.pkl are also written at each validation, a checkpoint that
 ``--resume`` continues from even after a SIGKILL. ``RUN_DIR/.lock`` keeps a second trainer
 off the folder. Every config value is checked, and the env and model are built, before the
@@ -242,7 +243,7 @@ def make_eval_callback(
             super().__init__()
             self.freq = int(ev["freq"])
             self.next_eval = self.freq
-            self.best = max((float(r["success_rate"]) for r in rows), default=-1.0)
+            self.best = max((validation_rank(r) for r in rows), default=(-1.0, -math.inf))
 
         def _on_training_start(self) -> None:
             # the next multiple of freq after the current count: a resumed run does not
@@ -287,14 +288,27 @@ def make_eval_callback(
             self.logger.record("eval/success_rate", s["success_rate"])
             self.logger.record("eval/mean_reward", s["mean_return"])
             self.logger.record("eval/mean_altitude_loss", s["altitude_loss_mean_m"])
-            if s["success_rate"] > self.best:
-                self.best = s["success_rate"]
+            if validation_rank(row) > self.best:
+                self.best = validation_rank(row)
                 save_model(self.model, run_dir / "best_model.zip")
                 save_vecnormalize(vecnorm, run_dir / "best_vecnormalize.pkl")
                 if latest is not None:
                     _replace_dir(latest, run_dir / "recordings" / "best")
 
     return EvalCallback()
+
+
+def validation_rank(row: dict) -> tuple[float, float]:
+    """How good a validation point is: higher success first, then (among equal success)
+    lower mean altitude loss. Success saturates where some validation upsets are beyond
+    recovery (the 2018 fit's steep nose_low draws), and the altitude loss still tells the
+    points apart; a point without a loss figure ranks last among its equals."""
+    loss = row.get("mean_altitude_loss")
+    try:
+        loss = float(loss)
+    except (TypeError, ValueError):
+        loss = math.nan
+    return float(row["success_rate"]), (-loss if math.isfinite(loss) else -math.inf)
 
 
 def _replace_dir(src: Path, dst: Path) -> None:

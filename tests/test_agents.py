@@ -184,6 +184,21 @@ def test_resume_continues(runs, tmp_path):
     assert int(rows[-1]["timesteps"]) >= 384
 
 
+def test_best_model_rule_breaks_success_ties_by_altitude_loss():
+    # the rule that picks best_model.zip: success first, then the lower mean altitude loss
+    rows = [
+        {"success_rate": "0.75", "mean_altitude_loss": "30.0"},
+        {"success_rate": "0.7875", "mean_altitude_loss": "35.5"},
+        {"success_rate": "0.7875", "mean_altitude_loss": "25.0"},
+        {"success_rate": "0.7875", "mean_altitude_loss": "25.0"},  # a tie: the first stays
+        {"success_rate": "0.7875", "mean_altitude_loss": ""},  # no loss figure: last
+    ]
+    ranks = [train.validation_rank(r) for r in rows]
+    assert max(range(len(rows)), key=lambda i: ranks[i]) == 2
+    assert ranks[1] > ranks[0] and ranks[4] < ranks[1]
+    assert sorted(ranks) == [ranks[0], ranks[4], ranks[1], ranks[2], ranks[3]]
+
+
 def test_set_and_schedules():
     cfg = train.apply_set({"a": {"b": 1}}, ["a.b=2.5", "c=[1, 2]", "d.e=lin_1e-3"])
     assert cfg == {"a": {"b": 2.5}, "c": [1, 2], "d": {"e": "lin_1e-3"}}
