@@ -7,11 +7,17 @@ The figures the README and ``benchmarks/results/oracle.md`` quote, from each fol
 ``oracle.csv`` (``benchmarks/oracle_import.py`` prints the same after an import). With
 ``--pitch``, also the range of the start's pitch per scenario and outcome (each start reset
 through ``gym.make`` with the suite's env arguments): the figures the scenario files quote.
+With ``--policy-results results.json`` (``gtm-eval``'s, on the same suite), also the results
+table's oracle columns for that policy (:func:`agents.oracle.compare`), without replaying:
+
+    python benchmarks/oracle_summary.py benchmarks/results/oracle_longitudinal \
+        --policy-results runs/results/longitudinal-longitudinal/results.json
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from pathlib import Path
@@ -45,7 +51,19 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+", help="results folders with oracle.csv")
     ap.add_argument("--pitch", action="store_true", help="start pitch range per outcome")
+    ap.add_argument(
+        "--policy-results",
+        metavar="RESULTS_JSON",
+        help="gtm-eval's results.json on the same suite: the oracle columns for that policy",
+    )
     args = ap.parse_args(argv)
+    episodes = None
+    if args.policy_results:
+        try:
+            episodes = json.loads(Path(args.policy_results).read_text(encoding="utf-8"))["episodes"]
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            print(f"oracle_summary: --policy-results {args.policy_results}: {e}", file=sys.stderr)
+            return 2
     for folder in args.folders:
         path = Path(folder) / "oracle.csv"
         if not path.is_file():
@@ -59,6 +77,8 @@ def main(argv=None) -> int:
                 path.read_text(encoding="utf-8").splitlines()[0].removeprefix("# regenerate: ")
             )
             print("\n".join(pitch_ranges(rows, oracle.suite_env_kwargs(command))))
+        if episodes is not None:
+            print(oracle.comparison_markdown(oracle.compare(rows, episodes)))
     return 0
 
 

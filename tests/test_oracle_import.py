@@ -121,3 +121,36 @@ def test_summary_gives_the_replayed_loss_of_the_found_starts_only():
     assert coverage_summary(rows).splitlines()[0] == (
         "stall: 2 found, 1 none_found; replayed loss of the found mean 3.00 m (2.00-4.00)"
     )
+
+
+def test_summary_prints_the_oracle_columns_of_a_policys_results(tmp_path, capsys):
+    """--policy-results: the results table's oracle columns from gtm-eval's results.json on
+    the committed 2018 longitudinal oracle data (a policy losing twice the oracle's altitude
+    on every nose_low start the oracle recovers, and failing the others)."""
+    import json
+
+    from agents.oracle import read_results
+    from tests.script_util import ROOT, load_script
+
+    folder = ROOT / "benchmarks/results/oracle_longitudinal"
+    rows = [r for r in read_results(folder / "oracle.csv") if r["scenario"] == "nose_low"]
+    recovered = [r for r in rows if r["replay_termination_reason"] == "success"]
+    episodes = {
+        "nose_low": [
+            {
+                "seed": int(r["seed"]),
+                "recovered": r in recovered,
+                "altitude_loss_m": 2.0 * max(1.0, float(r["replay_altitude_loss_m"])),
+            }
+            for r in rows
+        ]
+    }
+    path = tmp_path / "results.json"
+    path.write_text(json.dumps({"episodes": episodes}))
+    mod = load_script("benchmarks/oracle_summary.py")
+    assert mod.main([str(folder), "--policy-results", str(path)]) == 0
+    out = capsys.readouterr().out
+    line = next(ln for ln in out.splitlines() if ln.startswith("| nose_low |"))
+    assert line.endswith("| 100% | 2.00 |"), line
+    assert f"({len(recovered)})" in line
+    assert mod.main([str(folder), "--policy-results", str(tmp_path / "none.json")]) == 2
