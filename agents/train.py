@@ -12,9 +12,10 @@ mapping; ``lin_3e-4`` linear schedules; ``activation_fn: tanh|relu|elu|leaky_rel
 value is parsed as YAML); ``--env-kwargs KEY=VALUE ...`` overrides ``env_kwargs`` keys.
 
 The run directory ``runs/<name>-<YYYYmmdd-HHMMSS>/`` gets: config.yaml (resolved),
-command.txt, TensorBoard logs, model.zip, vecnormalize.pkl, best_model.zip (+
-best_vecnormalize.pkl: the first validation point with the highest success, ties going to the
-lower mean altitude loss), metrics.csv (the evaluation curve), each written atomically;
+command.txt (one line per command that trained it: a ``--resume`` appends its own),
+TensorBoard logs, model.zip, vecnormalize.pkl, best_model.zip (+ best_vecnormalize.pkl: the
+first validation point with the highest success, ties going to the lower mean altitude
+loss), metrics.csv (the evaluation curve), each written atomically;
 model.zip and vecnormalize.pkl are also written at each validation, a checkpoint that
 ``--resume`` continues from even after a SIGKILL. ``RUN_DIR/.lock`` keeps a second trainer
 off the folder. Every config value is checked, and the env and model are built, before the
@@ -697,7 +698,12 @@ def _train(args, argv, stop: _StopRequest, cfg: dict, run_dir: Path, built) -> i
 
     atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(cfg, sort_keys=False))
     cmd = shlex.join(["gtm-train", *(sys.argv[1:] if argv is None else argv)])
-    atomic_write_text(run_dir / "command.txt", cmd + "\n")
+    # a resumed run appends its command: the file is the run's whole history (a --resume
+    # with --set may change the config for the steps after it)
+    before = ""
+    if args.resume and (run_dir / "command.txt").is_file():
+        before = (run_dir / "command.txt").read_text(encoding="utf-8")
+    atomic_write_text(run_dir / "command.txt", before + cmd + "\n")
 
     if args.engine == "rllib":
         from . import rllib_train

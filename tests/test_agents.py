@@ -179,9 +179,14 @@ def test_resume_continues(runs, tmp_path):
 
     run = tmp_path / "resumed"
     shutil.copytree(runs["ppo"], run)
+    first = (run / "command.txt").read_text()
     assert train.main(["--resume", str(run), "--set", "n_timesteps=384"]) == 0
     rows = train.read_metrics(run / "metrics.csv")
     assert int(rows[-1]["timesteps"]) >= 384
+    # the run's history: the first command, then the resume's
+    assert (run / "command.txt").read_text() == (
+        first + f"gtm-train --resume {run} --set n_timesteps=384\n"
+    )
 
 
 def test_best_model_rule_breaks_success_ties_by_altitude_loss():
