@@ -7,6 +7,7 @@ import pickle
 import subprocess
 import sys
 import warnings
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -506,6 +507,36 @@ def test_scenario_draws_valid(env_id, scenario):
         assert seen == expected
     else:
         assert seen == {scenario}
+
+
+@pytest.mark.parametrize(
+    "path, weights",
+    [
+        (
+            "longitudinal_nose_low_x2.yaml",
+            {"deep_stall": 1, "stall": 1, "nose_high": 1, "nose_low": 2},
+        ),
+        (
+            "longitudinal_stall_nose_low_x2.yaml",
+            {"deep_stall": 1, "stall": 2, "nose_high": 1, "nose_low": 2},
+        ),
+    ],
+)
+def test_training_mixtures_weight_by_repeated_names(path, weights):
+    """The training scenario files (configs/scenarios/): a name listed twice in a mixture is
+    drawn twice as often. 3000 resets: each share within 4 binomial standard deviations
+    (at most 3.6 %) of its weight's."""
+    file = Path(__file__).resolve().parents[1] / "configs" / "scenarios" / path
+    env = gym.make(LONG_ID, scenario=str(file)).unwrapped
+    n = 3000
+    counts = dict.fromkeys(weights, 0)
+    env.reset(seed=0)
+    for _ in range(n):
+        counts[env.reset()[1]["initial_condition"]["scenario"]] += 1
+    total = sum(weights.values())
+    for name, w in weights.items():
+        p = w / total
+        assert abs(counts[name] / n - p) < 4 * math.sqrt(p * (1 - p) / n), (name, counts)
 
 
 @pytest.mark.parametrize("env_id", IDS)

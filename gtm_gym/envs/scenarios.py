@@ -10,7 +10,8 @@ A scenario file (``gtm_gym/envs/scenarios/<name>.yaml``) says what it draws:
   scales linearly up to the full range at 1);
 - ``equilibrium``: start in the model's highest-alpha equilibrium for a drawn
   held elevator and throttle (``deep_stall``);
-- ``mixture``: an equal mixture of other scenarios;
+- ``mixture``: a mixture of other scenarios (names or YAML paths), each drawn equally
+  often (a name listed k times is drawn k times as often: a weighting);
 - ``variants``: which environments accept it (``full``, ``longitudinal``).
 
 Draws use only the generator passed in, in a fixed key order, so a seed
