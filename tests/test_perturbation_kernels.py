@@ -240,3 +240,69 @@ def test_aero_factors_on_the_section_iii_fit_are_refused_at_construction():
     env = gym.make(LONG_ID, aero="report-longitudinal", randomize={"mass": [0.9, 1.1]})
     _, info = env.reset(seed=0)
     assert set(info["perturbation"]["parameters"]) == {"mass"}
+
+
+def _raw_uniforms(raw):
+    return (raw >> np.uint64(11)) * (1.0 / 2.0**53)
+
+
+def _raw_key(raw):
+    return (raw >> np.uint64(12)).astype(np.float64)
+
+
+def test_raw_outputs_give_numpys_uniforms_and_key():
+    """EpisodeDraws.draw takes PCG64's raw 64-bit outputs for the uniforms and the key (the
+    conversions of perturbation_kernels.write_draws): they are the numbers of rng.random()
+    (top 53 bits times 2**-53) and rng.integers(0, 2**52) (top 52 bits) bit for bit, and
+    the generator ends where those calls leave it (many seeds, so that any rejection in
+    numpy's bounded draw would show)."""
+    for seed in range(300):
+        a, b = pert.generator(seed), pert.generator(seed)
+        u = a.random(29)
+        key = a.integers(0, 2**52, size=40)
+        raw = b.bit_generator.random_raw(69)
+        assert _same(_raw_uniforms(raw[:29]), u)
+        assert _same(_raw_key(raw[29:]), key.astype(np.float64))
+        assert a.bit_generator.state == b.bit_generator.state
+        # one at a time or as one array: the same numbers
+        c = pert.generator(seed)
+        one = [c.bit_generator.random_raw() for _ in range(69)]
+        assert np.array_equal(np.array(one, dtype=np.uint64), raw)
+    # the uniforms cover [0, 1) to the last bit
+    assert _raw_uniforms(np.array([0, 2**64 - 1], dtype=np.uint64)).tolist() == [
+        0.0,
+        1.0 - 2.0**-53,
+    ]
+
+
+@pytest.mark.parametrize("bits", [np.random.PCG64, np.random.MT19937])
+def test_draws_from_any_bit_generator_equal_the_sequential_calls(bits):
+    """The batched draw gives the per-aircraft sequential calls' numbers (uniforms, model,
+    key, normals in that order), for PCG64 (raw outputs) and another bit generator (the
+    calls themselves), one aero model or two; generators end in the same state."""
+    for kwargs in (CASES[0][1], {"randomize": "strong", "sensor_noise": "moderate"}):
+        env = gym.make(FULL_ID, **kwargs).unwrapped
+        ep = _episodes(env._setup)
+        n = 9
+        rngs = [np.random.Generator(bits(50 + i)) for i in range(n)]
+        refs = [np.random.Generator(bits(50 + i)) for i in range(n)]
+        rec = ep.new_records(n)
+        PAR, TAB = np.zeros((n, P.N)), np.zeros((n, int(env._setup.si[core.SI.TAB_LEN])))
+        rows = [7, 2, 3, 8]
+        ep.draw(rngs, rows, rec, PAR, TAB)
+        for i in rows:
+            g = refs[i]
+            v = ep.low + ep.span * g.random(ep.n_par)
+            model = int(g.integers(ep.n_models)) if ep.n_models > 1 else 0
+            key = float(g.integers(0, 2**52))
+            bias = g.standard_normal(ep.n_noise) * ep.bias_sd
+            assert rec[i, pk.I.MODEL] == model
+            assert rec[i, pk.I.KEY] == key
+            assert _same(rec[i, pk.I.PARAMS : pk.I.PARAMS + ep.n_par], v)
+            assert _same(rec[i, ep.b0 :], bias)
+            # where the calls left it (the next raw outputs agree)
+            assert np.array_equal(
+                rngs[i].bit_generator.random_raw(4), g.bit_generator.random_raw(4)
+            )
+        untouched = [i for i in range(n) if i not in rows]
+        assert not rec[untouched].any()

@@ -642,25 +642,43 @@ class EpisodeDraws:
         rows_a = np.asarray(rows, dtype=np.int64)
         m = rows_a.size
         k_par = self.n_par
-        u = np.empty((m, k_par))
         model = np.zeros(m, dtype=np.int64)
         z = np.empty((m, self.n_noise)) if self.sensor else np.empty((0, 0))
-        n_models, keyed, sensor, n_noise = self.n_models, self.keyed, self.sensor, self.n_noise
+        n_models, keyed, sensor = self.n_models, self.keyed, self.sensor
+        # per aircraft, in this order: the parameters' uniforms, the model, the generator
+        # key, the biases' normals. The uniforms and the key come as the bit generator's
+        # raw 64-bit outputs (one call instead of two), which write_draws turns into the
+        # numbers of rng.random() and rng.integers(0, 2**52), bit for bit
+        raw = np.zeros((m, k_par + 1), dtype=np.uint64)
+        n_raw = k_par + 1 if keyed else k_par
         for r, i in enumerate(rows_a.tolist()):
             g = rngs[i]
-            if k_par:
-                g.random(out=u[r])
-            if n_models > 1:
+            bits = g.bit_generator
+            if type(bits) is not np.random.PCG64:  # the identities hold for PCG64 only:
+                # the same numbers from the calls, as the raw outputs that give them
+                u_r = g.random(k_par)
+                raw[r, :k_par] = (u_r * 2.0**53).astype(np.uint64) << np.uint64(11)
+                if n_models > 1:
+                    model[r] = g.integers(n_models)
+                if keyed:
+                    raw[r, k_par] = np.uint64(g.integers(0, 2**52)) << np.uint64(12)
+            elif n_models > 1:  # the model's draw sits between the uniforms and the key
+                if k_par:
+                    raw[r, :k_par] = bits.random_raw(k_par)
                 model[r] = g.integers(n_models)
-            rec[i, 1] = g.integers(0, 2**52) if keyed else 0
+                if keyed:
+                    raw[r, k_par] = bits.random_raw()
+            elif n_raw:
+                raw[r, :n_raw] = bits.random_raw(n_raw)
             if sensor:
-                z[r] = g.standard_normal(n_noise)
+                g.standard_normal(out=z[r])
+        J = np.empty((m, 9))
         from gtm_gym.envs.perturbation_kernels import write_draws
 
         write_draws(
             rows_a,
             model,
-            u,
+            raw,
             z,
             self.low,
             self.span,
@@ -683,11 +701,11 @@ class EpisodeDraws:
             rec,
             PAR,
             TAB,
+            J,
         )
         if k_par:  # the inverse inertias, all rows in one (per-matrix identical) numpy call
-            j0, ji = int(P.J), int(P.JINV)
-            J = PAR[rows_a, j0 : j0 + 9].reshape(m, 3, 3)
-            PAR[rows_a, ji : ji + 9] = np.linalg.inv(J).reshape(m, 9)
+            ji = int(P.JINV)
+            PAR[rows_a, ji : ji + 9] = np.linalg.inv(J.reshape(m, 3, 3)).reshape(m, 9)
 
     def start(
         self,

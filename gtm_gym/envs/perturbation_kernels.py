@@ -51,6 +51,11 @@ class I(IntEnum):  # noqa: E742  (the project's slot-enum naming)
     PARAMS = 3
 
 
+# raw PCG64 output -> rng.random()'s number (top 53 bits times 2**-53) and
+# rng.integers(0, 2**52)'s (top 52 bits)
+_SHIFT_U, _SHIFT_KEY = np.uint64(11), np.uint64(12)
+_TWO_M53 = 1.0 / 9007199254740992.0
+
 N_TURB = 7  # sigma_u, sigma_v, sigma_w, L_u, L_v, L_w (SI), sigma_p (rad/s)
 
 # parameter slots of ``pcol`` (the drawn-value column of each, or -1)
@@ -138,7 +143,7 @@ def _scale_tables(
 def write_draws(
     rows,
     model,
-    u,
+    raw,
     z,
     low,
     span,
@@ -161,14 +166,19 @@ def write_draws(
     rec,
     PAR,
     TAB,
+    J,
 ):
-    """One episode's draws for aircraft ``rows[k]`` (k-th row of ``model``, ``u``, ``z``).
+    """One episode's draws for aircraft ``rows[k]`` (k-th row of ``model``, ``raw``, ``z``).
 
-    ``u``: the uniform numbers (one per drawn parameter, in ``low``/``span`` order), ``z``:
-    the standard normals of the sensor biases. Writes the values, the model, the success
-    speed and the biases into ``rec`` (layout :class:`I`, the key is written by the
-    caller), the parameter array into ``PAR`` (inverse inertia excepted: the caller inverts
-    ``J``, as numpy does) and, with ``per_table``, the scaled aero tables into ``TAB``.
+    ``raw``: PCG64 raw outputs (uint64), one per drawn parameter (in ``low``/``span``
+    order) then the generator key's; ``z``: the standard normals of the sensor biases.
+    Each uniform is ``rng.random()``'s number of its raw output (the top 53 bits times
+    2**-53), the key ``rng.integers(0, 2**52)``'s (the top 52 bits; see
+    :func:`gtm_gym.envs.perturbation._raw_uniforms`, ``_raw_key``). Writes the values, the
+    model, the key, the success speed and the biases into ``rec`` (layout :class:`I`), the
+    parameter array into ``PAR`` (inverse inertia excepted: the caller inverts ``J``, as
+    numpy does; its rows are also written into ``J``, k-th row for ``rows[k]``) and, with
+    ``per_table``, the scaled aero tables into ``TAB``.
     """
     n_par = low.shape[0]
     b0 = I.PARAMS + n_par + N_TURB
@@ -178,14 +188,17 @@ def write_draws(
         m = model[k]
         r = rec[i]
         r[I.MODEL] = m
+        r[I.KEY] = float(raw[k, n_par] >> _SHIFT_KEY)
         v = r[I.PARAMS : I.PARAMS + n_par]
         for j in range(n_par):
-            v[j] = low[j] + span[j] * u[k, j]
+            v[j] = low[j] + span[j] * (float(raw[k, j] >> _SHIFT_U) * _TWO_M53)
         p = PAR[i]
         for j in range(p.shape[0]):
             p[j] = par_nom[m, j]
         # no draws: the nominal row as it is (apply_parameters copies it)
         stall = _apply_parameters(p, v, pcol) if n_par > 0 else 1.0
+        for j in range(9):
+            J[k, j] = p[P.J + j]
         r[I.SPEED_MIN] = speed_nom[m] * stall
         if sensor:
             for j in range(N_NOISE):
