@@ -219,6 +219,18 @@ def test_stacked_info_matches_the_per_row_info():
                     assert col[i] == info[group][key]
                 else:
                     assert math.isnan(col[i])
+    # the block of the former numpy construction, bit for bit (NaN bits included)
+    block = np.full((ep.width, n), np.nan)
+    block[:, rows] = rec[rows].T
+    expect = {
+        "parameters": block[3 : ep.t0],
+        "turbulence": block[ep.t0 : ep.b0],
+        "sensor_bias": block[ep.b0 :],
+    }
+    for group, rows_of in expect.items():
+        got = np.array(list(st[group].values()))
+        assert got.tobytes() == rows_of.tobytes(), group
+        assert all(v.flags.c_contiguous and v.dtype == np.float64 for v in st[group].values())
     assert ep.stacked_info(rec, [], n) == {}
 
 

@@ -624,6 +624,9 @@ class EpisodeDraws:
         self.b0 = self.t0 + pk.N_TURB
         self.width = self.b0 + self.n_noise
         self.turb_names = (*TURBULENCE_KEYS, "sigma_p_rad_s")
+        from gtm_gym.envs.core import NOISE_CHANNELS
+
+        self.noise_names = tuple(NOISE_CHANNELS)
 
     def new_records(self, n: int) -> np.ndarray:
         """Zeroed records for ``n`` aircraft."""
@@ -759,9 +762,7 @@ class EpisodeDraws:
         if self.turb_kind:
             out["turbulence"] = dict(zip(self.turb_names, v[self.t0 : self.b0], strict=True))
         if self.sensor:
-            from gtm_gym.envs.core import NOISE_CHANNELS
-
-            out["sensor_bias"] = dict(zip(NOISE_CHANNELS, v[self.b0 :], strict=True))
+            out["sensor_bias"] = dict(zip(self.noise_names, v[self.b0 :], strict=True))
         return out
 
     def stacked_info(self, rec: np.ndarray, rows: npt.ArrayLike, n: int) -> dict:
@@ -771,8 +772,9 @@ class EpisodeDraws:
         out: dict = {}
         if not rows_a.size:
             return out
-        block = np.full((self.width, n), np.nan)
-        block[:, rows_a] = rec[rows_a].T
+        from gtm_gym.envs.perturbation_kernels import stacked_records
+
+        block = stacked_records(rec, rows_a, n)
         if self.n_par:
             out["parameters"] = dict(zip(self.param_keys, block[3 : self.t0], strict=True))
         if self.n_models > 1:
@@ -782,7 +784,5 @@ class EpisodeDraws:
         if self.turb_kind:
             out["turbulence"] = dict(zip(self.turb_names, block[self.t0 : self.b0], strict=True))
         if self.sensor:
-            from gtm_gym.envs.core import NOISE_CHANNELS
-
-            out["sensor_bias"] = dict(zip(NOISE_CHANNELS, block[self.b0 :], strict=True))
+            out["sensor_bias"] = dict(zip(self.noise_names, block[self.b0 :], strict=True))
         return out

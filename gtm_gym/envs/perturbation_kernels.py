@@ -313,3 +313,20 @@ def write_starts(
                 pt[PT.BIAS + j] = r[b0 + j]
         pt[PT.MODEL] = r[I.MODEL]
         pt[PT.SPEED_MIN] = r[I.SPEED_MIN]
+
+
+@njit(cache=True, nogil=True)
+def stacked_records(rec, rows, n):
+    """The records of aircraft ``rows`` as columns of a (record width, ``n``) block, NaN
+    in the columns of the others (the vector env's ``info["perturbation"]`` is views of
+    it): numpy's ``full`` and column scatter in one pass."""
+    w = rec.shape[1]
+    block = np.empty((w, n))
+    flat = block.ravel()
+    for q in range(flat.shape[0]):
+        flat[q] = np.nan
+    for k in range(rows.shape[0]):
+        i = rows[k]
+        for j in range(w):
+            block[j, i] = rec[i, j]
+    return block
