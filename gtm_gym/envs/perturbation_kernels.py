@@ -173,8 +173,8 @@ def write_draws(
     ``raw``: PCG64 raw outputs (uint64), one per drawn parameter (in ``low``/``span``
     order) then the generator key's; ``z``: the standard normals of the sensor biases.
     Each uniform is ``rng.random()``'s number of its raw output (the top 53 bits times
-    2**-53), the key ``rng.integers(0, 2**52)``'s (the top 52 bits; see
-    :func:`gtm_gym.envs.perturbation._raw_uniforms`, ``_raw_key``). Writes the values, the
+    2**-53), the key ``rng.integers(0, 2**52)``'s (the top 52 bits: numpy's bounded draw
+    of range 2**52 never rejects; ``tests/test_perturbation_kernels.py``). Writes the values, the
     model, the key, the success speed and the biases into ``rec`` (layout :class:`I`), the
     parameter array into ``PAR`` (inverse inertia excepted: the caller inverts ``J``, as
     numpy does; its rows are also written into ``J``, k-th row for ``rows[k]``) and, with
