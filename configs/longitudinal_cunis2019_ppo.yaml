@@ -2,8 +2,9 @@
 # NASA design parameters and 100 Hz physics): the recipe of longitudinal_ppo.yaml with the
 # altitude-loss term weighted 3x (with weight 1 the policy recovered but lost about twice the
 # baseline's altitude in a stall; 10 and 30 traded nose_low recoveries for altitude).
-# Trained agents/pretrained/longitudinal_cunis2019 (NUMBA_NUM_THREADS=1): this config's 3M
-# steps, then `gtm-train --resume RUN_DIR --set n_timesteps=6000000` (best validation at 4.0M).
+# The first 3M steps of agents/pretrained/longitudinal_cunis2019 (NUMBA_NUM_THREADS=1), which
+# was then resumed to 18M with stall and nose_low weighted twice, altitude_loss 5 and
+# load_factor 4 (the commands: agents/pretrained/README.md; best validation at 18.0M).
 env_id: GTMStallRecoveryLongitudinal-v0
 env_kwargs:
   aero: cunis2019

@@ -1,13 +1,14 @@
 name: final_long18
 env_id: GTMStallRecoveryLongitudinal-v0
 env_kwargs:
-  scenario: mixed
+  scenario: configs/scenarios/longitudinal_nose_low_x2.yaml
   reward_weights:
     failure: 20.0
     success: 20.0
+    altitude_loss: 3.0
 algo: ppo
 n_envs: 64
-n_timesteps: 3000000.0
+n_timesteps: 15000000
 seed: 0
 normalize: true
 progress_bar: false

@@ -2,14 +2,15 @@ name: final_long19
 env_id: GTMStallRecoveryLongitudinal-v0
 env_kwargs:
   aero: cunis2019
-  scenario: mixed
+  scenario: configs/scenarios/longitudinal_stall_nose_low_x2.yaml
   reward_weights:
     failure: 20.0
     success: 20.0
-    altitude_loss: 3.0
+    altitude_loss: 5.0
+    load_factor: 4.0
 algo: ppo
 n_envs: 64
-n_timesteps: 6000000
+n_timesteps: 18000000
 seed: 0
 normalize: true
 progress_bar: false
