@@ -87,6 +87,10 @@ def deep_merge(base: dict, over: dict) -> dict:
     return out
 
 
+#: Config keys a ``--resume`` may not change (``--set``): the saved model was built with them.
+RESUME_FIXED = ("env_id", "algo", "normalize", "hyperparams")
+
+
 def apply_set(cfg: dict, assignments: Sequence[str]) -> dict:
     """``key.sub=value`` overrides; values parsed with ``yaml.safe_load``."""
     cfg = copy.deepcopy(cfg)
@@ -578,7 +582,17 @@ def _main(args, argv, stop: _StopRequest) -> int:
                 f"--resume {run_dir}: no model.zip (the run was stopped before its first "
                 "validation wrote a checkpoint)"
             )
-        cfg = apply_set(deep_merge(DEFAULTS, cfg), args.set)
+        saved = deep_merge(DEFAULTS, cfg)
+        cfg = apply_set(saved, args.set)
+        # the loaded model keeps what it was built with: a changed value would be recorded
+        # in config.yaml but not used
+        changed = [k for k in RESUME_FIXED if cfg.get(k) != saved.get(k)]
+        if changed:
+            fail(
+                f"--resume {run_dir}: {', '.join(changed)} cannot change when a run is resumed "
+                "(the saved model keeps the values it was built with); start a new run with "
+                "--config instead"
+            )
     else:
         user = _read_yaml(Path(args.config), "config")
         cfg = apply_set(deep_merge(DEFAULTS, user), args.set)

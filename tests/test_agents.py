@@ -189,6 +189,23 @@ def test_resume_continues(runs, tmp_path):
     )
 
 
+def test_resume_refuses_settings_the_saved_model_cannot_take(runs, tmp_path, capsys):
+    import shutil
+
+    run = tmp_path / "resumed"
+    shutil.copytree(runs["ppo"], run)
+    before = sorted(p.name for p in run.iterdir())
+    for item in ("hyperparams.learning_rate=1e-4", "algo=sac", "normalize=false"):
+        with pytest.raises(SystemExit) as e:
+            train.main(["--resume", str(run), "--set", "n_timesteps=384", "--set", item])
+        assert e.value.code == 2
+        err = capsys.readouterr().err
+        assert (
+            "cannot change when a run is resumed" in err and item.split(".")[0].split("=")[0] in err
+        )
+    assert sorted(p.name for p in run.iterdir()) == before  # nothing written
+
+
 def test_best_model_rule_breaks_success_ties_by_altitude_loss():
     # the rule that picks best_model.zip: success first, then the lower mean altitude loss
     rows = [
