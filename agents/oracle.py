@@ -280,7 +280,8 @@ OUT_FULL = (
 
 _INTERVALS: dict = {}  # the interval function per model (and jit), built once per process
 # The last solver of each mode, kept alive: CasADi caches a function's derivatives only while
-# something uses them, and with jit each new derivative is a gcc run (minutes, GBs of memory)
+# something uses them, and with jit each new derivative is a gcc run (minutes, GBs of memory);
+# without jit, the symbolic derivatives of the 6-DoF step are rebuilt otherwise
 _LAST_SOLVERS: dict = {}
 _JIT_DIR: list[str] = []
 
@@ -462,9 +463,9 @@ class _Problem:
             "ipopt.mu_strategy": "adaptive",
             "ipopt.sb": "yes",
         }
+        opts.update({f"ipopt.{k}": v for k, v in self.ipopt_options.items()})
         solver = ca.nlpsol(f"oracle_{mode}", "ipopt", nlp, opts)
-        if self.jit:
-            _LAST_SOLVERS[mode] = solver  # after building the new one (see _LAST_SOLVERS)
+        _LAST_SOLVERS[mode] = solver  # after building the new one (see _LAST_SOLVERS)
         nu = s.n_ctrl
         lbv = np.zeros((nu, N))
         ubv = np.ones((nu, N))
@@ -477,6 +478,7 @@ class _Problem:
 
     max_iter = 600
     max_wall_s = 3600.0
+    ipopt_options: dict = {}
 
     # ---------------------------------------------------------------- guesses / unpacking
     def pack(self, X: np.ndarray, Vc: np.ndarray, mode: str) -> np.ndarray:
@@ -729,6 +731,7 @@ def solve(  # noqa: C901 (formulation, probe and replay in one documented sequen
     guesses: bool = True,
     jit: bool = False,
     verbose: bool = False,
+    ipopt_options: dict | None = None,
 ) -> OracleResult:
     """The least-altitude-loss recovery of one start (see the module docstring).
 
@@ -748,6 +751,8 @@ def solve(  # noqa: C901 (formulation, probe and replay in one documented sequen
     final iterate (converged or not) and the guesses, ``source`` says which; ``status``
     stays IPOPT's. A start where a guess recovers is never probed (it is feasible).
     ``jit``: compile the model's interval function with gcc (:func:`_interval_function`).
+    ``ipopt_options``: extra IPOPT options (names without the ``ipopt.`` prefix) for every
+    solve, e.g. :func:`ipopt_warm_options` (the setting that made the 6-DoF solves converge).
     """
     t_start = time.perf_counter()
     cpu_start = time.process_time()
@@ -793,6 +798,7 @@ def solve(  # noqa: C901 (formulation, probe and replay in one documented sequen
             raise ValueError(f"time_limit_s {h} is shorter than the success hold time")
         prob = _Problem(setup, N, jit)
         prob.max_iter, prob.max_wall_s = max_iter, max_wall_s
+        prob.ipopt_options = dict(ipopt_options or {})
         if warm is None:
             Xg = np.repeat(setup.x0[None], N, axis=0)
             Vg = np.repeat(_decision_controls(setup, setup.u0[None]), N, axis=0)
@@ -1113,8 +1119,24 @@ CSV_FIELDS = (
 )
 
 
+def ipopt_warm_options(mu_init: float | None = None, bound_push: float | None = None) -> dict:
+    """IPOPT options that keep the first iterates near the warm start: ``mu_init`` with the
+    monotone barrier strategy (IPOPT's default is 0.1, adaptive, which moves a feasible
+    warm start far off its active bounds first), and ``bound_push`` as the
+    ``bound_push``/``bound_frac``/``slack_bound_push``/``slack_bound_frac`` (how far the
+    start is moved inside its bounds; IPOPT's default 0.01). ``{}`` when both are None
+    (IPOPT's defaults, the setting of the longitudinal passes)."""
+    out: dict = {}
+    if mu_init is not None:
+        out.update(mu_strategy="monotone", mu_init=float(mu_init))
+    if bound_push is not None:
+        for k in ("bound_push", "bound_frac", "slack_bound_push", "slack_bound_frac"):
+            out[k] = float(bound_push)
+    return out
+
+
 def _solve_task(args: tuple) -> dict:
-    env_id, scenario, seed, env_kwargs, time_limit_s, max_iter, max_wall_s, jit = args
+    env_id, scenario, seed, env_kwargs, time_limit_s, max_iter, max_wall_s, jit, ipopt = args
     try:
         r = solve(
             env_id,
@@ -1125,6 +1147,7 @@ def _solve_task(args: tuple) -> dict:
             max_iter=max_iter,
             max_wall_s=max_wall_s,
             jit=jit,
+            ipopt_options=ipopt,
         )
     except Exception as e:
         return {
@@ -1279,9 +1302,11 @@ def run_suite(
     command: str = "",
     resume: bool = True,
     jit: bool = False,
+    ipopt_options: dict | None = None,
 ) -> list[dict]:
     """Solve every start of a suite (or the first ``max_starts`` per scenario), writing
-    ``oracle.csv`` / ``oracle.json`` in ``out`` after each start (atomically)."""
+    ``oracle.csv`` / ``oracle.json`` in ``out`` after each start (atomically).
+    ``ipopt_options``: IPOPT options for every solve (:func:`ipopt_warm_options`)."""
     env_id, env_kwargs = suite["env_id"], dict(suite.get("env_kwargs") or {})
     rows: list[dict] = []
     actions: dict = {}
@@ -1295,7 +1320,17 @@ def run_suite(
         seeds = suite["scenarios"][name]
         per_scenario.append(
             [
-                (env_id, name, int(seed), env_kwargs, time_limit_s, max_iter, max_wall_s, jit)
+                (
+                    env_id,
+                    name,
+                    int(seed),
+                    env_kwargs,
+                    time_limit_s,
+                    max_iter,
+                    max_wall_s,
+                    jit,
+                    dict(ipopt_options or {}),
+                )
                 for seed in (seeds[:max_starts] if max_starts else seeds)
                 if (name, int(seed)) not in have
             ]
@@ -1362,6 +1397,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         "then faster iterations)",
     )
     ap.add_argument(
+        "--mu-init",
+        type=float,
+        default=None,
+        help="IPOPT's first barrier parameter, with the monotone strategy (default: IPOPT's "
+        "0.1, adaptive); small values (1e-4) keep the first iterates near the warm start, "
+        "which made the 6-DoF solves converge (benchmarks/results/oracle.md)",
+    )
+    ap.add_argument(
+        "--bound-push",
+        type=float,
+        default=None,
+        help="IPOPT's bound_push, bound_frac and their slack_ forms (default: IPOPT's 0.01): "
+        "how far the warm start is moved inside its bounds (with --mu-init: 1e-8)",
+    )
+    ap.add_argument(
         "--no-resume",
         action="store_true",
         help="solve every start again (default: keep those in OUT)",
@@ -1370,6 +1420,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name, v, lo in (("--workers", args.workers, 1), ("--max-iter", args.max_iter, 1)):
         if v < lo:
             print(f"gtm-oracle: error: {name} must be >= {lo}, got {v}", file=sys.stderr)
+            return 2
+    for name, v in (("--mu-init", args.mu_init), ("--bound-push", args.bound_push)):
+        if v is not None and not (0.0 < v < 1.0):
+            print(f"gtm-oracle: error: {name} must be in (0, 1), got {v}", file=sys.stderr)
             return 2
     if args.max_starts is not None and args.max_starts < 1:
         print(
@@ -1410,6 +1464,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         command,
         resume=not args.no_resume,
         jit=args.jit,
+        ipopt_options=ipopt_warm_options(args.mu_init, args.bound_push),
     )
     return 0
 
@@ -1426,6 +1481,7 @@ __all__ = [
     "compare",
     "coverage_summary",
     "comparison_markdown",
+    "ipopt_warm_options",
     "read_results",
     "replay",
     "run_suite",
