@@ -158,6 +158,47 @@ def test_oracle_recovers_a_mild_upset_and_the_env_agrees():
     assert abs(r.replay_altitude_loss_m - r.altitude_loss_m) < 0.05
 
 
+def test_warm_start_ipopt_options_reach_the_same_optimum():
+    """IPOPT from a small barrier parameter and bound push (what made the 6-DoF solves
+    converge): on the mild upset it converges to the optimum IPOPT's defaults find (the
+    same 0.05 m tolerance as the jit test: the paths differ), and the env agrees."""
+    opts = oracle.ipopt_warm_options(1e-4, 1e-8)
+    assert opts == {
+        "mu_strategy": "monotone",
+        "mu_init": 1e-4,
+        "bound_push": 1e-8,
+        "bound_frac": 1e-8,
+        "slack_bound_push": 1e-8,
+        "slack_bound_frac": 1e-8,
+    }
+    assert oracle.ipopt_warm_options() == {}
+    a = oracle.solve(LONG, "custom", 0, time_limit_s=4.5, state=MILD)
+    b = oracle.solve(LONG, "custom", 0, time_limit_s=4.5, state=MILD, ipopt_options=opts)
+    assert b.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level"), b.status
+    _check_replay(b)
+    assert abs(a.replay_altitude_loss_m - b.replay_altitude_loss_m) < 0.05
+
+
+@SLOW
+def test_full_start_converges_from_the_warm_start_options():
+    """6-DoF stall seed 0 of configs/benchmarks/full_cunis2019.yaml (the corrected fit):
+    with the warm-start options IPOPT converges (measured: 22 iterations, 0.939 m lost,
+    below the baseline's 3.45 m and the policy's 13.81 m) and the replay agrees with the
+    plan to 0.01 m (measured 6e-6 m: the engine clip's rounding)."""
+    r = oracle.solve(
+        FULL,
+        "stall",
+        0,
+        {"aero": "cunis2019"},
+        max_iter=150,
+        ipopt_options=oracle.ipopt_warm_options(1e-4, 1e-8),
+    )
+    assert r.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level"), r.status
+    assert r.source == "ipopt", r.reason
+    _check_replay(r)
+    assert abs(r.replay_altitude_loss_m - r.altitude_loss_m) < 0.01
+
+
 def test_oracle_diving_at_the_floor_is_infeasible_with_a_reason():
     """Diving 60 deg nose down at 50 m/s, 25 m above the altitude floor: no pull-out within
     2.5 g can stop the descent in 25 m (it takes about 100 m at this speed)."""
@@ -256,6 +297,10 @@ def test_gtm_oracle_cli_rejects_bad_arguments(tmp_path, capsys):
         == 2
     )
     assert "not in the suite" in capsys.readouterr().err
+    for opt in ("--mu-init", "--bound-push"):
+        args = ["--suite", "configs/benchmarks/full.yaml", "--out", str(tmp_path), opt, "0"]
+        assert oracle.main(args) == 2
+        assert f"{opt} must be in (0, 1)" in capsys.readouterr().err
 
 
 def test_shipped_policy_dir_matches_variant_and_fit():
