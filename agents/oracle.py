@@ -96,6 +96,10 @@ ENGINE_CLIP_WIDTHS_N = (0.05,)
 ENGINE_CLIP_REFINE_N = 0.005
 
 
+# IPOPT's return statuses of a converged solve
+IPOPT_CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
 def _require_casadi():
     try:
         import casadi as ca
@@ -913,10 +917,7 @@ def _attempt(
         sol = solver(x0=w, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx, p=width)
         st = solver.stats()
         status = str(st.get("return_status", "?"))
-        ok = bool(st.get("success", False)) or status in (
-            "Solve_Succeeded",
-            "Solved_To_Acceptable_Level",
-        )
+        ok = bool(st.get("success", False)) or status in IPOPT_CONVERGED
         it += int(st.get("iter_count", 0))
         w = np.array(sol["x"]).ravel()
         log(
@@ -1194,7 +1195,8 @@ def _fmt_cell(v):
 def coverage_summary(rows: Sequence[dict]) -> str:
     """Outcomes per scenario and the wall time per start of ``rows`` (the figures that
     ``benchmarks/results/oracle.md`` and the README quote; printed by
-    ``benchmarks/oracle_import.py`` and ``benchmarks/oracle_summary.py``)."""
+    ``benchmarks/oracle_import.py`` and ``benchmarks/oracle_summary.py``); where the rows
+    have them, the found starts by ``source`` and how many solves IPOPT converged."""
     lines = []
     for name in sorted({str(r["scenario"]) for r in rows}):
         counts: dict[str, int] = {}
@@ -1214,6 +1216,16 @@ def coverage_summary(rows: Sequence[dict]) -> str:
                 f"; replayed loss of the found mean {statistics.fmean(loss):.2f} m "
                 f"({min(loss):.2f}-{max(loss):.2f})"
             )
+        mine = [r for r in rows if str(r["scenario"]) == name]
+        by = {}
+        for r in mine:  # what each recovery is: IPOPT's answer or a controller's flight
+            if _truthy(r.get("found")) and r.get("source"):
+                by[str(r["source"])] = by.get(str(r["source"]), 0) + 1
+        if by:
+            line += "; found by " + ", ".join(f"{k} {n}" for k, n in sorted(by.items()))
+        if any("status" in r for r in mine):
+            ok = sum(str(r.get("status")) in IPOPT_CONVERGED for r in mine)
+            line += f"; IPOPT converged {ok} of {len(mine)}"
         lines.append(line)
     wall = sorted(float(r["wall_time_s"]) for r in rows)
     if wall:

@@ -154,3 +154,31 @@ def test_summary_prints_the_oracle_columns_of_a_policys_results(tmp_path, capsys
     assert line.endswith("| 100% | 2.00 |"), line
     assert f"({len(recovered)})" in line
     assert mod.main([str(folder), "--policy-results", str(tmp_path / "none.json")]) == 2
+
+
+def test_summary_counts_the_source_of_the_recoveries_and_ipopt_convergence():
+    """A recovery that is a controller's flight is an upper bound, not IPOPT's optimum: the
+    summary says how many found starts each source gave and how many solves converged."""
+    from agents.oracle import coverage_summary
+
+    def row(source, status, found=True):
+        return {
+            "scenario": "nose_low",
+            "outcome": "found" if found else "none_found",
+            "found": found,
+            "source": source if found else "",
+            "status": status,
+            "wall_time_s": 1.0,
+            "replay_altitude_loss_m": 10.0,
+        }
+
+    rows = [
+        row("ipopt", "Solve_Succeeded"),
+        row("policy_guess", "Maximum_Iterations_Exceeded"),
+        row("ipopt", "Solved_To_Acceptable_Level"),
+        row("", "Restoration_Failed", found=False),
+    ]
+    assert coverage_summary(rows).splitlines()[0] == (
+        "nose_low: 3 found, 1 none_found; replayed loss of the found mean 10.00 m "
+        "(10.00-10.00); found by ipopt 2, policy_guess 1; IPOPT converged 2 of 4"
+    )
