@@ -86,6 +86,9 @@ MARGIN_MPS = 1e-3
 MARGIN_G = 1e-4
 MARGIN_M = 1e-3
 MARGIN_QHAT = 1e-6
+# the NLP's control bounds lie this far inside the env's limits (rad; throttle fraction):
+# clear of the model's command clip by more than IPOPT's bound relaxation (control_bounds)
+CONTROL_MARGIN = 1e-6
 # command-change penalty (per step, commands in action-scale units): small next to metres
 SMOOTHING = 1e-3
 # the engine output's idle/maximum clip, smoothed (gtm_gym.dynamics.symbolic.smooth_clip):
@@ -470,11 +473,9 @@ class _Problem:
         opts.update({f"ipopt.{k}": v for k, v in self.ipopt_options.items()})
         solver = ca.nlpsol(f"oracle_{mode}", "ipopt", nlp, opts)
         _LAST_SOLVERS[mode] = solver  # after building the new one (see _LAST_SOLVERS)
-        nu = s.n_ctrl
-        lbv = np.zeros((nu, N))
-        ubv = np.ones((nu, N))
-        for _, ci, lo_i, hi_i in s.surfaces:
-            lbv[ci], ubv[ci] = s.par[lo_i], s.par[hi_i]
+        lo_v, hi_v = control_bounds(s)
+        lbv = np.repeat(lo_v[:, None], N, axis=1)
+        ubv = np.repeat(hi_v[:, None], N, axis=1)
         ebounds = (-np.inf, np.inf) if mode == "probe_speed" else (-np.inf, 0.0)
         lbx = np.concatenate([np.full(self.nZ, -np.inf), lbv.T.ravel(), [ebounds[0]]])
         ubx = np.concatenate([np.full(self.nZ, np.inf), ubv.T.ravel(), [ebounds[1]]])
@@ -552,18 +553,22 @@ def _rollout(
     obs, _ = env.reset(seed=setup.seed, options=setup.reset_options)
     X, U, A = [], [], []
     w_s, r_max = float(setup.par[P.SERVO_W]), float(setup.par[P.SERVO_RATE])
+    lo_v, hi_v = control_bounds(setup)
     for _ in range(n_steps):
         o = obs[None, :]
         if normalizer is not None:
             o = normalizer(o)
         a = np.clip(np.asarray(predict(o), dtype=np.float64).reshape(-1), -1.0, 1.0)
-        if project and setup.surface_lag:
+        if project:
             c = setup.commands_of_actions(a)
             x = env.model_state
-            for si, ci, lo, hi in setup.surfaces:
-                lim = r_max * RATE_SHRINK / w_s
-                c[ci] = min(max(c[ci], x[si] - lim), x[si] + lim)
-                c[ci] = min(max(c[ci], setup.par[lo]), setup.par[hi])
+            if setup.surface_lag:
+                for si, ci, _, _ in setup.surfaces:
+                    lim = r_max * RATE_SHRINK / w_s
+                    c[ci] = min(max(c[ci], x[si] - lim), x[si] + lim)
+            # inside the NLP's control bounds (control_bounds: CONTROL_MARGIN inside the
+            # limits), so the projected flight is a point of the NLP
+            c = setup.commands(np.clip(_decision_controls(setup, c[None])[0], lo_v, hi_v))
             a = setup.actions(c[None])[0]
         obs, code = env.step_past_end(a)  # the env's own step kernel, past termination
         x = env.model_state.copy()
@@ -639,14 +644,26 @@ def _guesses(setup: _Setup, n_steps: int) -> list[_Guess]:
     return out
 
 
+def control_bounds(setup: _Setup) -> tuple[np.ndarray, np.ndarray]:
+    """The NLP's bounds on the decision controls (surfaces in rad, throttle 0..1): the
+    env's limits, each moved inside by :data:`CONTROL_MARGIN`. The model clips every
+    command to those limits (as the env does), and IPOPT relaxes a bound by about 1e-8
+    (``bound_relax_factor``): a control on a bound at exactly the limit sits on the clip's
+    kink, where the model's derivative with respect to it drops to zero, and IPOPT's steps
+    stall (the 6-DoF pull-outs on full aileron and rudder, benchmarks/results/oracle.md)."""
+    lo = np.zeros(setup.n_ctrl)
+    hi = np.ones(setup.n_ctrl)
+    for _, ci, lo_i, hi_i in setup.surfaces:
+        lo[ci], hi[ci] = setup.par[lo_i], setup.par[hi_i]
+    return lo + CONTROL_MARGIN, hi - CONTROL_MARGIN
+
+
 def _decision_controls(setup: _Setup, U: np.ndarray) -> np.ndarray:
-    """Commands (rad, N) -> decision controls (rad, throttle 0..1), inside the limits."""
+    """Commands (rad, N) -> decision controls (rad, throttle 0..1), inside the NLP's bounds."""
     v = np.array(U, dtype=float)
     v[:, setup.thr_i] = (v[:, setup.thr_i] - setup.t_idle) / (setup.t_max - setup.t_idle)
-    v[:, setup.thr_i] = np.clip(v[:, setup.thr_i], 0.0, 1.0)
-    for _, ci, lo, hi in setup.surfaces:
-        v[:, ci] = np.clip(v[:, ci], setup.par[lo], setup.par[hi])
-    return v
+    lo, hi = control_bounds(setup)
+    return np.clip(v, lo, hi)
 
 
 # --------------------------------------------------------------------------- replay

@@ -360,6 +360,29 @@ def test_incumbent_from_a_guess_when_ipopt_stops_early():
     assert row["source"] == r.source and "recovering:" in row["reason"]
 
 
+def test_control_bounds_keep_the_model_clear_of_its_command_clip():
+    """The model clips each command to the env's limits; IPOPT relaxes a bound by 1e-8. At
+    a limit + 1e-8 the step's derivative with respect to that control is zero (the clip's
+    flat side: the Newton model loses the control); at the NLP's bound (CONTROL_MARGIN
+    inside) + 1e-8 it is the full derivative, for every surface and the throttle."""
+    setup = oracle._Setup(LONG, "nose_low", 0, None)
+    F = oracle._interval_function(setup)
+    x, v = ca.MX.sym("x", setup.n_state), ca.MX.sym("v", setup.n_ctrl)
+    jac = ca.Function("j", [x, v], [ca.jacobian(F(x, v, 0.05)[0], v)])
+    lo, hi = oracle.control_bounds(setup)
+    lim_lo, lim_hi = lo - oracle.CONTROL_MARGIN, hi + oracle.CONTROL_MARGIN
+    relax = 1e-8  # IPOPT's bound_relax_factor (bounds of magnitude <= 1)
+    assert oracle.CONTROL_MARGIN > 10 * relax
+    for i in range(setup.n_ctrl):
+        for side in (-1.0, 1.0):
+            vm = 0.5 * (lo + hi)
+            vm[i] = (hi[i] if side > 0 else lo[i]) + side * relax
+            inside = np.abs(np.array(jac(setup.x0, vm))[:, i]).max()
+            vm[i] = (lim_hi[i] if side > 0 else lim_lo[i]) + side * relax
+            outside = np.abs(np.array(jac(setup.x0, vm))[:, i]).max()
+            assert inside > 1e-4 and outside == 0.0, (i, side, inside, outside)
+
+
 @SLOW
 def test_jit_gives_the_same_recovery():
     """The gcc-compiled interval function is the same arithmetic: the mild upset's optimum
