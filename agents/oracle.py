@@ -649,8 +649,9 @@ def control_bounds(setup: _Setup) -> tuple[np.ndarray, np.ndarray]:
     env's limits, each moved inside by :data:`CONTROL_MARGIN`. The model clips every
     command to those limits (as the env does), and IPOPT relaxes a bound by about 1e-8
     (``bound_relax_factor``): a control on a bound at exactly the limit sits on the clip's
-    kink, where the model's derivative with respect to it drops to zero, and IPOPT's steps
-    stall (the 6-DoF pull-outs on full aileron and rudder, benchmarks/results/oracle.md)."""
+    kink, where the model's derivative with respect to it drops to zero (a guard: the
+    6-DoF nose_low solves that ride full aileron and rudder stalled with and without it,
+    benchmarks/results/oracle.md)."""
     lo = np.zeros(setup.n_ctrl)
     hi = np.ones(setup.n_ctrl)
     for _, ci, lo_i, hi_i in setup.surfaces:
