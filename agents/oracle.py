@@ -86,6 +86,9 @@ MARGIN_MPS = 1e-3
 MARGIN_G = 1e-4
 MARGIN_M = 1e-3
 MARGIN_QHAT = 1e-6
+# the NLP's control bounds lie this far inside the env's limits (rad; throttle fraction):
+# clear of the model's command clip by more than IPOPT's bound relaxation (control_bounds)
+CONTROL_MARGIN = 1e-6
 # command-change penalty (per step, commands in action-scale units): small next to metres
 SMOOTHING = 1e-3
 # the engine output's idle/maximum clip, smoothed (gtm_gym.dynamics.symbolic.smooth_clip):
@@ -94,6 +97,10 @@ SMOOTHING = 1e-3
 ENGINE_CLIP_WIDTHS_N = (0.05,)
 # the width of one more solve when IPOPT converged but the replay missed the success test
 ENGINE_CLIP_REFINE_N = 0.005
+
+
+# IPOPT's return statuses of a converged solve
+IPOPT_CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
 def _require_casadi():
@@ -280,7 +287,8 @@ OUT_FULL = (
 
 _INTERVALS: dict = {}  # the interval function per model (and jit), built once per process
 # The last solver of each mode, kept alive: CasADi caches a function's derivatives only while
-# something uses them, and with jit each new derivative is a gcc run (minutes, GBs of memory)
+# something uses them, and with jit each new derivative is a gcc run (minutes, GBs of memory);
+# without jit, the symbolic derivatives of the 6-DoF step are rebuilt otherwise
 _LAST_SOLVERS: dict = {}
 _JIT_DIR: list[str] = []
 
@@ -462,14 +470,12 @@ class _Problem:
             "ipopt.mu_strategy": "adaptive",
             "ipopt.sb": "yes",
         }
+        opts.update({f"ipopt.{k}": v for k, v in self.ipopt_options.items()})
         solver = ca.nlpsol(f"oracle_{mode}", "ipopt", nlp, opts)
-        if self.jit:
-            _LAST_SOLVERS[mode] = solver  # after building the new one (see _LAST_SOLVERS)
-        nu = s.n_ctrl
-        lbv = np.zeros((nu, N))
-        ubv = np.ones((nu, N))
-        for _, ci, lo_i, hi_i in s.surfaces:
-            lbv[ci], ubv[ci] = s.par[lo_i], s.par[hi_i]
+        _LAST_SOLVERS[mode] = solver  # after building the new one (see _LAST_SOLVERS)
+        lo_v, hi_v = control_bounds(s)
+        lbv = np.repeat(lo_v[:, None], N, axis=1)
+        ubv = np.repeat(hi_v[:, None], N, axis=1)
         ebounds = (-np.inf, np.inf) if mode == "probe_speed" else (-np.inf, 0.0)
         lbx = np.concatenate([np.full(self.nZ, -np.inf), lbv.T.ravel(), [ebounds[0]]])
         ubx = np.concatenate([np.full(self.nZ, np.inf), ubv.T.ravel(), [ebounds[1]]])
@@ -477,6 +483,7 @@ class _Problem:
 
     max_iter = 600
     max_wall_s = 3600.0
+    ipopt_options: dict = {}
 
     # ---------------------------------------------------------------- guesses / unpacking
     def pack(self, X: np.ndarray, Vc: np.ndarray, mode: str) -> np.ndarray:
@@ -546,18 +553,22 @@ def _rollout(
     obs, _ = env.reset(seed=setup.seed, options=setup.reset_options)
     X, U, A = [], [], []
     w_s, r_max = float(setup.par[P.SERVO_W]), float(setup.par[P.SERVO_RATE])
+    lo_v, hi_v = control_bounds(setup)
     for _ in range(n_steps):
         o = obs[None, :]
         if normalizer is not None:
             o = normalizer(o)
         a = np.clip(np.asarray(predict(o), dtype=np.float64).reshape(-1), -1.0, 1.0)
-        if project and setup.surface_lag:
+        if project:
             c = setup.commands_of_actions(a)
             x = env.model_state
-            for si, ci, lo, hi in setup.surfaces:
-                lim = r_max * RATE_SHRINK / w_s
-                c[ci] = min(max(c[ci], x[si] - lim), x[si] + lim)
-                c[ci] = min(max(c[ci], setup.par[lo]), setup.par[hi])
+            if setup.surface_lag:
+                for si, ci, _, _ in setup.surfaces:
+                    lim = r_max * RATE_SHRINK / w_s
+                    c[ci] = min(max(c[ci], x[si] - lim), x[si] + lim)
+            # inside the NLP's control bounds (control_bounds: CONTROL_MARGIN inside the
+            # limits), so the projected flight is a point of the NLP
+            c = setup.commands(np.clip(_decision_controls(setup, c[None])[0], lo_v, hi_v))
             a = setup.actions(c[None])[0]
         obs, code = env.step_past_end(a)  # the env's own step kernel, past termination
         x = env.model_state.copy()
@@ -633,14 +644,27 @@ def _guesses(setup: _Setup, n_steps: int) -> list[_Guess]:
     return out
 
 
+def control_bounds(setup: _Setup) -> tuple[np.ndarray, np.ndarray]:
+    """The NLP's bounds on the decision controls (surfaces in rad, throttle 0..1): the
+    env's limits, each moved inside by :data:`CONTROL_MARGIN`. The model clips every
+    command to those limits (as the env does), and IPOPT relaxes a bound by about 1e-8
+    (``bound_relax_factor``): a control on a bound at exactly the limit sits on the clip's
+    kink, where the model's derivative with respect to it drops to zero (a guard: the
+    6-DoF nose_low solves that ride full aileron and rudder stalled with and without it,
+    benchmarks/results/oracle.md)."""
+    lo = np.zeros(setup.n_ctrl)
+    hi = np.ones(setup.n_ctrl)
+    for _, ci, lo_i, hi_i in setup.surfaces:
+        lo[ci], hi[ci] = setup.par[lo_i], setup.par[hi_i]
+    return lo + CONTROL_MARGIN, hi - CONTROL_MARGIN
+
+
 def _decision_controls(setup: _Setup, U: np.ndarray) -> np.ndarray:
-    """Commands (rad, N) -> decision controls (rad, throttle 0..1), inside the limits."""
+    """Commands (rad, N) -> decision controls (rad, throttle 0..1), inside the NLP's bounds."""
     v = np.array(U, dtype=float)
     v[:, setup.thr_i] = (v[:, setup.thr_i] - setup.t_idle) / (setup.t_max - setup.t_idle)
-    v[:, setup.thr_i] = np.clip(v[:, setup.thr_i], 0.0, 1.0)
-    for _, ci, lo, hi in setup.surfaces:
-        v[:, ci] = np.clip(v[:, ci], setup.par[lo], setup.par[hi])
-    return v
+    lo, hi = control_bounds(setup)
+    return np.clip(v, lo, hi)
 
 
 # --------------------------------------------------------------------------- replay
@@ -729,6 +753,7 @@ def solve(  # noqa: C901 (formulation, probe and replay in one documented sequen
     guesses: bool = True,
     jit: bool = False,
     verbose: bool = False,
+    ipopt_options: dict | None = None,
 ) -> OracleResult:
     """The least-altitude-loss recovery of one start (see the module docstring).
 
@@ -748,6 +773,8 @@ def solve(  # noqa: C901 (formulation, probe and replay in one documented sequen
     final iterate (converged or not) and the guesses, ``source`` says which; ``status``
     stays IPOPT's. A start where a guess recovers is never probed (it is feasible).
     ``jit``: compile the model's interval function with gcc (:func:`_interval_function`).
+    ``ipopt_options``: extra IPOPT options (names without the ``ipopt.`` prefix) for every
+    solve, e.g. :func:`ipopt_warm_options` (the setting that made the 6-DoF solves converge).
     """
     t_start = time.perf_counter()
     cpu_start = time.process_time()
@@ -793,6 +820,7 @@ def solve(  # noqa: C901 (formulation, probe and replay in one documented sequen
             raise ValueError(f"time_limit_s {h} is shorter than the success hold time")
         prob = _Problem(setup, N, jit)
         prob.max_iter, prob.max_wall_s = max_iter, max_wall_s
+        prob.ipopt_options = dict(ipopt_options or {})
         if warm is None:
             Xg = np.repeat(setup.x0[None], N, axis=0)
             Vg = np.repeat(_decision_controls(setup, setup.u0[None]), N, axis=0)
@@ -907,10 +935,7 @@ def _attempt(
         sol = solver(x0=w, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx, p=width)
         st = solver.stats()
         status = str(st.get("return_status", "?"))
-        ok = bool(st.get("success", False)) or status in (
-            "Solve_Succeeded",
-            "Solved_To_Acceptable_Level",
-        )
+        ok = bool(st.get("success", False)) or status in IPOPT_CONVERGED
         it += int(st.get("iter_count", 0))
         w = np.array(sol["x"]).ravel()
         log(
@@ -1113,8 +1138,24 @@ CSV_FIELDS = (
 )
 
 
+def ipopt_warm_options(mu_init: float | None = None, bound_push: float | None = None) -> dict:
+    """IPOPT options that keep the first iterates near the warm start: ``mu_init`` with the
+    monotone barrier strategy (IPOPT's default is 0.1, adaptive, which moves a feasible
+    warm start far off its active bounds first), and ``bound_push`` as the
+    ``bound_push``/``bound_frac``/``slack_bound_push``/``slack_bound_frac`` (how far the
+    start is moved inside its bounds; IPOPT's default 0.01). ``{}`` when both are None
+    (IPOPT's defaults, the setting of the longitudinal passes)."""
+    out: dict = {}
+    if mu_init is not None:
+        out.update(mu_strategy="monotone", mu_init=float(mu_init))
+    if bound_push is not None:
+        for k in ("bound_push", "bound_frac", "slack_bound_push", "slack_bound_frac"):
+            out[k] = float(bound_push)
+    return out
+
+
 def _solve_task(args: tuple) -> dict:
-    env_id, scenario, seed, env_kwargs, time_limit_s, max_iter, max_wall_s, jit = args
+    env_id, scenario, seed, env_kwargs, time_limit_s, max_iter, max_wall_s, jit, ipopt = args
     try:
         r = solve(
             env_id,
@@ -1125,6 +1166,7 @@ def _solve_task(args: tuple) -> dict:
             max_iter=max_iter,
             max_wall_s=max_wall_s,
             jit=jit,
+            ipopt_options=ipopt,
         )
     except Exception as e:
         return {
@@ -1171,7 +1213,8 @@ def _fmt_cell(v):
 def coverage_summary(rows: Sequence[dict]) -> str:
     """Outcomes per scenario and the wall time per start of ``rows`` (the figures that
     ``benchmarks/results/oracle.md`` and the README quote; printed by
-    ``benchmarks/oracle_import.py`` and ``benchmarks/oracle_summary.py``)."""
+    ``benchmarks/oracle_import.py`` and ``benchmarks/oracle_summary.py``); where the rows
+    have them, the found starts by ``source`` and how many solves IPOPT converged."""
     lines = []
     for name in sorted({str(r["scenario"]) for r in rows}):
         counts: dict[str, int] = {}
@@ -1191,6 +1234,16 @@ def coverage_summary(rows: Sequence[dict]) -> str:
                 f"; replayed loss of the found mean {statistics.fmean(loss):.2f} m "
                 f"({min(loss):.2f}-{max(loss):.2f})"
             )
+        mine = [r for r in rows if str(r["scenario"]) == name]
+        by = {}
+        for r in mine:  # what each recovery is: IPOPT's answer or a controller's flight
+            if _truthy(r.get("found")) and r.get("source"):
+                by[str(r["source"])] = by.get(str(r["source"]), 0) + 1
+        if by:
+            line += "; found by " + ", ".join(f"{k} {n}" for k, n in sorted(by.items()))
+        if any("status" in r for r in mine):
+            ok = sum(str(r.get("status")) in IPOPT_CONVERGED for r in mine)
+            line += f"; IPOPT converged {ok} of {len(mine)}"
         lines.append(line)
     wall = sorted(float(r["wall_time_s"]) for r in rows)
     if wall:
@@ -1279,9 +1332,11 @@ def run_suite(
     command: str = "",
     resume: bool = True,
     jit: bool = False,
+    ipopt_options: dict | None = None,
 ) -> list[dict]:
     """Solve every start of a suite (or the first ``max_starts`` per scenario), writing
-    ``oracle.csv`` / ``oracle.json`` in ``out`` after each start (atomically)."""
+    ``oracle.csv`` / ``oracle.json`` in ``out`` after each start (atomically).
+    ``ipopt_options``: IPOPT options for every solve (:func:`ipopt_warm_options`)."""
     env_id, env_kwargs = suite["env_id"], dict(suite.get("env_kwargs") or {})
     rows: list[dict] = []
     actions: dict = {}
@@ -1295,7 +1350,17 @@ def run_suite(
         seeds = suite["scenarios"][name]
         per_scenario.append(
             [
-                (env_id, name, int(seed), env_kwargs, time_limit_s, max_iter, max_wall_s, jit)
+                (
+                    env_id,
+                    name,
+                    int(seed),
+                    env_kwargs,
+                    time_limit_s,
+                    max_iter,
+                    max_wall_s,
+                    jit,
+                    dict(ipopt_options or {}),
+                )
                 for seed in (seeds[:max_starts] if max_starts else seeds)
                 if (name, int(seed)) not in have
             ]
@@ -1362,6 +1427,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         "then faster iterations)",
     )
     ap.add_argument(
+        "--mu-init",
+        type=float,
+        default=None,
+        help="IPOPT's first barrier parameter, with the monotone strategy (default: IPOPT's "
+        "0.1, adaptive); small values (1e-4) keep the first iterates near the warm start, "
+        "which made the 6-DoF solves converge (benchmarks/results/oracle.md)",
+    )
+    ap.add_argument(
+        "--bound-push",
+        type=float,
+        default=None,
+        help="IPOPT's bound_push, bound_frac and their slack_ forms (default: IPOPT's 0.01): "
+        "how far the warm start is moved inside its bounds (with --mu-init: 1e-8)",
+    )
+    ap.add_argument(
         "--no-resume",
         action="store_true",
         help="solve every start again (default: keep those in OUT)",
@@ -1370,6 +1450,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name, v, lo in (("--workers", args.workers, 1), ("--max-iter", args.max_iter, 1)):
         if v < lo:
             print(f"gtm-oracle: error: {name} must be >= {lo}, got {v}", file=sys.stderr)
+            return 2
+    for name, v in (("--mu-init", args.mu_init), ("--bound-push", args.bound_push)):
+        if v is not None and not (0.0 < v < 1.0):
+            print(f"gtm-oracle: error: {name} must be in (0, 1), got {v}", file=sys.stderr)
             return 2
     if args.max_starts is not None and args.max_starts < 1:
         print(
@@ -1410,6 +1494,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         command,
         resume=not args.no_resume,
         jit=args.jit,
+        ipopt_options=ipopt_warm_options(args.mu_init, args.bound_push),
     )
     return 0
 
@@ -1426,6 +1511,7 @@ __all__ = [
     "compare",
     "coverage_summary",
     "comparison_markdown",
+    "ipopt_warm_options",
     "read_results",
     "replay",
     "run_suite",
