@@ -376,7 +376,7 @@ def summarize(results: list[dict]) -> dict:
         "altitude_loss_mean_ci95_m": None if ci_alt is None else list(ci_alt),
         "altitude_loss_p95_m": _f(np.nanpercentile(alt, 95)) if np.isfinite(alt).any() else None,
         "time_to_recover_mean_s": (
-            _f(np.nanmean(ttr[rec])) if np.isfinite(ttr[rec]).any() else None
+            _f(np.nanmean(ttr[rec])) if rec.any() and np.isfinite(ttr[rec]).any() else None
         ),
         "peak_load_factor_g": _f(np.nanmax(nz)) if np.isfinite(nz).any() else None,
         "mean_return": _f(np.nanmean(ret)) if np.isfinite(ret).any() else None,
