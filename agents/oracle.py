@@ -63,6 +63,7 @@ import shlex
 import statistics
 import sys
 import time
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -1215,30 +1216,22 @@ def coverage_summary(rows: Sequence[dict]) -> str:
     ``benchmarks/results/oracle.md`` and the README quote; printed by
     ``benchmarks/oracle_import.py`` and ``benchmarks/oracle_summary.py``); where the rows
     have them, the found starts by ``source`` and how many solves IPOPT converged."""
+    by_scenario: dict[str, list[dict]] = {}
+    for r in rows:
+        by_scenario.setdefault(str(r["scenario"]), []).append(r)
     lines = []
-    for name in sorted({str(r["scenario"]) for r in rows}):
-        counts: dict[str, int] = {}
-        for r in rows:
-            if str(r["scenario"]) == name:
-                counts[str(r["outcome"])] = counts.get(str(r["outcome"]), 0) + 1
+    for name, mine in sorted(by_scenario.items()):
+        counts = Counter(str(r["outcome"]) for r in mine)
         line = f"{name}: " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items()))
-        loss = [
-            float(r["replay_altitude_loss_m"])
-            for r in rows
-            if str(r["scenario"]) == name
-            and _truthy(r.get("found"))
-            and "replay_altitude_loss_m" in r
-        ]
+        found = [r for r in mine if _truthy(r.get("found"))]
+        loss = [float(r["replay_altitude_loss_m"]) for r in found if "replay_altitude_loss_m" in r]
         if loss:  # the replayed loss of the recoveries (what the env confirmed)
             line += (
                 f"; replayed loss of the found mean {statistics.fmean(loss):.2f} m "
                 f"({min(loss):.2f}-{max(loss):.2f})"
             )
-        mine = [r for r in rows if str(r["scenario"]) == name]
-        by = {}
-        for r in mine:  # what each recovery is: IPOPT's answer or a controller's flight
-            if _truthy(r.get("found")) and r.get("source"):
-                by[str(r["source"])] = by.get(str(r["source"]), 0) + 1
+        # what each recovery is: IPOPT's answer or a controller's flight
+        by = Counter(str(r["source"]) for r in found if r.get("source"))
         if by:
             line += "; found by " + ", ".join(f"{k} {n}" for k, n in sorted(by.items()))
         if any("status" in r for r in mine):

@@ -10,7 +10,7 @@ through ``gym.make`` with the suite's env arguments): the figures the scenario f
 With ``--policy-results results.json`` (``gtm-eval``'s, on the same suite), also the results
 table's oracle columns for that policy (:func:`agents.oracle.compare`), without replaying:
 
-    python benchmarks/oracle_summary.py benchmarks/results/oracle_longitudinal \
+    python benchmarks/oracle_summary.py benchmarks/results/oracle_longitudinal \\
         --policy-results runs/results/longitudinal-longitudinal/results.json
 """
 
@@ -69,13 +69,12 @@ def main(argv=None) -> int:
         if not path.is_file():
             print(f"oracle_summary: no {path}", file=sys.stderr)
             return 2
-        print(f"{folder}: {path.read_text(encoding='utf-8').splitlines()[0]}")
+        first_line = path.read_text(encoding="utf-8").splitlines()[0]
+        print(f"{folder}: {first_line}")
         rows = oracle.read_results(path)
         print(oracle.coverage_summary(rows))
         if args.pitch:
-            command = (
-                path.read_text(encoding="utf-8").splitlines()[0].removeprefix("# regenerate: ")
-            )
+            command = first_line.removeprefix("# regenerate: ")
             print("\n".join(pitch_ranges(rows, oracle.suite_env_kwargs(command))))
         if episodes is not None:
             print(oracle.comparison_markdown(oracle.compare(rows, episodes)))
