@@ -293,8 +293,9 @@ def make_eval_callback(
             self.logger.record("eval/success_rate", s["success_rate"])
             self.logger.record("eval/mean_reward", s["mean_return"])
             self.logger.record("eval/mean_altitude_loss", s["altitude_loss_mean_m"])
-            if validation_rank(row) > self.best:
-                self.best = validation_rank(row)
+            rank = validation_rank(row)
+            if rank > self.best:
+                self.best = rank
                 save_model(self.model, run_dir / "best_model.zip")
                 save_vecnormalize(vecnorm, run_dir / "best_vecnormalize.pkl")
                 if latest is not None:
