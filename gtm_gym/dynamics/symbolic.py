@@ -14,9 +14,9 @@ recovery oracle, :mod:`agents.oracle`). Nothing here is used by the environments
 
 Switches turn the actuators' clips into smooth expressions for an optimiser:
 ``rate_limit=False`` drops the servo rate limit (a first-order servo toward the command;
-the optimiser imposes the limit as a constraint instead), ``engine_clip=False`` drops the
-engine's idle/maximum clip of the lagged thrust, and ``engine_clip_width_n=w`` (a float or
-an ``SX`` symbol) replaces that clip by :func:`smooth_clip` of width ``w`` (within ``w / 2``
+the optimiser imposes the limit as a constraint instead), and ``engine_clip_width_n=w`` (a
+float or an ``SX`` symbol) replaces the engine's idle/maximum clip of the lagged thrust by
+:func:`smooth_clip` of width ``w`` (within ``w / 2``
 of the clip everywhere, the clip itself at ``w = 0``). With the defaults the expressions
 are exactly the simulator's.
 """
@@ -130,7 +130,6 @@ class SymbolicModel:
         model: FullModel | LongitudinalModel,
         *,
         rate_limit: bool = True,
-        engine_clip: bool = True,
         engine_clip_width_n=None,
     ) -> None:
         self.model = model
@@ -143,10 +142,7 @@ class SymbolicModel:
         self.surf_ideal = not model.surface_lag
         self.eng_ideal = not model.engine_lag
         self.rate_limit = bool(rate_limit)
-        self.engine_clip = bool(engine_clip)
         self.engine_clip_width_n = engine_clip_width_n
-        if engine_clip_width_n is not None and not self.engine_clip:
-            raise ValueError("engine_clip_width_n needs engine_clip=True (it smooths that clip)")
         self.n_state = FS.N if self.full else LS.N
         self.n_controls = FC.N if self.full else LC.N
         self.dt = float(model.dt)
@@ -156,15 +152,13 @@ class SymbolicModel:
     def _p(self, i) -> float:
         return float(self.par[int(i)])
 
-    def engine_output(self, e1, e2, clipped: bool | None = None):
-        """Thrust (N) of the engine-lag states: clipped to idle..max (as the simulator, or
-        :func:`smooth_clip` of width ``engine_clip_width_n`` if given) unless switched off."""
+    def engine_output(self, e1, e2):
+        """Thrust (N) of the engine-lag states, clipped to idle..max as the simulator does
+        (or by :func:`smooth_clip` of width ``engine_clip_width_n`` if given)."""
         t = self._p(P.ENG_B0) * e1 + self._p(P.ENG_B1) * e2
-        if self.engine_clip if clipped is None else clipped:
-            lo, hi = self._p(P.T_IDLE), self._p(P.T_MAX)
-            w = self.engine_clip_width_n
-            t = clip(t, lo, hi) if w is None else smooth_clip(t, lo, hi, w)
-        return t
+        lo, hi = self._p(P.T_IDLE), self._p(P.T_MAX)
+        w = self.engine_clip_width_n
+        return clip(t, lo, hi) if w is None else smooth_clip(t, lo, hi, w)
 
     def _engine_rates(self, cmd, e1, e2):
         tc = clip(cmd, self._p(P.T_IDLE), self._p(P.T_MAX))
