@@ -33,8 +33,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: benchmarks/trajectory_hash.py on main e3347cc (the redo to the crossing; issue 11 keeps it).
 EXPECTED = "edaa9d7c7c5ea5c92b2175bfe3cdb2eeb7e9317dafff59dff912b1619631c5f4"
-#: benchmarks/trajectory_hash.py --perturbed on main 194c2c8 (before the compiled reset path).
-EXPECTED_PERTURBED = "5d5d587cf45570508a1161e5ce9fcf867bff02e1bdefed6d40c82242d002a482"
+#: benchmarks/trajectory_hash.py --perturbed after the ziggurat normals (issue 13's speed).
+EXPECTED_PERTURBED = "3fdf4a5e69c2157d4ca6b0afad11ea8554f3ccf383df189d6114d5f02e8dc2f5"
 
 
 def _load_script():

@@ -163,14 +163,17 @@ def test_bias_shifts_each_channel_and_leaves_g_true():
     for c, slot in enumerate(ob.NOISE_G):
         want[slot] += bias[c]
     assert (gn == want).all()
-    assert rng[T.CTR] == 12  # one normal per channel drawn even at zero noise
+    ref = rng_state()
+    for _ in range(12):
+        atm.normal(ref, T.KEY, T.CTR)
+    assert rng[T.CTR] == ref[T.CTR]  # one normal per channel drawn even at zero noise
     clean = np.zeros_like(obs)
     ob.write_observation(FULL, want, hand_ep(), hand_par(), np.zeros(CF.N), clean)
     assert (obs == clean).all()  # the observation is written from the noisy copy
 
 
 def test_noise_scales_the_generator_draws_per_channel():
-    """Channel c gets sd[c] times the c-th normal of the generator (pairs, Box-Muller)."""
+    """Channel c gets sd[c] times the c-th normal of the generator."""
     g = hand_g()
     sd = np.linspace(0.5, 6.0, 12)
     rng = rng_state(777.0)

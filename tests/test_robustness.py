@@ -9,6 +9,7 @@ import pickle
 import gymnasium as gym
 import numpy as np
 import pytest
+from numba import njit
 
 import gtm_gym  # noqa: F401  (registers the ids)
 from gtm_gym.dynamics import FullModel, Parameters
@@ -167,6 +168,37 @@ def _turbulence_run(sigmas, lengths, ds, n, span=2.088, seed=7):
 def _autocorr(x, lag):
     x = x - x.mean()
     return float(np.dot(x[:-lag], x[lag:]) / np.dot(x, x) * len(x) / (len(x) - lag))
+
+
+@njit(cache=True)
+def _normals(key, n):
+    state = np.array([key, 0.0])
+    out = np.empty(n)
+    for k in range(n):
+        out[k] = pert.atm.normal(state, 0, 1)
+    return out, state[1]
+
+
+def test_ziggurat_draws_are_standard_normal():
+    """2e6 draws: mean and variance within 5 standard errors of 0 and 1; the
+    Kolmogorov-Smirnov distance to the normal CDF below its 0.1 % critical value
+    (1.95 / sqrt(n)); the share beyond the ziggurat's base r = 3.654 (drawn by the tail
+    branch) and inside its top layer (|x| < 0.215, all wedge tests) within 5 binomial
+    standard deviations of the normal's; about 2 % of the draws are rejected and redrawn."""
+    n = 2_000_000
+    x, used = _normals(4242.0, n)
+    assert abs(x.mean()) < 5.0 / math.sqrt(n)
+    assert abs(x.var() - 1.0) < 5.0 * math.sqrt(2.0 / n)
+    xs = np.sort(x)
+    cdf = 0.5 * (1.0 + np.vectorize(math.erf)(xs / math.sqrt(2.0)))
+    ks = max(np.max(np.arange(1, n + 1) / n - cdf), np.max(cdf - np.arange(n) / n))
+    assert ks < 1.95 / math.sqrt(n)
+    for lo, hi in ((pert.atm._ZIG_R, np.inf), (0.0, pert.atm._ZIG_X[255])):
+        p = math.erfc(lo / math.sqrt(2.0)) - math.erfc(hi / math.sqrt(2.0))
+        share = float(np.mean((np.abs(x) >= lo) & (np.abs(x) < hi)))
+        assert abs(share - p) < 5.0 * math.sqrt(p * (1.0 - p) / n), (lo, hi)
+    assert 1.0 < used / n < 1.05
+    assert (x > 0).any() and (x < 0).any()
 
 
 def test_dryden_statistics():

@@ -32,9 +32,9 @@ any step, any airspeed:
   taken as finite differences of the w_g, v_g samples along the path (exact pole, held
   input: not an exact discretisation, these two are small next to the aircraft's rates).
 
-White noise comes from a counter-based generator (splitmix64 of key + counter): the key
-is drawn per episode, the counter lives in the per-aircraft state, so a state copy (or a
-pickle) continues the same gusts bit for bit.
+White noise comes from a counter-based generator (splitmix64 of key + counter; normals by
+a ziggurat, :func:`normal`): the key is drawn per episode, the counter lives in the
+per-aircraft state, so a state copy (or a pickle) continues the same gusts bit for bit.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, uint64
+from numba import int64, njit, uint64
 
 # the layouts and the air-relative state live with the equations of motion, whose one
 # integrator (kernels.full_step_wind / long_step_wind) reads them; re-exported here
@@ -66,24 +66,83 @@ def _splitmix(z):
     return z ^ (z >> uint64(31))
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _bits(key, ctr):
+    """64 random bits from (key, counter)."""
+    # via int64: x86 converts float64 <-> int64 in one instruction, uint64 in several
+    z = uint64(int64(key)) * uint64(0x9E3779B97F4A7C15) + uint64(int64(ctr)) * uint64(
+        0xD1B54A32D192ED03
+    )
+    return _splitmix(z + uint64(0x632BE59BD9B4E019))
+
+
 @njit(cache=True, nogil=True)
 def uniform(key, ctr):
     """A uniform number in (0, 1] from (key, counter), 53 bits."""
-    z = uint64(key) * uint64(0x9E3779B97F4A7C15) + uint64(ctr) * uint64(0xD1B54A32D192ED03)
-    z = _splitmix(z + uint64(0x632BE59BD9B4E019))
-    return (float(z >> uint64(11)) + 1.0) * (1.0 / 9007199254740992.0)
+    return (float(_bits(key, ctr) >> uint64(11)) + 1.0) * (1.0 / 9007199254740992.0)
+
+
+# Ziggurat of Marsaglia and Tsang (2000), 256 layers of equal area v under
+# f(x) = exp(-x^2 / 2): layer i >= 1 is [0, x_i] x [f(x_i), f(x_i+1)], layer 0 the strip
+# [0, r] x [0, f(r)] plus the tail beyond r (width x_0 = v / f(r)). One 64-bit draw picks
+# the layer (low 8 bits), the sign (bit 8) and the abscissa (top 53 bits); 98.5 % of the
+# draws are accepted at once (1.02 draws per normal). Box-Muller, before, cost a log, a
+# sqrt, a sin and a cos per pair (nine pairs per env-step with turbulence and noise on).
+_ZIG_R = 3.6541528853610088
+
+
+def _ziggurat_tables() -> tuple[np.ndarray, np.ndarray]:
+    r = _ZIG_R
+    fr = math.exp(-0.5 * r * r)
+    v = r * fr + math.sqrt(0.5 * math.pi) * math.erfc(r / math.sqrt(2.0))
+    x = np.zeros(257)
+    x[0], x[1] = v / fr, r
+    for i in range(1, 255):
+        x[i + 1] = math.sqrt(-2.0 * math.log(v / x[i] + math.exp(-0.5 * x[i] * x[i])))
+    x[256] = 0.0  # the top layer's inner edge (the recursion gives 0 up to rounding)
+    f = np.exp(-0.5 * x * x)
+    f[0] = 0.0  # the base strip reaches down to 0 (never read: layer 0 has no wedge)
+    return x, f
+
+
+_ZIG_X, _ZIG_F = _ziggurat_tables()
+
+
+@njit(cache=True, nogil=True)
+def normal(state, k_key, k_ctr):
+    """A standard normal from the generator (key ``state[k_key]``, counter
+    ``state[k_ctr]``, advanced by the draws used: one, 98.5 % of the time)."""
+    key, ctr = state[k_key], state[k_ctr]
+    while True:
+        z = _bits(key, ctr)
+        ctr += 1.0
+        i = int(z & uint64(0xFF))
+        x = float(int64(z >> uint64(11))) * (1.0 / 9007199254740992.0) * _ZIG_X[i]
+        if x < _ZIG_X[i + 1]:  # inside the layer's rectangle under the curve
+            break
+        if i == 0:  # the tail beyond r (Marsaglia 1964)
+            while True:
+                a = -math.log(uniform(key, ctr)) / _ZIG_R
+                b = -math.log(uniform(key, ctr + 1.0))
+                ctr += 2.0
+                if b + b > a * a:
+                    break
+            x = _ZIG_R + a
+            break
+        y = _ZIG_F[i] + uniform(key, ctr) * (_ZIG_F[i + 1] - _ZIG_F[i])
+        ctr += 1.0
+        if y < math.exp(-0.5 * x * x):  # under the curve in the layer's wedge
+            break
+    state[k_ctr] = ctr
+    # the sign from bit 8, without a branch (it would be mispredicted half the time)
+    return x * (1.0 - float(int64((z >> uint64(7)) & uint64(2))))
 
 
 @njit(cache=True, nogil=True, inline="always")
 def normal_pair(state, k_key, k_ctr):
-    """Two independent standard normals (Box-Muller); advances the counter by 2."""
-    key, ctr = state[k_key], state[k_ctr]
-    u1 = uniform(key, ctr)
-    u2 = uniform(key, ctr + 1.0)
-    state[k_ctr] = ctr + 2.0
-    r = math.sqrt(-2.0 * math.log(u1))
-    a = 2.0 * math.pi * u2
-    return r * math.cos(a), r * math.sin(a)
+    """Two independent standard normals (:func:`normal`)."""
+    n1 = normal(state, k_key, k_ctr)
+    return n1, normal(state, k_key, k_ctr)
 
 
 # ------------------------------------------------------------------ Dryden
