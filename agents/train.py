@@ -17,7 +17,10 @@ TensorBoard logs, model.zip, vecnormalize.pkl, best_model.zip (+ best_vecnormali
 first validation point with the highest success, ties going to the lower mean altitude
 loss), metrics.csv (the evaluation curve), each written atomically;
 model.zip and vecnormalize.pkl are also written at each validation, a checkpoint that
-``--resume`` continues from even after a SIGKILL. ``RUN_DIR/.lock`` keeps a second trainer
+``--resume`` continues from even after a SIGKILL; ``--resume RUN --set n_timesteps=N`` trains
+on to N steps (a linear learning rate goes on towards 0 at the new total), and ``--set
+hyperparams.learning_rate=lin_1e-4`` (or a number) gives the continued steps a schedule of
+their own: it starts at the resume and ends at N (:class:`PhaseSchedule`). ``RUN_DIR/.lock`` keeps a second trainer
 off the folder. Every config value is checked, and the env and model are built, before the
 run folder is created: a bad one is a one-line error (exit 2) that leaves nothing behind.
 Ctrl-C saves the model and statistics and exits with status 130 (during training it stops
@@ -89,6 +92,21 @@ def deep_merge(base: dict, over: dict) -> dict:
 
 #: Config keys a ``--resume`` may not change (``--set``): the saved model was built with them.
 RESUME_FIXED = ("env_id", "algo", "normalize", "hyperparams")
+#: The hyperparameters a ``--resume`` may change: the schedule of the continued steps.
+RESUME_SETTABLE = ("learning_rate",)
+
+
+def resume_changes(cfg: dict, saved: dict) -> list[str]:
+    """The :data:`RESUME_FIXED` keys ``cfg`` changes from the run's ``saved`` config
+    (``hyperparams`` other than :data:`RESUME_SETTABLE`)."""
+
+    def fixed(c: dict, k: str):
+        v = c.get(k)
+        if k == "hyperparams" and isinstance(v, dict):
+            return {h: x for h, x in v.items() if h not in RESUME_SETTABLE}
+        return v
+
+    return [k for k in RESUME_FIXED if fixed(cfg, k) != fixed(saved, k)]
 
 
 def apply_set(cfg: dict, assignments: Sequence[str]) -> dict:
@@ -118,6 +136,22 @@ def linear_schedule(start: float):
         return progress_remaining * start
 
     return schedule
+
+
+class PhaseSchedule:
+    """A learning rate for the steps of a resumed run: ``base`` (a number, or a schedule of
+    progress remaining 1 -> 0 such as :func:`linear_schedule`) stretched over the steps from
+    the resume to the run's end. SB3's progress remaining is ``1 - steps / n_timesteps``
+    over the whole run; at the resume it is ``start``, so the base sees ``p / start``."""
+
+    def __init__(self, base: Any, start: float) -> None:
+        if not 0.0 < start <= 1.0:
+            raise ValueError(f"PhaseSchedule: start must be in (0, 1], got {start!r}")
+        self.base, self.start = base, float(start)
+
+    def __call__(self, progress_remaining: float) -> float:
+        q = min(max(progress_remaining / self.start, 0.0), 1.0)
+        return float(self.base(q)) if callable(self.base) else float(self.base)
 
 
 def parse_hyperparams(hp: dict, algo: str, n_actions: int) -> dict:
@@ -587,14 +621,17 @@ def _main(args, argv, stop: _StopRequest) -> int:
         cfg = apply_set(saved, args.set)
         # the loaded model keeps what it was built with: a changed value would be recorded
         # in config.yaml but not used
-        changed = [k for k in RESUME_FIXED if cfg.get(k) != saved.get(k)]
+        changed = resume_changes(cfg, saved)
         if changed:
             fail(
                 f"--resume {run_dir}: {', '.join(changed)} cannot change when a run is resumed "
-                "(the saved model keeps the values it was built with); start a new run with "
-                "--config instead"
+                "(the saved model keeps the values it was built with; of the hyperparams only "
+                f"{', '.join(RESUME_SETTABLE)}); start a new run with --config instead"
             )
+        lr = cfg["hyperparams"].get("learning_rate")
+        new_lr = lr if lr != saved["hyperparams"].get("learning_rate") else None
     else:
+        new_lr = None
         user = _read_yaml(Path(args.config), "config")
         cfg = apply_set(deep_merge(DEFAULTS, user), args.set)
         cfg["name"] = cfg.get("name") or Path(args.config).stem
@@ -615,7 +652,7 @@ def _main(args, argv, stop: _StopRequest) -> int:
         lock = RunLock(run_dir)
         lock.acquire()
     try:
-        built = None if args.engine == "rllib" else _build(cfg, run_dir, args.resume)
+        built = None if args.engine == "rllib" else _build(cfg, run_dir, args.resume, new_lr)
         created = not args.resume
         if created:
             try:
@@ -642,9 +679,10 @@ def _has_checkpoint(run_dir: Path) -> bool:
     return (run_dir / "model.zip").is_file() or (run_dir / "checkpoint").is_dir()
 
 
-def _build(cfg: dict, run_dir: Path, resume: bool):
+def _build(cfg: dict, run_dir: Path, resume: bool, new_lr: Any = None):
     """``(venv, vecnorm, model)``; a model the config's hyperparameters cannot build is a
-    one-line error (no run folder yet for a new run)."""
+    one-line error (no run folder yet for a new run). ``new_lr``: a resume's new
+    ``learning_rate`` (a :class:`PhaseSchedule` from the resume to ``n_timesteps``)."""
     import inspect
 
     import stable_baselines3 as sb3
@@ -677,6 +715,10 @@ def _build(cfg: dict, run_dir: Path, resume: bool):
                 device=cfg["device"],
                 tensorboard_log=str(run_dir),
             )
+            if new_lr is not None and model.num_timesteps < int(cfg["n_timesteps"]):
+                start = 1.0 - model.num_timesteps / int(cfg["n_timesteps"])
+                model.learning_rate = PhaseSchedule(hp["learning_rate"], start)
+                model._setup_lr_schedule()  # SB3 reads lr_schedule, built from learning_rate
         else:
             hp = parse_hyperparams(cfg["hyperparams"], cfg["algo"], venv.action_space.shape[0])
             policy = hp.pop("policy", "MlpPolicy")

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 pytest.importorskip("stable_baselines3")
 
@@ -195,7 +196,7 @@ def test_resume_refuses_settings_the_saved_model_cannot_take(runs, tmp_path, cap
     run = tmp_path / "resumed"
     shutil.copytree(runs["ppo"], run)
     before = sorted(p.name for p in run.iterdir())
-    for item in ("hyperparams.learning_rate=1e-4", "algo=sac", "normalize=false"):
+    for item in ("hyperparams.n_epochs=3", "algo=sac", "normalize=false"):
         with pytest.raises(SystemExit) as e:
             train.main(["--resume", str(run), "--set", "n_timesteps=384", "--set", item])
         assert e.value.code == 2
@@ -204,6 +205,52 @@ def test_resume_refuses_settings_the_saved_model_cannot_take(runs, tmp_path, cap
             "cannot change when a run is resumed" in err and item.split(".")[0].split("=")[0] in err
         )
     assert sorted(p.name for p in run.iterdir()) == before  # nothing written
+
+
+def test_phase_schedule_restarts_the_base_schedule_at_the_resume():
+    # resumed at 3/4 of the run: SB3's progress remaining is 0.25 there, 0 at the end
+    lin = train.PhaseSchedule(train.linear_schedule(4e-4), 0.25)
+    assert lin(0.25) == pytest.approx(4e-4) and lin(0.125) == pytest.approx(2e-4)
+    assert lin(0.0) == 0.0 and lin(-0.01) == 0.0 and lin(0.5) == pytest.approx(4e-4)
+    assert train.PhaseSchedule(1e-4, 0.25)(0.1) == 1e-4
+    with pytest.raises(ValueError, match="start"):
+        train.PhaseSchedule(1e-4, 0.0)
+
+
+def test_resume_with_a_new_learning_rate(runs, tmp_path):
+    """``--set hyperparams.learning_rate=...`` on a resume: the continued steps get that
+    schedule, from its start value at the resume to 0 at the new n_timesteps; a rate of 0
+    leaves the weights as they were (the optimiser uses the new schedule)."""
+    import shutil
+
+    from stable_baselines3 import PPO
+
+    def weights(path):
+        return [p.detach().clone() for p in PPO.load(path).policy.parameters()]
+
+    before = weights(runs["ppo"] / "model.zip")
+    n0 = PPO.load(runs["ppo"] / "model.zip").num_timesteps
+    for lr in ("0.0", "lin_1e-3"):
+        run = tmp_path / f"resumed_{lr}"
+        shutil.copytree(runs["ppo"], run)
+        sets = ["--set", "n_timesteps=768", "--set", f"hyperparams.learning_rate={lr}"]
+        assert train.main(["--resume", str(run), *sets]) == 0
+        model = PPO.load(run / "model.zip")
+        assert model.num_timesteps >= 768
+        sched = model.learning_rate
+        assert isinstance(sched, train.PhaseSchedule)
+        assert sched.start == pytest.approx(1.0 - n0 / 768)
+        after = weights(run / "model.zip")
+        same = all((a == b).all() for a, b in zip(before, after, strict=True))
+        if lr == "0.0":
+            assert same and model.lr_schedule(sched.start) == 0.0
+        else:
+            assert not same
+            assert model.lr_schedule(sched.start) == pytest.approx(1e-3)  # at the resume
+            assert model.lr_schedule(0.5 * sched.start) == pytest.approx(5e-4)
+            assert model.lr_schedule(0.0) == 0.0  # at n_timesteps
+        got = yaml.safe_load((run / "config.yaml").read_text())["hyperparams"]["learning_rate"]
+        assert str(got) == lr
 
 
 def test_best_model_rule_breaks_success_ties_by_altitude_loss():
