@@ -20,12 +20,12 @@ model.zip and vecnormalize.pkl are also written at each validation, a checkpoint
 ``--resume`` continues from even after a SIGKILL; ``--resume RUN --set n_timesteps=N`` trains
 on to N steps (a linear learning rate goes on towards 0 at the new total), and ``--set
 hyperparams.learning_rate=lin_1e-4`` (or a number) gives the continued steps a schedule of
-their own: it starts at the resume and ends at N (:class:`PhaseSchedule`). ``RUN_DIR/.lock`` keeps a second trainer
-off the folder. Every config value is checked, and the env and model are built, before the
-run folder is created: a bad one is a one-line error (exit 2) that leaves nothing behind.
-Ctrl-C saves the model and statistics and exits with status 130 (during training it stops
-at the next env step, after a validation already running; a second Ctrl-C stops at once);
-before training starts it exits 130 with nothing to save.
+their own: it starts at the resume and ends at N (:class:`PhaseSchedule`).
+``RUN_DIR/.lock`` keeps a second trainer off the folder. Every config value is checked, and
+the env and model are built, before the run folder is created: a bad one is a one-line
+error (exit 2) that leaves nothing behind. Ctrl-C saves the model and statistics and exits
+with status 130 (during training it stops at the next env step, after a validation already
+running; a second Ctrl-C stops at once); before training starts it exits 130 with nothing to save.
 """
 
 from __future__ import annotations
@@ -717,8 +717,8 @@ def _build(cfg: dict, run_dir: Path, resume: bool, new_lr: Any = None):
             )
             if new_lr is not None and model.num_timesteps < int(cfg["n_timesteps"]):
                 start = 1.0 - model.num_timesteps / int(cfg["n_timesteps"])
-                model.learning_rate = PhaseSchedule(hp["learning_rate"], start)
-                model._setup_lr_schedule()  # SB3 reads lr_schedule, built from learning_rate
+                # SB3 steps the optimiser by lr_schedule; a load rebuilds it from learning_rate
+                model.learning_rate = model.lr_schedule = PhaseSchedule(hp["learning_rate"], start)
         else:
             hp = parse_hyperparams(cfg["hyperparams"], cfg["algo"], venv.action_space.shape[0])
             policy = hp.pop("policy", "MlpPolicy")
