@@ -515,9 +515,25 @@ def test_aero_list_each_aircraft_flies_its_model(tmp_path):
                 break
 
 
+def test_aero_list_weights_by_repeated_names(tmp_path):
+    """aero=[a, a, b]: a is drawn for 2/3 of the aircraft (within 4 binomial standard
+    deviations over 50 resets of 64 aircraft)."""
+    weak = _scaled_csv(tmp_path, "weak", 0.5)
+    venv = gym.make_vec(
+        FULL_ID, num_envs=64, vectorization_mode="vector_entry_point", aero=["seed", "seed", weak]
+    )
+    n_a = n = 0
+    for s in range(0, 64 * 50, 64):
+        _, info = venv.reset(seed=s)
+        names = info["perturbation"]["aero"].tolist()
+        n_a += names.count("seed")
+        n += len(names)
+    assert abs(n_a / n - 2 / 3) < 4.0 * math.sqrt(2 / 9 / n)
+    with pytest.raises(ConfigError, match="1 to 4"):
+        gym.make(FULL_ID, aero=["seed"] * 5)
+
+
 def test_bad_aero_lists_refused():
-    with pytest.raises(ConfigError, match="distinct"):
-        gym.make(FULL_ID, aero=["seed", "seed"])
     with pytest.raises(ConfigError, match="1 to 4"):
         gym.make(FULL_ID, aero=[])
     with pytest.raises(ConfigError, match="aero"):

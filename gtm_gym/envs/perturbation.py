@@ -210,7 +210,8 @@ def _mapping(key: str, v: Any, allowed: Sequence[str]) -> Mapping:
 
 # ------------------------------------------------------------------ validation
 def aero_names(aero: Any) -> tuple[str, ...]:
-    """The aero model names of ``aero=`` (a name or a list of 1..4 names)."""
+    """The aero model names of ``aero=`` (a name or a list of 1..4 names; a name listed twice
+    is drawn twice as often)."""
     if isinstance(aero, str):
         names: tuple = (aero,)
     elif isinstance(aero, (list, tuple)):
@@ -224,8 +225,6 @@ def aero_names(aero: Any) -> tuple[str, ...]:
     for n in names:
         if not isinstance(n, str) or not n:
             raise ConfigError(f"aero: model names must be non-empty strings, got {n!r}")
-    if len(set(names)) != len(names):
-        raise ConfigError(f"aero: names must be distinct, got {list(names)}")
     return names
 
 
