@@ -62,6 +62,11 @@ ORACLE_DATA = {
         "benchmarks/results/oracle_longitudinal_cunis2019/oracle.csv",
         "configs/benchmarks/longitudinal_cunis2019.yaml",
     ),
+    # partial: the first seeds of each scenario (the 6-DoF solves take minutes each)
+    ("6-DoF", "cunis2019"): (
+        "benchmarks/results/oracle_full_cunis2019/oracle.csv",
+        "configs/benchmarks/full_cunis2019.yaml",
+    ),
 }
 README_BEGIN = "<!-- results:begin (python -m agents.make_results) -->"
 README_END = "<!-- results:end -->"
