@@ -1,7 +1,8 @@
 # Robust PPO on the 6-DoF environment: strong parameter randomisation, moderate Dryden
 # turbulence, moderate sensor noise and both aero fits drawn per episode
-# (docs/robustness.md). Trained agents/pretrained/full_robust (NUMBA_NUM_THREADS=1; 24M steps:
-# 4M peaked at 33 % validation, 16M at 83 %, 24M at 88 %).
+# (docs/robustness.md). Trained agents/pretrained/full_robust (NUMBA_NUM_THREADS=1; 24M steps,
+# eighth session: validation 77 % at best (16.25M), 70 % at 24M; the shipped model is the
+# final one, chosen on a wider validation: agents/pretrained/README.md).
 env_id: GTMStallRecovery-v0
 env_kwargs:
   scenario: mixed
