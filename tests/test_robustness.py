@@ -199,6 +199,11 @@ def test_ziggurat_draws_are_standard_normal():
         assert abs(share - p) < 5.0 * math.sqrt(p * (1.0 - p) / n), (lo, hi)
     assert 1.0 < used / n < 1.05
     assert (x > 0).any() and (x < 0).any()
+    # the literal layer area is the curve's: base strip plus tail beyond r
+    r = pert.atm._ZIG_R
+    area = r * math.exp(-0.5 * r * r) + math.sqrt(0.5 * math.pi) * math.erfc(r / math.sqrt(2.0))
+    assert pert.atm._ZIG_V == pytest.approx(area, rel=1e-14)
+    assert pert.atm._ZIG_X[255] * (1.0 - pert.atm._ZIG_F[255]) == pytest.approx(area, rel=1e-9)
 
 
 def test_dryden_statistics():

@@ -89,18 +89,20 @@ def uniform(key, ctr):
 # draws are accepted at once (1.02 draws per normal). Box-Muller, before, cost a log, a
 # sqrt, a sin and a cos per pair (nine pairs per env-step with turbulence and noise on).
 _ZIG_R = 3.6541528853610088
+_ZIG_V = 0.004928673233974658  # the layer area, r f(r) + sqrt(pi/2) erfc(r / sqrt(2))
 
 
 def _ziggurat_tables() -> tuple[np.ndarray, np.ndarray]:
-    r = _ZIG_R
-    fr = math.exp(-0.5 * r * r)
-    v = r * fr + math.sqrt(0.5 * math.pi) * math.erfc(r / math.sqrt(2.0))
+    # scalar libm calls and the layer area as a literal: numpy's vectorised exp and libm's
+    # erfc may differ in the last bit between CPUs and libraries, and the tables fix every
+    # drawn number
+    r, v = _ZIG_R, _ZIG_V
     x = np.zeros(257)
-    x[0], x[1] = v / fr, r
+    x[0], x[1] = v / math.exp(-0.5 * r * r), r
     for i in range(1, 255):
         x[i + 1] = math.sqrt(-2.0 * math.log(v / x[i] + math.exp(-0.5 * x[i] * x[i])))
     x[256] = 0.0  # the top layer's inner edge (the recursion gives 0 up to rounding)
-    f = np.exp(-0.5 * x * x)
+    f = np.array([math.exp(-0.5 * xi * xi) for xi in x])
     f[0] = 0.0  # the base strip reaches down to 0 (never read: layer 0 has no wedge)
     return x, f
 
