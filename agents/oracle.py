@@ -554,7 +554,6 @@ def _rollout(
     obs, _ = env.reset(seed=setup.seed, options=setup.reset_options)
     X, U, A = [], [], []
     w_s, r_max = float(setup.par[P.SERVO_W]), float(setup.par[P.SERVO_RATE])
-    lo_v, hi_v = control_bounds(setup)
     for _ in range(n_steps):
         o = obs[None, :]
         if normalizer is not None:
@@ -567,9 +566,9 @@ def _rollout(
                 for si, ci, _, _ in setup.surfaces:
                     lim = r_max * RATE_SHRINK / w_s
                     c[ci] = min(max(c[ci], x[si] - lim), x[si] + lim)
-            # inside the NLP's control bounds (control_bounds: CONTROL_MARGIN inside the
-            # limits), so the projected flight is a point of the NLP
-            c = setup.commands(np.clip(_decision_controls(setup, c[None])[0], lo_v, hi_v))
+            # inside the NLP's control bounds (_decision_controls clips to control_bounds:
+            # CONTROL_MARGIN inside the limits), so the projected flight is a point of the NLP
+            c = setup.commands(_decision_controls(setup, c[None])[0])
             a = setup.actions(c[None])[0]
         obs, code = env.step_past_end(a)  # the env's own step kernel, past termination
         x = env.model_state.copy()

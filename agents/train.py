@@ -628,10 +628,11 @@ def _main(args, argv, stop: _StopRequest) -> int:
                 "(the saved model keeps the values it was built with; of the hyperparams only "
                 f"{', '.join(RESUME_SETTABLE)}); start a new run with --config instead"
             )
-        lr = cfg["hyperparams"].get("learning_rate")
-        new_lr = lr if lr != saved["hyperparams"].get("learning_rate") else None
+        new_lr = cfg["hyperparams"].get("learning_rate") != saved["hyperparams"].get(
+            "learning_rate"
+        )
     else:
-        new_lr = None
+        new_lr = False
         user = _read_yaml(Path(args.config), "config")
         cfg = apply_set(deep_merge(DEFAULTS, user), args.set)
         cfg["name"] = cfg.get("name") or Path(args.config).stem
@@ -679,10 +680,11 @@ def _has_checkpoint(run_dir: Path) -> bool:
     return (run_dir / "model.zip").is_file() or (run_dir / "checkpoint").is_dir()
 
 
-def _build(cfg: dict, run_dir: Path, resume: bool, new_lr: Any = None):
+def _build(cfg: dict, run_dir: Path, resume: bool, new_lr: bool = False):
     """``(venv, vecnorm, model)``; a model the config's hyperparameters cannot build is a
-    one-line error (no run folder yet for a new run). ``new_lr``: a resume's new
-    ``learning_rate`` (a :class:`PhaseSchedule` from the resume to ``n_timesteps``)."""
+    one-line error (no run folder yet for a new run). ``new_lr``: the resume changed
+    ``learning_rate``, which then runs as a :class:`PhaseSchedule` from the resume to
+    ``n_timesteps``."""
     import inspect
 
     import stable_baselines3 as sb3
@@ -715,7 +717,7 @@ def _build(cfg: dict, run_dir: Path, resume: bool, new_lr: Any = None):
                 device=cfg["device"],
                 tensorboard_log=str(run_dir),
             )
-            if new_lr is not None and model.num_timesteps < int(cfg["n_timesteps"]):
+            if new_lr and model.num_timesteps < int(cfg["n_timesteps"]):
                 start = 1.0 - model.num_timesteps / int(cfg["n_timesteps"])
                 # SB3 steps the optimiser by lr_schedule; a load rebuilds it from learning_rate
                 model.learning_rate = model.lr_schedule = PhaseSchedule(hp["learning_rate"], start)

@@ -179,8 +179,8 @@ def test_noise_scales_the_generator_draws_per_channel():
     rng = rng_state(777.0)
     ref = rng.copy()
     draws = []
-    for _ in range(6):
-        draws += list(atm.normal_pair(ref, T.KEY, T.CTR))
+    for _ in range(12):
+        draws.append(atm.normal(ref, T.KEY, T.CTR))
     _, gn, _ = emit(g, rng, np.zeros(12), sd, np.zeros(0), 0.0, 0, False)
     for c, slot in enumerate(ob.NOISE_G):
         assert gn[slot] - g[slot] == pytest.approx(sd[c] * draws[c], rel=1e-12, abs=1e-12)

@@ -143,10 +143,8 @@ def emit_observation(
     if noise:
         for k in range(g.shape[0]):
             gn[k] = g[k]
-        for c in range(0, N_NOISE, 2):
-            n1, n2 = atm.normal_pair(rng, T.KEY, T.CTR)
-            gn[_NOISE_G[c]] += bias[c] + noise_sd[c] * n1
-            gn[_NOISE_G[c + 1]] += bias[c + 1] + noise_sd[c + 1] * n2
+        for c in range(N_NOISE):
+            gn[_NOISE_G[c]] += bias[c] + noise_sd[c] * atm.normal(rng, T.KEY, T.CTR)
         write_observation(kind, gn, ep, par, cfg, obs)  # (a call per branch: measured faster)
     else:
         write_observation(kind, g, ep, par, cfg, obs)
