@@ -39,6 +39,7 @@ from gtm_gym.policies import (  # noqa: F401  (public here too, for the tools an
     load_model,
     load_policy,
     load_vecnormalize,
+    observation_kwargs,
     policy_sha256,
 )
 
@@ -136,6 +137,31 @@ def check_env(env_id: object, env_kwargs: dict | None, scenarios: Iterable[str] 
 
 
 # --------------------------------------------------------------------------- policies
+def with_policy_observation(policy, env_kwargs: dict | None) -> dict:
+    """``env_kwargs`` with the observation-shaping arguments of the run that trained
+    ``policy`` (:func:`gtm_gym.policies.observation_kwargs`: ``observation``,
+    ``observation_history``) where they are not given; a different value given is refused
+    (the policy would see observations of another meaning)."""
+    out = dict(env_kwargs or {})
+    if not isinstance(policy, (str, os.PathLike)) or str(policy) == "baseline":
+        return out
+    path = Path(policy)
+    if _is_rllib_run(path) or not (path.is_dir() or path.is_file()):
+        return out
+    try:
+        trained = observation_kwargs(path)
+    except PolicyLoadError:
+        return out  # load_policy says what is wrong with the files
+    for key, value in trained.items():
+        if key in out and out[key] != value:
+            raise ValueError(
+                f"env_kwargs: {key}={out[key]!r}, but the policy {policy} was trained with "
+                f"{key}={value!r} (its config.yaml); leave {key} out or give {value!r}"
+            )
+        out[key] = value
+    return out
+
+
 def resolve_policy(policy, env_id: str, env_kwargs: dict | None = None, normalize: bool = True):
     """``(predict, normalizer, description)`` for a run dir, a model.zip, "baseline" or a model.
 
@@ -578,7 +604,8 @@ def run_suite(
     """Evaluate every scenario of a suite; with ``out`` write results (and ``n_rerun``
     rerun recordings per scenario in ``out/recordings``). ``resolved``: the
     :func:`resolve_policy` triple of ``policy`` if already loaded."""
-    env_id, env_kwargs = suite["env_id"], dict(suite.get("env_kwargs") or {})
+    env_id = suite["env_id"]
+    env_kwargs = with_policy_observation(policy, suite.get("env_kwargs"))
     predict, norm, desc = resolved or resolve_policy(policy, env_id, env_kwargs, normalize)
     summaries, all_results, traj_runs = {}, {}, {}
     rerun_dir = out / "recordings" if (out is not None and n_rerun > 0) else None
@@ -686,8 +713,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         suite = load_suite(args.suite)
         if args.scenarios is not None:
             suite["scenarios"] = select_scenarios(suite["scenarios"], args.scenarios)
-        suite["env_kwargs"] = merge_env_kwargs(
-            suite.get("env_kwargs"), parse_env_kwargs(args.env_kwargs)
+        suite["env_kwargs"] = with_policy_observation(
+            args.policy,
+            merge_env_kwargs(suite.get("env_kwargs"), parse_env_kwargs(args.env_kwargs)),
         )
         check_env(suite["env_id"], suite["env_kwargs"], suite["scenarios"])
     except (OSError, ValueError, yaml.YAMLError) as e:

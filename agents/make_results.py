@@ -15,7 +15,13 @@ import json
 import subprocess
 from pathlib import Path
 
-from .evaluate import atomic_write_text, load_suite, policy_fingerprint, run_suite
+from .evaluate import (
+    atomic_write_text,
+    load_suite,
+    policy_fingerprint,
+    run_suite,
+    with_policy_observation,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 FITS = ("cunis2018", "cunis2019")
@@ -216,9 +222,10 @@ def load_cached(run_dir: Path, suite: dict, policy: str) -> dict | None:
     fingerprint = policy_fingerprint(policy if policy == "baseline" else ROOT / policy)
     if fingerprint is None or rep.get("policy_sha256") != fingerprint:
         return None
-    if rep.get("env_id") != suite["env_id"] or dict(rep.get("env_kwargs") or {}) != dict(
-        suite.get("env_kwargs") or {}
-    ):
+    flown = with_policy_observation(
+        policy if policy == "baseline" else ROOT / policy, suite.get("env_kwargs")
+    )
+    if rep.get("env_id") != suite["env_id"] or dict(rep.get("env_kwargs") or {}) != flown:
         return None
     eps = rep.get("episodes") or {}
     for name, seeds in suite["scenarios"].items():

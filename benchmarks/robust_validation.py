@@ -22,9 +22,9 @@ import gtm_gym  # noqa: F401  (registers the ids)
 from gtm_gym.policies import load_policy
 
 try:  # a checkout (PYTHONPATH=.): its own agents/ first, not an older installed copy
-    from agents.evaluate import run_episodes, summarize
+    from agents.evaluate import run_episodes, summarize, with_policy_observation
 except ImportError:  # installed: the repository's agents/ folder is the package gtm_gym_agents
-    from gtm_gym_agents.evaluate import run_episodes, summarize
+    from gtm_gym_agents.evaluate import run_episodes, summarize, with_policy_observation
 
 ROBUST = {"turbulence": "moderate", "randomize": "strong", "sensor_noise": "moderate"}
 FIRST_SEED = 10010
@@ -48,6 +48,7 @@ def main(argv=None) -> int:
         runs = {fit: ("mixed", {**ROBUST, "aero": fit}) for fit in ("cunis2018", "cunis2019")}
     every = []
     for label, (scenario, kwargs) in runs.items():
+        kwargs = with_policy_observation(args.policy, kwargs)  # observation_history ...
         res = run_episodes(policy, "GTMStallRecovery-v0", scenario, seeds, kwargs, None)
         every += res
         s = summarize(res)

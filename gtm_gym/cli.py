@@ -206,6 +206,8 @@ def _replay(args: argparse.Namespace) -> int:
         return _view(args.file)
     if args.file is not None:
         raise CLIError("give either FILE.rrd or --policy, not both")
+    from pathlib import Path
+
     import gymnasium as gym
 
     import gtm_gym  # noqa: F401  (registers the environments)
@@ -216,8 +218,16 @@ def _replay(args: argparse.Namespace) -> int:
         raise CLIError(f"the output must end in .rrd, got {out!r}")
     if args.seed < 0:
         raise CLIError(f"--seed must be an integer >= 0, got {args.seed}")
+    kwargs = {}
+    if args.policy not in ("idle", "baseline") and Path(args.policy).exists():
+        from gtm_gym.policies import PolicyLoadError, observation_kwargs
+
+        try:  # the observation the policy was trained on (observation_history ...)
+            kwargs = observation_kwargs(args.policy)
+        except PolicyLoadError as e:
+            raise CLIError(f"--policy {args.policy!r}: {e}") from e
     try:
-        base = gym.make(args.env)
+        base = gym.make(args.env, **kwargs)
     except gym.error.Error as e:
         raise CLIError(str(e)) from e
     # the policy and the scenario are checked before the recording file is created

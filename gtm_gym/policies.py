@@ -160,6 +160,21 @@ def model_path(policy: str | os.PathLike) -> Path:
     return path
 
 
+#: Env arguments that shape the observation a policy was trained on: an evaluation flies
+#: the policy with the values of its training run (``config.yaml``) unless it sets them.
+OBSERVATION_KEYS = ("observation", "observation_history")
+
+
+def observation_kwargs(policy: str | os.PathLike) -> dict[str, Any]:
+    """The observation-shaping env arguments (:data:`OBSERVATION_KEYS`) of the run that
+    trained ``policy`` (a run or policy directory or a model path), from its
+    ``config.yaml``; ``{}`` without one."""
+    env_kwargs = run_config(model_path(policy)).get("env_kwargs") or {}
+    if not isinstance(env_kwargs, dict):
+        return {}
+    return {k: env_kwargs[k] for k in OBSERVATION_KEYS if k in env_kwargs}
+
+
 def _normalizer_candidates(model_file: Path) -> list[Path]:
     """The normalisation files that may belong to a model file, in the order tried."""
     parent = model_file.parent

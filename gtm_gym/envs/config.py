@@ -72,6 +72,8 @@ DEFAULTS: dict[str, Any] = {
     "reward": "dense",
     "reward_weights": {},
     "observation": "full",
+    # frames per observation: the newest, then the agent steps before it (1: no history)
+    "observation_history": 1,
     "action_mode": "absolute",
     "agent_hz": 20.0,
     "physics_hz": None,  # None: the aero model's default (PHYSICS_HZ_BY_MODEL, else 200)
@@ -146,6 +148,9 @@ _CHOICES: dict[str, tuple] = {
 }
 _BOOLS = ("surface_lag", "engine_lag")
 
+
+# frames an observation may stack (observation_history); 8 frames are 0.4 s at 20 Hz
+MAX_OBSERVATION_HISTORY = 8
 
 # a reward weight above this could overflow a reward (float32 in SB3) for absurd states
 MAX_REWARD_WEIGHT = 1e6
@@ -239,6 +244,11 @@ def validate(cfg: dict) -> None:  # noqa: C901 (one check per configuration key)
         if not isinstance(cfg[key], bool):
             raise ConfigError(f"{key} must be true or false, got {cfg[key]!r}")
 
+    h = cfg["observation_history"]
+    if not is_integer(h) or not 1 <= h <= MAX_OBSERVATION_HISTORY:
+        raise ConfigError(
+            f"observation_history must be an integer in [1, {MAX_OBSERVATION_HISTORY}], got {h!r}"
+        )
     perturbation.validate(cfg)  # aero (a name or a list), wind, turbulence, noise, randomize
     for key in ("scenario",):
         if not isinstance(cfg[key], str) or not cfg[key]:

@@ -245,7 +245,7 @@ class PT(IntEnum):
 
     SPEED_MIN = T.N  # success speed (stall speed x factor of this aircraft)
     MODEL = T.N + 1  # index of this episode's aero table
-    HIST_K = T.N + 2  # observation ring counter (delay)
+    HIST_K = T.N + 2  # observation ring counter (delay, frames)
     BIAS = T.N + 3  # N_NOISE (12) sensor biases, channels NOISE_CHANNELS
     N = T.N + 3 + N_NOISE
 
@@ -471,9 +471,10 @@ def _redo_to_crossing(
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _observation(kind, g, ep, par, cfg, obs, pt, hist, noise, delay, noise_sd, gn, start):
-    """The observation of one aircraft, through the sensors when they are modelled."""
-    if noise or delay > 0:
+def _observation(kind, g, ep, par, cfg, obs, pt, hist, noise, delay, frames, noise_sd, gn, start):
+    """The observation of one aircraft, through the sensors when they are modelled (and its
+    earlier frames)."""
+    if noise or delay > 0 or frames > 1:
         pt[PT.HIST_K] = emit_observation(
             kind,
             g,
@@ -490,6 +491,7 @@ def _observation(kind, g, ep, par, cfg, obs, pt, hist, noise, delay, noise_sd, g
             noise_sd,
             gn,
             start,
+            frames,
         )
     else:
         write_observation(kind, g, ep, par, cfg, obs)
@@ -536,7 +538,7 @@ def _step_one(
 ):
     """Aircraft ``i`` of :func:`env_step` (commands already set from the actions); ``par``,
     the tables and ``pt`` are this aircraft's, ``fl`` the perturbation flags."""
-    wind, turb, noise, delay = fl
+    wind, turb, noise, delay, frames = fl
     dt = cfg[CF.DT_AGENT]
     x = X[i]
     u = U[i]
@@ -649,7 +651,9 @@ def _step_one(
         for k in range(OBS.shape[1]):
             OBS[i, k] = 0.0  # the observation stays finite; the episode ends here
     else:
-        _observation(kind, g, ep, par, cfg, OBS[i], pt, hist, noise, delay, noise_sd, gn, False)
+        _observation(
+            kind, g, ep, par, cfg, OBS[i], pt, hist, noise, delay, frames, noise_sd, gn, False
+        )
 
 
 _N_G_SCR, _N_XA_SCR = int(G.N), int(FS.N)
@@ -701,9 +705,10 @@ class SI(IntEnum):
     # observation delay (steps); per-aircraft aero tables (block TAB: each row the vals then,
     # from TAB_VMAX, the dvals of the aircraft's model, scaled); the observation ring length
     WIND, TURB, NOISE, DELAY, PER_TABLE, TAB_LEN, TAB_VMAX, HIST_LEN, N_MODELS = range(11, 20)
-    DIR = 20  # MAX_MODELS x (ints offset, ints length, dints offset, dints length, n vals,
+    FRAMES = 20  # observation frames (observation_history)
+    DIR = 21  # MAX_MODELS x (ints offset, ints length, dints offset, dints length, n vals,
     # n dvals), offsets into si
-    N = 20 + 6 * MAX_MODELS
+    N = 21 + 6 * MAX_MODELS
 
 
 class SF(IntEnum):
@@ -738,13 +743,15 @@ def pack_constants(
     noise_sd: np.ndarray | None = None,
     delay: int = 0,
     n_obs: int = 0,
+    frames: int = 1,
     models: tuple = (),
 ) -> tuple[np.ndarray, np.ndarray]:
     """(si, sf) for the packed kernels: everything of a step that is fixed per env.
 
     ``wind``: :class:`WC` constants (moving air when given, or when ``turbulent``);
     ``noise_sd``: per-channel sensor noise (NOISE_CHANNELS); ``delay``: observation delay in
-    agent steps (``n_obs`` observations each); ``models``: (ints, vals, dints, dvals, alpha0)
+    agent steps (``n_obs`` entries a frame); ``frames``: frames per observation (the newest
+    first); ``models``: (ints, vals, dints, dvals, alpha0)
     per aero model for per-aircraft tables (empty: every aircraft flies ``ints, vals``).
     """
     if len(models) > MAX_MODELS:
@@ -759,7 +766,8 @@ def pack_constants(
     head[SI.TURB] = turbulent
     head[SI.NOISE] = noise_sd is not None
     head[SI.DELAY] = delay
-    head[SI.HIST_LEN] = (delay + 1) * n_obs if delay > 0 else 0
+    head[SI.FRAMES] = frames
+    head[SI.HIST_LEN] = (delay + frames) * n_obs if delay > 0 or frames > 1 else 0
     parts = [head, np.asarray(ints, np.int64), np.asarray(dints, np.int64)]
     o = SI.N + len(ints) + len(dints)
     head[SI.PER_TABLE] = len(models) > 0
@@ -822,8 +830,9 @@ def _constants(si, sf):
 
 @njit(cache=True, nogil=True, inline="always")
 def _perturbation(si, sf):
-    """(flags (wind, turbulence, noise, delay), per-aircraft tables, wind constants, noise)."""
-    fl = (si[SI.WIND] != 0, si[SI.TURB] != 0, si[SI.NOISE] != 0, si[SI.DELAY])
+    """(flags (wind, turbulence, noise, delay, frames), per-aircraft tables, wind constants,
+    noise)."""
+    fl = (si[SI.WIND] != 0, si[SI.TURB] != 0, si[SI.NOISE] != 0, si[SI.DELAY], si[SI.FRAMES])
     return (
         fl,
         si[SI.PER_TABLE] != 0,
@@ -859,9 +868,9 @@ N_BLOCKS = 13
 def state_layout(si, n):
     """Block offsets in ``buf`` for ``n`` aircraft: X, U, A, A_prev, EP, G, REW, TERMS,
     scratch (one row per aircraft), PT (perturbation state), PAR (parameters), TAB (aero
-    tables, empty unless per aircraft), HIST (observation ring, empty without delay), then
-    the total length. A tuple: every step unpacks it, and an array would be an allocation
-    per call."""
+    tables, empty unless per aircraft), HIST (observation ring, empty without delay and
+    history), then the total length. A tuple: every step unpacks it, and an array would be
+    an allocation per call."""
     full = si[SI.KIND] == FULL
     n_state = _N_FS if full else _N_LS
     n_ctrl = _N_FC if full else _N_LC
@@ -1112,7 +1121,7 @@ def observe(si, sf, buf, OBS, rows, start, codes):
         cfg,
     ) = _constants(si, sf)
     fl, per_table, wc, noise_sd = _perturbation(si, sf)
-    wind, turb, noise, delay = fl
+    wind, turb, noise, delay, frames = fl
     X, U, A, A_prev, EPS, GQ, REW, TERMS, SCR, PTB, PAR, TAB, HIST = _state(si, buf, OBS.shape[0])
     st, out, wk, gn, xa = _scratch(SCR[0])
     for k in range(rows.shape[0]):
@@ -1161,5 +1170,18 @@ def observe(si, sf, buf, OBS, rows, start, codes):
             start_episode(g, EPS[i])
         codes[k] = outcome(g, X[i], cfg)
         _observation(
-            kind, g, EPS[i], p_i, cfg, OBS[i], pt, HIST[i], noise, delay, noise_sd, gn, start
+            kind,
+            g,
+            EPS[i],
+            p_i,
+            cfg,
+            OBS[i],
+            pt,
+            HIST[i],
+            noise,
+            delay,
+            frames,
+            noise_sd,
+            gn,
+            start,
         )

@@ -199,6 +199,13 @@ OBS_LAYOUT = {
     (LONGITUDINAL, OBS_SENSOR): tuple(n for n in _LONG_OBS if n not in _AIR_DATA),
 }
 
+
+def stacked_names(names: tuple[str, ...], frames: int) -> tuple[str, ...]:
+    """The observation names with ``frames`` frames (``observation_history``): the newest
+    frame's names, then each earlier frame's with the age in agent steps (``alpha_t-1``)."""
+    return tuple(names) + tuple(f"{n}_t-{a}" for a in range(1, frames) for n in names)
+
+
 #: What each observation entry is, with its unit and scaling.
 OBS_DESCRIPTION = {
     "V": f"(V - {V_OFFSET:g}) / {V_SCALE:g}, airspeed V in m/s",

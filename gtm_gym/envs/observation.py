@@ -127,18 +127,20 @@ def write_observation(kind, g, ep, par, cfg, obs):
 
 @njit(cache=True, nogil=True)
 def emit_observation(
-    kind, g, ep, par, cfg, obs, rng, bias, hist, hist_k, noise, delay, noise_sd, gn, start
+    kind, g, ep, par, cfg, obs, rng, bias, hist, hist_k, noise, delay, noise_sd, gn, start, frames=1
 ):
     """The observation through the sensors; returns the ring counter to keep (``hist_k``
-    unchanged without a delay).
+    unchanged without a ring: no delay and one frame).
 
     With ``noise``: each channel of :data:`NOISE_CHANNELS` gets its ``bias`` plus
     ``noise_sd`` times a standard normal drawn from the generator state ``rng`` (slots
     ``T.KEY``, ``T.CTR`` of :class:`~gtm_gym.dynamics.atmosphere.T`; its counter advances by
     one per channel) on a copy ``gn`` of the flight quantities (``g`` stays true). With
     ``delay`` > 0 agent steps: ``obs`` is the observation of ``delay`` steps ago from the
-    ring ``hist`` of ``delay + 1`` observations, position ``hist_k`` (the ring is filled
-    with the first observation at an episode ``start``).
+    ring ``hist`` of ``delay + frames`` observations, position ``hist_k`` (the ring is
+    filled with the first observation at an episode ``start``). With ``frames`` > 1,
+    ``obs`` holds that many frames of ``obs.shape[0] // frames`` entries, newest first: the
+    frame of ``delay`` steps ago, then of ``delay + 1`` ... ``delay + frames - 1`` steps ago.
     """
     if noise:
         for k in range(g.shape[0]):
@@ -148,21 +150,26 @@ def emit_observation(
         write_observation(kind, gn, ep, par, cfg, obs)  # (a call per branch: measured faster)
     else:
         write_observation(kind, g, ep, par, cfg, obs)
-    if delay > 0:
-        m = obs.shape[0]
-        d1 = delay + 1
+    if delay > 0 or frames > 1:
+        m = obs.shape[0] // frames
+        d1 = delay + frames
         if start:
             for j in range(d1):
                 for k in range(m):
                     hist[j * m + k] = obs[k]
+            for j in range(1, frames):
+                for k in range(m):
+                    obs[j * m + k] = obs[k]
             hist_k = 0.0
         else:
             kk = int(hist_k) + 1
             o = (kk % d1) * m
             for k in range(m):
                 hist[o + k] = obs[k]
-            o = ((kk + 1) % d1) * m
-            for k in range(m):
-                obs[k] = hist[o + k]
+            # frame a is the one of delay + a steps ago (kk - delay - a, kept non-negative)
+            for a in range(frames):
+                o = ((kk + frames - a) % d1) * m
+                for k in range(m):
+                    obs[a * m + k] = hist[o + k]
             hist_k = float(kk)
     return hist_k

@@ -146,7 +146,9 @@ class Setup:
         self.stall_speed_mps = stall_speed_mps(names[0], self.params_name)
         self.n_act = 4 if self.kind == FULL else 2
         obs_mode = layout.OBS_FULL if cfg["observation"] == "full" else layout.OBS_SENSOR
-        self.obs_names = OBS_LAYOUT[(self.kind, obs_mode)]
+        self.frame_names = OBS_LAYOUT[(self.kind, obs_mode)]
+        self.frames = int(cfg["observation_history"])
+        self.obs_names = layout.stacked_names(self.frame_names, self.frames)
         self.n_state = FS.N if self.kind == FULL else LS.N
         self.n_ctrl = FC.N if self.kind == FULL else LC.N
         self.cfg_array = self._cfg_array(obs_mode)
@@ -178,7 +180,8 @@ class Setup:
             turbulent=self.turbulence is not None,
             noise_sd=None if self.sensor is None else self.sensor[0],
             delay=self.delay,
-            n_obs=len(self.obs_names),
+            n_obs=len(self.frame_names),
+            frames=self.frames,
             models=tuple(
                 (q.aero.ints, q.aero.vals, q.dints, q.dvals, q.aero.alpha0) for q in self.models
             )
