@@ -64,6 +64,9 @@ ${observation_layouts}
 
 ${observation_table}
 
+    ``observation_history=k`` (1 default, up to 8) stacks the last k observations, newest
+    first: shape k times the above, names of the earlier frames suffixed with their age in
+    agent steps (``alpha_t-1``); a reset fills every frame with the first observation.
     ``info["flight"]`` holds the physical state in SI units (names with units).
 
     ## Rewards
@@ -112,9 +115,9 @@ ${dense_weights}.
     2018 report; "cunis2019": the authors' corrected fit; or a name imported with
     ``gtm-gym import-gtmpw``), ``params`` (None: the set the aero model is meant for, "seed"
     for cunis2018, "gtm_design" for cunis2019; or "seed" | "gtm_design"), ``scenario``,
-    ``curriculum``, ``reward``, ``reward_weights``, ``observation``, ``action_mode``,
-    ``agent_hz`` (${agent_hz}), ``physics_hz`` (None: ${physics_hz_defaults}; an
-    integer multiple of agent_hz), ``integrator`` ("ros2" | "rk4"),
+    ``curriculum``, ``reward``, ``reward_weights``, ``observation``, ``observation_history``,
+    ``action_mode``, ``agent_hz`` (${agent_hz}), ``physics_hz`` (None:
+    ${physics_hz_defaults}; an integer multiple of agent_hz), ``integrator`` ("ros2" | "rk4"),
     ``max_episode_seconds``, ``surface_lag``, ``engine_lag``, ``blend_width_deg`` (smooth
     blend of the aero pieces), ``success`` and ``failure`` mappings (keys as above),
     ``delta_surface_rate_dps``, ``delta_throttle_rate``, ``render_mode``, ``info`` ("full"
