@@ -11,6 +11,8 @@ terms). ``agents/pretrained/RESULTS.md`` gets the side-by-side summary and every
 from __future__ import annotations
 
 import argparse
+import functools
+import importlib.util
 import json
 import subprocess
 from pathlib import Path
@@ -183,7 +185,7 @@ def robust_table(out: Path, reports: dict, reuse: bool = False) -> tuple[list[st
             rep = load_cached(run_dir, suite, policy) if reuse else None
             if rep is None or not (run_dir / "results.md").is_file():
                 print(f"== {policy} on {suite_path} (mixed)")
-                rep = run_suite(policy, suite, run_dir, plots=False, n_rerun=0)
+                rep = evaluate_into(policy, suite, run_dir, plots=False, n_rerun=0)
             cells[(cond, fit, label)] = rep["summary"]["mixed"]
             sections += [
                 "",
@@ -208,12 +210,47 @@ def robust_table(out: Path, reports: dict, reuse: bool = False) -> tuple[list[st
     return lines, sections
 
 
+#: Beside a cached report: the trajectory fingerprints of the code that made it.
+FINGERPRINT_FILE = "trajectory_fingerprint.txt"
+
+
+@functools.cache
+def trajectory_fingerprints() -> str | None:
+    """The nominal and perturbed trajectory fingerprints of this checkout
+    (``benchmarks/trajectory_hash.py``, a few seconds), or None without that script: equal
+    fingerprints mean the envs give the same numbers, so a cached report still holds."""
+    script = ROOT / "benchmarks" / "trajectory_hash.py"
+    if not script.is_file():
+        return None
+    spec = importlib.util.spec_from_file_location("_gtm_trajectory_hash", script)
+    if spec is None or spec.loader is None:
+        return None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return f"{mod.fingerprint()} {mod.perturbed_fingerprint()}"
+
+
+def evaluate_into(policy: str, suite: dict, run_dir: Path, **kwargs) -> dict:
+    """:func:`run_suite` into ``run_dir``, stamped with the code's trajectory fingerprints
+    (:data:`FINGERPRINT_FILE`) for :func:`load_cached`."""
+    rep = run_suite(policy, suite, run_dir, **kwargs)
+    code = trajectory_fingerprints()
+    if code is not None:
+        atomic_write_text(run_dir / FINGERPRINT_FILE, code + "\n")
+    return rep
+
+
 def load_cached(run_dir: Path, suite: dict, policy: str) -> dict | None:
     """A ``gtm-eval`` report in ``run_dir`` if it is of this suite (same env, env kwargs,
-    scenarios and seeds) and of this policy's current files (``policy_sha256``), else None:
-    a cache that cannot be a stale other suite's or an older policy's."""
+    scenarios and seeds), of this policy's current files (``policy_sha256``) and of code
+    with the same trajectory fingerprints (:func:`trajectory_fingerprints`), else None: a
+    cache that cannot be a stale other suite's, an older policy's or older numbers'."""
     path = run_dir / "results.json"
     if not path.is_file():
+        return None
+    code = trajectory_fingerprints()
+    stamp = run_dir / FINGERPRINT_FILE
+    if code is None or not stamp.is_file() or stamp.read_text(encoding="utf-8").strip() != code:
         return None
     try:
         rep = json.loads(path.read_text(encoding="utf-8"))
@@ -338,7 +375,7 @@ def main(argv: list[str] | None = None) -> int:
                 rep = load_cached(run_dir, suite, policies[label]) if args.reuse else None
                 if rep is None:
                     print(f"== {policies[label]} on {suite_path}")
-                    rep = run_suite(policies[label], suite, run_dir, plots=False)
+                    rep = evaluate_into(policies[label], suite, run_dir, plots=False)
                 reports[(variant, fit, label)] = rep
         print("\n".join(oracle_table(reports)))
         return 0
@@ -358,7 +395,7 @@ def main(argv: list[str] | None = None) -> int:
                     reports[(variant, fit, label)] = cached
                 else:
                     print(f"== {policy} on {suite_path}")
-                    reports[(variant, fit, label)] = run_suite(
+                    reports[(variant, fit, label)] = evaluate_into(
                         policy, suite, run_dir, plots=not args.no_plots, n_rerun=1
                     )
                 sections += [

@@ -22,10 +22,19 @@ def _report(suite: dict, recovered: bool, loss_m: float) -> dict:
     return {"env_id": suite["env_id"], "env_kwargs": {}, "summary": {}, "episodes": eps}
 
 
-def test_load_cached_only_for_the_same_suite(tmp_path):
+CODE = "nominalfingerprint perturbedfingerprint"
+
+
+def _stamp(run_dir, code=CODE):
+    (run_dir / make_results.FINGERPRINT_FILE).write_text(code + "\n")
+
+
+def test_load_cached_only_for_the_same_suite(tmp_path, monkeypatch):
+    monkeypatch.setattr(make_results, "trajectory_fingerprints", lambda: CODE)
     suite = load_suite(make_results.ROOT / SUITE)
     rep = dict(_report(suite, True, 10.0), policy_sha256="baseline")
     (tmp_path / "results.json").write_text(json.dumps(rep))
+    _stamp(tmp_path)
     assert make_results.load_cached(tmp_path, suite, "baseline") is not None
     other = dict(suite, scenarios=dict(suite["scenarios"], stall=[1, 2, 3]))
     assert make_results.load_cached(tmp_path, other, "baseline") is None  # other seeds
@@ -34,9 +43,10 @@ def test_load_cached_only_for_the_same_suite(tmp_path):
     assert make_results.load_cached(tmp_path / "missing", suite, "baseline") is None
 
 
-def test_load_cached_only_for_the_same_policy_files(tmp_path):
+def test_load_cached_only_for_the_same_policy_files(tmp_path, monkeypatch):
     """A report made with other policy files (a retrained model.zip or its normalisation),
     or with no fingerprint at all (an older gtm-eval), is not reused."""
+    monkeypatch.setattr(make_results, "trajectory_fingerprints", lambda: CODE)
     suite = load_suite(make_results.ROOT / SUITE)
     pol = tmp_path / "policy"
     pol.mkdir()
@@ -46,6 +56,7 @@ def test_load_cached_only_for_the_same_policy_files(tmp_path):
     run.mkdir()
     rep = _report(suite, True, 10.0)
     (run / "results.json").write_text(json.dumps(rep))
+    _stamp(run)
     assert make_results.load_cached(run, suite, str(pol)) is None  # no fingerprint recorded
     rep["policy_sha256"] = policy_sha256(pol)
     (run / "results.json").write_text(json.dumps(rep))
@@ -56,6 +67,29 @@ def test_load_cached_only_for_the_same_policy_files(tmp_path):
     (pol / "vecnormalize.pkl").write_bytes(b"stats one")
     (pol / "model.zip").write_bytes(b"model two")
     assert make_results.load_cached(run, suite, str(pol)) is None
+
+
+def test_load_cached_only_for_the_same_numbers(tmp_path, monkeypatch):
+    """A report made by code whose trajectories differ (another fingerprint), or with no
+    fingerprint stamp, is not reused; the stamp is what evaluate_into writes."""
+    suite = load_suite(make_results.ROOT / SUITE)
+    rep = dict(_report(suite, True, 10.0), policy_sha256="baseline")
+    (tmp_path / "results.json").write_text(json.dumps(rep))
+    monkeypatch.setattr(make_results, "trajectory_fingerprints", lambda: CODE)
+    assert make_results.load_cached(tmp_path, suite, "baseline") is None  # no stamp
+    _stamp(tmp_path, "nominalfingerprint otherperturbed")
+    assert make_results.load_cached(tmp_path, suite, "baseline") is None  # other numbers
+    monkeypatch.setattr(make_results, "run_suite", lambda *a, **k: rep)
+    make_results.evaluate_into("baseline", suite, tmp_path)
+    assert make_results.load_cached(tmp_path, suite, "baseline") is not None
+    monkeypatch.setattr(make_results, "trajectory_fingerprints", lambda: None)
+    assert make_results.load_cached(tmp_path, suite, "baseline") is None  # cannot tell
+
+
+def test_trajectory_fingerprints_are_the_scripts():
+    """The stamp is the two fingerprints benchmarks/trajectory_hash.py prints."""
+    nominal, perturbed = make_results.trajectory_fingerprints().split()
+    assert len(nominal) == len(perturbed) == 64 and nominal != perturbed
 
 
 def test_oracle_table_states_its_coverage(tmp_path, monkeypatch):
