@@ -123,3 +123,26 @@ def test_evaluation_flies_the_training_observation(tmp_path):
     with pytest.raises(ValueError, match="trained with observation_history=4"):
         with_policy_observation(str(run), {"observation_history": 2})
     assert with_policy_observation("baseline", {"a": 1}) == {"a": 1}
+
+
+def test_replay_flies_a_history_policy(tmp_path):
+    """``gtm-gym replay --policy RUN`` makes the env with the run's observation_history (it
+    used to make the default env and refuse the model's observation shape)."""
+    pytest.importorskip("stable_baselines3")
+    pytest.importorskip("rerun")
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from gtm_gym import cli
+    from gtm_gym.envs.sb3 import make_sb3_vec_env
+
+    kw = {"observation_history": 2}
+    venv = VecNormalize(make_sb3_vec_env(LONG_ID, num_envs=2, seed=0, **kw))
+    PPO("MlpPolicy", venv, n_steps=8, batch_size=8, device="cpu").save(tmp_path / "model.zip")
+    venv.save(tmp_path / "vecnormalize.pkl")
+    cfg = {"env_id": LONG_ID, "algo": "ppo", "normalize": True, "env_kwargs": kw}
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(cfg))
+    out = tmp_path / "x.rrd"
+    args = ["--policy", str(tmp_path), "--env", LONG_ID, "-o", str(out), "--no-view"]
+    assert cli.replay_main(args) == 0
+    assert out.stat().st_size > 0
