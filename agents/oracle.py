@@ -355,7 +355,9 @@ def _interval_function(s: _Setup, jit: bool = False):
 class _Problem:
     """The multiple-shooting NLP for one start and horizon (built once, solved by modes)."""
 
-    def __init__(self, setup: _Setup, n_steps: int, jit: bool = False) -> None:
+    def __init__(
+        self, setup: _Setup, n_steps: int, jit: bool = False, elastic_nz: float = 0.0
+    ) -> None:
         ca = _require_casadi()
         self.ca = ca
         self.s = s = setup
@@ -374,7 +376,13 @@ class _Problem:
         X = ca.repmat(ca.DM(off), 1, N) + ca.repmat(ca.DM(sc), 1, N) * Z
         Xprev = ca.horzcat(ca.DM(s.x0), X[:, : N - 1])
         Xn, Out = Fm(Xprev, V, self.p)
-        self.w = ca.vertcat(ca.vec(Z), ca.vec(V), e)
+        # elastic load factor: per node a slack s >= 0 widens both nz limits, at a cost of
+        # elastic_nz per g and node in the objective (an exact penalty: s = 0 wherever the
+        # limits can be kept), so the iterates need not keep nz inside the limits first
+        self.elastic_nz = float(elastic_nz)
+        self.nS = N if self.elastic_nz > 0.0 else 0
+        self.sl = ca.MX.sym("s_nz", self.nS)
+        self.w = ca.vertcat(ca.vec(Z), ca.vec(V), self.sl, e)
         self.nZ, self.nV = nx * N, nu * N
         g_dyn = ca.vec((Xn - X) / ca.repmat(ca.DM(sc), 1, N))
         oi = {k: i for i, k in enumerate(self.out_names)}
@@ -399,6 +407,7 @@ class _Problem:
         self.smooth = SMOOTHING * ca.sumsqr(dV)
         self.alt = X[s.alt_i, :]
         self.Vair = Out[oi["V"], :]
+        self._nz_fn = ca.Function("nz", [Z, V, self.p], [Out[oi["nz"], :]])
 
     # ---------------------------------------------------------------- bounds
     def _node_bounds(self, mode: str) -> tuple[np.ndarray, np.ndarray]:
@@ -413,7 +422,8 @@ class _Problem:
             lo[oi["beta"]], hi[oi["beta"]] = -c[CF.E_BETA] + MARGIN_RAD, c[CF.E_BETA] - MARGIN_RAD
             for k, ck in (("phat", CF.E_PHAT), ("rhat", CF.E_RHAT)):
                 lo[oi[k]], hi[oi[k]] = -c[ck] + MARGIN_QHAT, c[ck] - MARGIN_QHAT
-        lo[oi["nz"]], hi[oi["nz"]] = c[CF.F_NZ_MIN] + MARGIN_G, c[CF.F_NZ_MAX] - MARGIN_G
+        if not self.nS:  # elastic: as constraints with the slacks (build)
+            lo[oi["nz"]], hi[oi["nz"]] = self.nz_limits()
         if mode != "probe_speed":
             hi[oi["V"]] = c[CF.F_OVERSPEED] - MARGIN_MPS
         if mode != "probe_floor":
@@ -431,6 +441,11 @@ class _Problem:
             bank = c[CF.S_BANK] - MARGIN_RAD
             lo[oi["phi"], w], hi[oi["phi"], w] = -bank, bank
         return lo, hi
+
+    def nz_limits(self) -> tuple[float, float]:
+        """The load-factor limits the plan keeps (the env's, inside by the margin)."""
+        c = self.s.cfg
+        return c[CF.F_NZ_MIN] + MARGIN_G, c[CF.F_NZ_MAX] - MARGIN_G
 
     def build(self, mode: str):
         """(solver, lbg, ubg, lbx, ubx) of a mode: "main", "probe_speed" or "probe_floor"."""
@@ -458,6 +473,13 @@ class _Problem:
             lbg.append(np.full(N, -np.inf))
             ubg.append(np.zeros(N))
             f = -self.e + self.smooth
+        if self.nS:
+            nz = self.Out[self.oi["nz"], :].T
+            nz_lo, nz_hi = self.nz_limits()
+            g += [nz - self.sl, nz + self.sl]
+            lbg += [np.full(N, -np.inf), np.full(N, nz_lo)]
+            ubg += [np.full(N, nz_hi), np.full(N, np.inf)]
+            f = f + self.elastic_nz * ca.sum1(self.sl)
         G = ca.vertcat(*g)
         nlp = {"x": self.w, "p": self.p, "f": f, "g": G}
         opts = {
@@ -478,8 +500,12 @@ class _Problem:
         lbv = np.repeat(lo_v[:, None], N, axis=1)
         ubv = np.repeat(hi_v[:, None], N, axis=1)
         ebounds = (-np.inf, np.inf) if mode == "probe_speed" else (-np.inf, 0.0)
-        lbx = np.concatenate([np.full(self.nZ, -np.inf), lbv.T.ravel(), [ebounds[0]]])
-        ubx = np.concatenate([np.full(self.nZ, np.inf), ubv.T.ravel(), [ebounds[1]]])
+        lbx = np.concatenate(
+            [np.full(self.nZ, -np.inf), lbv.T.ravel(), np.zeros(self.nS), [ebounds[0]]]
+        )
+        ubx = np.concatenate(
+            [np.full(self.nZ, np.inf), ubv.T.ravel(), np.full(self.nS, np.inf), [ebounds[1]]]
+        )
         return solver, np.concatenate(lbg), np.concatenate(ubg), lbx, ubx
 
     max_iter = 600
@@ -495,7 +521,15 @@ class _Problem:
             e = float(np.max(self._speeds(X)))
         else:
             e = min(0.0, float(alt.min()) / 10.0)
-        return np.concatenate([Z.ravel(), Vc.ravel(), [e]])
+        return np.concatenate([Z.ravel(), Vc.ravel(), self._slacks(Z, Vc), [e]])
+
+    def _slacks(self, Z: np.ndarray, Vc: np.ndarray) -> np.ndarray:
+        """The elastic slacks of a guess: each node's load-factor excess (0 inside)."""
+        if not self.nS:
+            return np.zeros(0)
+        nz = np.array(self._nz_fn(Z.T, Vc.T, 0.0)).ravel()
+        lo, hi = self.nz_limits()
+        return np.maximum(0.0, np.maximum(nz - hi, lo - nz))
 
     def _speeds(self, X: np.ndarray) -> np.ndarray:
         if self.s.full:
@@ -754,6 +788,7 @@ def solve(  # noqa: C901 (formulation, probe and replay in one documented sequen
     jit: bool = False,
     verbose: bool = False,
     ipopt_options: dict | None = None,
+    elastic_nz: float = 0.0,
 ) -> OracleResult:
     """The least-altitude-loss recovery of one start (see the module docstring).
 
@@ -775,6 +810,9 @@ def solve(  # noqa: C901 (formulation, probe and replay in one documented sequen
     ``jit``: compile the model's interval function with gcc (:func:`_interval_function`).
     ``ipopt_options``: extra IPOPT options (names without the ``ipopt.`` prefix) for every
     solve, e.g. :func:`ipopt_warm_options` (the setting that made the 6-DoF solves converge).
+    ``elastic_nz`` > 0: the load-factor limits become elastic (a slack per node, penalised
+    by this much per g and node in the objective; about 100 makes a violation cost more
+    than any altitude it saves); the replay through the env still decides what recovers.
     """
     t_start = time.perf_counter()
     cpu_start = time.process_time()
@@ -818,7 +856,7 @@ def solve(  # noqa: C901 (formulation, probe and replay in one documented sequen
         N = int(round(h / setup.dt))
         if N < setup.n_hold:
             raise ValueError(f"time_limit_s {h} is shorter than the success hold time")
-        prob = _Problem(setup, N, jit)
+        prob = _Problem(setup, N, jit, elastic_nz)
         prob.max_iter, prob.max_wall_s = max_iter, max_wall_s
         prob.ipopt_options = dict(ipopt_options or {})
         if warm is None:
@@ -1155,7 +1193,8 @@ def ipopt_warm_options(mu_init: float | None = None, bound_push: float | None = 
 
 
 def _solve_task(args: tuple) -> dict:
-    env_id, scenario, seed, env_kwargs, time_limit_s, max_iter, max_wall_s, jit, ipopt = args
+    env_id, scenario, seed, env_kwargs, time_limit_s, max_iter, max_wall_s, jit, ipopt = args[:9]
+    elastic_nz = float(args[9]) if len(args) > 9 else 0.0
     try:
         r = solve(
             env_id,
@@ -1167,6 +1206,7 @@ def _solve_task(args: tuple) -> dict:
             max_wall_s=max_wall_s,
             jit=jit,
             ipopt_options=ipopt,
+            elastic_nz=elastic_nz,
         )
     except Exception as e:
         return {
@@ -1325,6 +1365,7 @@ def run_suite(
     resume: bool = True,
     jit: bool = False,
     ipopt_options: dict | None = None,
+    elastic_nz: float = 0.0,
 ) -> list[dict]:
     """Solve every start of a suite (or the first ``max_starts`` per scenario), writing
     ``oracle.csv`` / ``oracle.json`` in ``out`` after each start (atomically).
@@ -1352,6 +1393,7 @@ def run_suite(
                     max_wall_s,
                     jit,
                     dict(ipopt_options or {}),
+                    float(elastic_nz),
                 )
                 for seed in (seeds[:max_starts] if max_starts else seeds)
                 if (name, int(seed)) not in have
@@ -1434,6 +1476,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         "how far the warm start is moved inside its bounds (with --mu-init: 1e-8)",
     )
     ap.add_argument(
+        "--elastic-nz",
+        type=float,
+        default=0.0,
+        help="make the load-factor limits elastic: a slack per node, penalised by this "
+        "much per g and node (0, the default: hard limits; 100: a violation costs more "
+        "than the altitude it could save)",
+    )
+    ap.add_argument(
         "--no-resume",
         action="store_true",
         help="solve every start again (default: keep those in OUT)",
@@ -1447,6 +1497,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         if v is not None and not (0.0 < v < 1.0):
             print(f"gtm-oracle: error: {name} must be in (0, 1), got {v}", file=sys.stderr)
             return 2
+    if not (math.isfinite(args.elastic_nz) and args.elastic_nz >= 0.0):
+        print(
+            f"gtm-oracle: error: --elastic-nz must be a number >= 0, got {args.elastic_nz}",
+            file=sys.stderr,
+        )
+        return 2
     if args.max_starts is not None and args.max_starts < 1:
         print(
             f"gtm-oracle: error: --max-starts must be >= 1, got {args.max_starts}", file=sys.stderr
@@ -1487,6 +1543,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         resume=not args.no_resume,
         jit=args.jit,
         ipopt_options=ipopt_warm_options(args.mu_init, args.bound_push),
+        elastic_nz=args.elastic_nz,
     )
     return 0
 

@@ -179,6 +179,24 @@ def test_warm_start_ipopt_options_reach_the_same_optimum():
     assert abs(a.replay_altitude_loss_m - b.replay_altitude_loss_m) < 0.05
 
 
+def test_elastic_load_factor_reaches_the_same_optimum():
+    """With elastic load-factor limits (a slack per node, penalised 100 per g and node) the
+    mild upset's optimum is the hard-limit one (the penalty is exact: no slack where the
+    limits can be kept; the same 0.05 m tolerance), and the env agrees with the plan."""
+    a = oracle.solve(LONG, "custom", 0, time_limit_s=4.5, state=MILD)
+    b = oracle.solve(LONG, "custom", 0, time_limit_s=4.5, state=MILD, elastic_nz=100.0)
+    assert b.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level"), b.status
+    _check_replay(b)
+    assert abs(a.replay_altitude_loss_m - b.replay_altitude_loss_m) < 0.05
+    assert abs(b.replay_altitude_loss_m - b.altitude_loss_m) < 0.05
+
+
+def test_elastic_nz_must_be_a_non_negative_number(capsys):
+    args = ["--suite", "configs/benchmarks/longitudinal.yaml", "--out", "x", "--elastic-nz"]
+    assert oracle.main([*args, "-1"]) == 2
+    assert "--elastic-nz must be a number >= 0, got -1.0" in capsys.readouterr().err
+
+
 @SLOW
 def test_full_start_converges_from_the_warm_start_options():
     """6-DoF stall seed 0 of configs/benchmarks/full_cunis2019.yaml (the corrected fit):
