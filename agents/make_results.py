@@ -60,8 +60,9 @@ ROBUST_POLICIES = {
     "robust policy": "agents/pretrained/full_robust",
     "baseline": "baseline",
 }
-# The oracle's data per (variant, fit), as gtm-oracle writes it (issue 15), and its suite
-ORACLE_DATA = {
+# The oracle's data per (variant, fit), as gtm-oracle writes it (issue 15), and its suite;
+# several folders: each later one's scenarios replace the earlier ones' (oracle_rows)
+ORACLE_DATA: dict[tuple[str, str], tuple[str | tuple[str, ...], str]] = {
     ("longitudinal", "cunis2018"): (
         "benchmarks/results/oracle_longitudinal/oracle.csv",
         "configs/benchmarks/longitudinal.yaml",
@@ -72,10 +73,32 @@ ORACLE_DATA = {
     ),
     # partial: the first seeds of each scenario (the 6-DoF solves take minutes each)
     ("6-DoF", "cunis2019"): (
-        "benchmarks/results/oracle_full_cunis2019/oracle.csv",
+        (
+            "benchmarks/results/oracle_full_cunis2019/oracle.csv",
+            # nose_low and spiral with elastic load-factor limits (--elastic-nz 100)
+            "benchmarks/results/oracle_full_cunis2019_elastic/oracle.csv",
+        ),
         "configs/benchmarks/full_cunis2019.yaml",
     ),
 }
+
+
+def oracle_rows(csv_paths: str | tuple[str, ...]) -> list[dict]:
+    """The oracle rows of one (variant, fit): of each file in turn, the rows of the scenarios
+    it holds replacing those of the files before it (missing files are skipped)."""
+    from .oracle import read_results
+
+    paths = (csv_paths,) if isinstance(csv_paths, str) else tuple(csv_paths)
+    rows: list[dict] = []
+    for path in paths:
+        if not (ROOT / path).is_file():
+            continue
+        new = read_results(ROOT / path)
+        scenarios = {r["scenario"] for r in new}
+        rows = [r for r in rows if r["scenario"] not in scenarios] + new
+    return rows
+
+
 README_BEGIN = "<!-- results:begin (python -m agents.make_results) -->"
 README_END = "<!-- results:end -->"
 
@@ -276,14 +299,16 @@ def load_cached(run_dir: Path, suite: dict, policy: str) -> dict | None:
 def oracle_table(reports: dict) -> list[str]:
     """The oracle columns (issue 15) per scenario for the own policy and the baseline, from the
     committed oracle data, with how many of the suite's starts that data covers."""
-    from .oracle import _by_guess, compare, read_results
+    from .oracle import _by_guess, compare
 
     lines: list[str] = []
     for (variant, fit), (csv_path, suite_path) in ORACLE_DATA.items():
-        if (ROOT / csv_path).is_file():
-            rows = read_results(ROOT / csv_path)
-        else:
-            rows = []
+        rows = oracle_rows(csv_path)
+        paths = (csv_path,) if isinstance(csv_path, str) else csv_path
+        present = [c for c in paths if (ROOT / c).is_file()]
+        sources = " + ".join(f"`{c}`" for c in present)
+        if len(present) > 1:
+            sources += ", a later file's scenarios replacing the earlier's"
         suite = load_suite(ROOT / suite_path)
         own = own_policy(fit)
         if (variant, fit, own) not in reports or not rows:
@@ -300,7 +325,7 @@ def oracle_table(reports: dict) -> list[str]:
         }
         partial = "" if n_solved == n_all else " (partial: not the suite's figures)"
         lines += [
-            f"Recovery oracle, {variant} on {fit} (`{csv_path}`, `gtm-oracle`): {n_solved} of "
+            f"Recovery oracle, {variant} on {fit} ({sources}; `gtm-oracle`): {n_solved} of "
             f"{n_all} starts of `{suite_path}` solved{partial}. Oracle success over the starts "
             "solved; policy success on the starts the oracle recovers; mean ratio of the "
             "policy's altitude loss to the oracle's over the starts both recover (the oracle's "

@@ -144,3 +144,30 @@ def test_oracle_table_states_its_coverage(tmp_path, monkeypatch):
     assert "| nose_low | 2 of 50 | 100% (2; 1 a guess's flight) | 100% | 1.25 | 0% | - |" in text
     assert "| stall | 1 of 50 | 0% (0) | - | - | - | - |" in text
     assert "| deep_stall | 0 of 50 |" in text
+
+
+def test_oracle_rows_of_a_later_folder_replace_its_scenarios(tmp_path, monkeypatch):
+    """Two oracle folders for one (variant, fit): the second's scenarios replace the first's
+    rows of those scenarios (all its seeds), the other scenarios stay; a missing file is
+    skipped."""
+    a, b = tmp_path / "a", tmp_path / "b"
+
+    def row(sc, seed, loss):
+        return {
+            "scenario": sc,
+            "seed": seed,
+            "outcome": oracle.FOUND,
+            "found": True,
+            "source": "ipopt",
+            "replay_altitude_loss_m": loss,
+            "status": "Solve_Succeeded",
+            "env_id": "GTMStallRecovery-v0",
+        }
+
+    oracle._write_results(a, [row("stall", 0, 1.0), row("spiral", 0, 9.0)], {}, "gtm-oracle x")
+    oracle._write_results(b, [row("spiral", 1, 5.0), row("spiral", 2, 6.0)], {}, "gtm-oracle y")
+    monkeypatch.setattr(make_results, "ROOT", tmp_path)
+    rows = make_results.oracle_rows(("a/oracle.csv", "b/oracle.csv", "missing/oracle.csv"))
+    got = sorted((r["scenario"], int(r["seed"]), float(r["replay_altitude_loss_m"])) for r in rows)
+    assert got == [("spiral", 1, 5.0), ("spiral", 2, 6.0), ("stall", 0, 1.0)]
+    assert len(make_results.oracle_rows("a/oracle.csv")) == 2
