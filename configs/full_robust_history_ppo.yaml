@@ -1,5 +1,10 @@
 # Robust PPO with an observation history: configs/full_robust_ppo.yaml with the last four
-# observations stacked (observation_history: 4; docs/robustness.md). Ninth session.
+# observations stacked (observation_history: 4; docs/robustness.md). Ninth session, 24M steps
+# (NUMBA_NUM_THREADS=1, two seeds side by side, 3900 s each): on the wide validation
+# (benchmarks/robust_validation.py, 100 mixed upsets per fit) seed 0 67 % (final) / 68 %
+# (best_model) on cunis2018 and 95 % on cunis2019, seed 1 58 % / 55 % and 95 %; the
+# one-frame policy (full_robust_ppo.yaml, shipped) 65 % / 96 %, its seed 1 60 % / 94-96 %.
+# Four frames did not move the 2018 fit's figure beyond the seed-to-seed spread: not shipped.
 env_id: GTMStallRecovery-v0
 env_kwargs:
   scenario: mixed
