@@ -83,16 +83,19 @@ ORACLE_DATA: dict[tuple[str, str], tuple[str | tuple[str, ...], str]] = {
 }
 
 
+def oracle_paths(csv_paths: str | tuple[str, ...]) -> list[str]:
+    """The files of an :data:`ORACLE_DATA` entry that exist, in order."""
+    paths = (csv_paths,) if isinstance(csv_paths, str) else tuple(csv_paths)
+    return [p for p in paths if (ROOT / p).is_file()]
+
+
 def oracle_rows(csv_paths: str | tuple[str, ...]) -> list[dict]:
     """The oracle rows of one (variant, fit): of each file in turn, the rows of the scenarios
     it holds replacing those of the files before it (missing files are skipped)."""
     from .oracle import read_results
 
-    paths = (csv_paths,) if isinstance(csv_paths, str) else tuple(csv_paths)
     rows: list[dict] = []
-    for path in paths:
-        if not (ROOT / path).is_file():
-            continue
+    for path in oracle_paths(csv_paths):
         new = read_results(ROOT / path)
         scenarios = {r["scenario"] for r in new}
         rows = [r for r in rows if r["scenario"] not in scenarios] + new
@@ -304,8 +307,7 @@ def oracle_table(reports: dict) -> list[str]:
     lines: list[str] = []
     for (variant, fit), (csv_path, suite_path) in ORACLE_DATA.items():
         rows = oracle_rows(csv_path)
-        paths = (csv_path,) if isinstance(csv_path, str) else csv_path
-        present = [c for c in paths if (ROOT / c).is_file()]
+        present = oracle_paths(csv_path)
         sources = " + ".join(f"`{c}`" for c in present)
         if len(present) > 1:
             sources += ", a later file's scenarios replacing the earlier's"

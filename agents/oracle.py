@@ -407,7 +407,8 @@ class _Problem:
         self.smooth = SMOOTHING * ca.sumsqr(dV)
         self.alt = X[s.alt_i, :]
         self.Vair = Out[oi["V"], :]
-        self._nz_fn = ca.Function("nz", [Z, V, self.p], [Out[oi["nz"], :]])
+        # the guesses' load factor, for their slacks (elastic only)
+        self._nz_fn = ca.Function("nz", [Z, V, self.p], [Out[oi["nz"], :]]) if self.nS else None
 
     # ---------------------------------------------------------------- bounds
     def _node_bounds(self, mode: str) -> tuple[np.ndarray, np.ndarray]:
@@ -525,7 +526,7 @@ class _Problem:
 
     def _slacks(self, Z: np.ndarray, Vc: np.ndarray) -> np.ndarray:
         """The elastic slacks of a guess: each node's load-factor excess (0 inside)."""
-        if not self.nS:
+        if self._nz_fn is None:
             return np.zeros(0)
         nz = np.array(self._nz_fn(Z.T, Vc.T, 0.0)).ravel()
         lo, hi = self.nz_limits()
@@ -1193,8 +1194,18 @@ def ipopt_warm_options(mu_init: float | None = None, bound_push: float | None = 
 
 
 def _solve_task(args: tuple) -> dict:
-    env_id, scenario, seed, env_kwargs, time_limit_s, max_iter, max_wall_s, jit, ipopt = args[:9]
-    elastic_nz = float(args[9]) if len(args) > 9 else 0.0
+    (
+        env_id,
+        scenario,
+        seed,
+        env_kwargs,
+        time_limit_s,
+        max_iter,
+        max_wall_s,
+        jit,
+        ipopt,
+        elastic_nz,
+    ) = args
     try:
         r = solve(
             env_id,

@@ -16,17 +16,22 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import yaml
-
 import gtm_gym  # noqa: F401  (registers the ids)
-from gtm_gym.policies import load_policy
+from gtm_gym.policies import load_policy, model_path, run_config
 
 try:  # a checkout (PYTHONPATH=.): its own agents/ first, not an older installed copy
-    from agents.evaluate import run_episodes, summarize, with_policy_observation
+    from agents.evaluate import load_suite, run_episodes, summarize, with_policy_observation
 except ImportError:  # installed: the repository's agents/ folder is the package gtm_gym_agents
-    from gtm_gym_agents.evaluate import run_episodes, summarize, with_policy_observation
+    from gtm_gym_agents.evaluate import (
+        load_suite,
+        run_episodes,
+        summarize,
+        with_policy_observation,
+    )
 
-ROBUST = {"turbulence": "moderate", "randomize": "strong", "sensor_noise": "moderate"}
+# the robust suites, whose env arguments (fit and perturbations) the validation flies
+SUITES = Path(__file__).resolve().parents[1] / "configs" / "benchmarks"
+ROBUST_SUITES = {"cunis2018": "full_robust.yaml", "cunis2019": "full_cunis2019_robust.yaml"}
 FIRST_SEED = 10010
 
 
@@ -38,14 +43,17 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     policy = load_policy(args.policy)
     if args.training_validation:
-        cfg = yaml.safe_load((Path(args.policy) / "config.yaml").read_text(encoding="utf-8"))
+        cfg = run_config(model_path(args.policy))
         ev = cfg["eval"]
         seeds = list(range(int(ev["seed"]), int(ev["seed"]) + int(ev["n_episodes"])))
         kwargs = {k: v for k, v in cfg["env_kwargs"].items() if k != "scenario"}
         runs = {sc: (sc, kwargs) for sc in ev["scenarios"]}
     else:
         seeds = list(range(FIRST_SEED, FIRST_SEED + args.episodes))
-        runs = {fit: ("mixed", {**ROBUST, "aero": fit}) for fit in ("cunis2018", "cunis2019")}
+        runs = {
+            fit: ("mixed", dict(load_suite(SUITES / name).get("env_kwargs") or {}))
+            for fit, name in ROBUST_SUITES.items()
+        }
     every = []
     for label, (scenario, kwargs) in runs.items():
         kwargs = with_policy_observation(args.policy, kwargs)  # observation_history ...

@@ -87,9 +87,11 @@ def test_load_cached_only_for_the_same_numbers(tmp_path, monkeypatch):
 
 
 def test_trajectory_fingerprints_are_the_scripts():
-    """The stamp is the two fingerprints benchmarks/trajectory_hash.py prints."""
-    nominal, perturbed = make_results.trajectory_fingerprints().split()
-    assert len(nominal) == len(perturbed) == 64 and nominal != perturbed
+    """The stamp is the two fingerprints of benchmarks/trajectory_hash.py: on this code the
+    golden ones (tests/test_golden_trajectory.py)."""
+    from test_golden_trajectory import EXPECTED, EXPECTED_PERTURBED
+
+    assert make_results.trajectory_fingerprints() == f"{EXPECTED} {EXPECTED_PERTURBED}"
 
 
 def test_oracle_table_states_its_coverage(tmp_path, monkeypatch):

@@ -158,7 +158,7 @@ class Setup:
         )
         self.weights = config_mod.reward_weights(cfg)
         m = self.model
-        self._robustness(cfg, len(self.obs_names))
+        self._robustness(cfg)
         # the step's constants, packed once (see core.pack_constants)
         self.si, self.sf = core.pack_constants(
             self.kind,
@@ -204,7 +204,7 @@ class Setup:
             int(self.si[core.SI.TAB_VMAX]),
         )
 
-    def _robustness(self, cfg: dict, n_obs: int) -> None:
+    def _robustness(self, cfg: dict) -> None:
         """The perturbation arguments (validated by config.resolve), see gtm_gym.envs.
         perturbation."""
         self.wind = pert.wind_constants(cfg["wind"])
