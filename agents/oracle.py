@@ -575,7 +575,12 @@ class _Guess:
 
 
 def _rollout(
-    setup: _Setup, predict: Callable, normalizer, n_steps: int, project: bool = False
+    setup: _Setup,
+    predict: Callable,
+    normalizer,
+    n_steps: int,
+    project: bool = False,
+    env_kwargs: dict | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """States (N, nx), commands (N, nu) and actions (N, n_act) of a policy in the env,
     continued past the episode's end (the compiled step does not care), as a warm start.
@@ -584,8 +589,12 @@ def _rollout(
     demand at the start of the step is inside the servo rate limit (the NLP's constraint),
     so the env's rate clip never acts and the flight is a trajectory of the NLP's own
     dynamics (defects only from the engine clip's rounding, ``width / 2`` in thrust): a
-    feasible point for the dynamics, not just a nearby one."""
-    env = gym.make(setup.env_id, **setup.env_kwargs).unwrapped
+    feasible point for the dynamics, not just a nearby one.
+
+    ``env_kwargs``: the env the controller flies (default the start's): a policy's own
+    observation arguments (:func:`_controllers`), which leave the dynamics as they are."""
+    kw = setup.env_kwargs if env_kwargs is None else env_kwargs
+    env = gym.make(setup.env_id, **kw).unwrapped
     obs, _ = env.reset(seed=setup.seed, options=setup.reset_options)
     X, U, A = [], [], []
     w_s, r_max = float(setup.par[P.SERVO_W]), float(setup.par[P.SERVO_RATE])
@@ -616,26 +625,33 @@ def _rollout(
     return np.array(X), np.array(U), np.array(A)
 
 
-def _controllers(setup: _Setup) -> list[tuple[str, Callable, object]]:
-    """(source, predict, normalizer): the shipped policy of this variant and fit (if its
-    folder exists and its config names the same env and fit), then the baseline."""
-    out: list[tuple[str, Callable, object]] = []
+def _controllers(setup: _Setup) -> list[tuple[str, Callable, object, dict]]:
+    """(source, predict, normalizer, env_kwargs): the shipped policy of this variant and fit
+    (if its folder exists and its config names the same env and fit), flown with its
+    training run's observation arguments (``observation``, ``observation_history``), then
+    the baseline, flown in the start's env."""
+    out: list[tuple[str, Callable, object, dict]] = []
     pol = shipped_policy_dir(setup.env_id, setup.env_kwargs)
     if pol is not None:
-        from .evaluate import resolve_policy
+        from .evaluate import resolve_policy, with_policy_observation
 
         try:
-            predict, norm, _ = resolve_policy(str(pol), setup.env_id, setup.env_kwargs)
+            kw = with_policy_observation(str(pol), setup.env_kwargs)
+            predict, norm, _ = resolve_policy(str(pol), setup.env_id, kw)
         except Exception as e:  # a warm start, not a requirement: say why and go on
             print(f"oracle: no policy guess from {pol}: {type(e).__name__}: {e}", file=sys.stderr)
         else:
-            out.append(("policy_guess", predict, norm))
+            out.append(("policy_guess", predict, norm, kw))
     names = setup.env.observation_names
     if "alpha" in names:
         from .baseline import BaselinePolicy
 
         bp = BaselinePolicy(names, "full" if setup.full else "longitudinal")
-        out.append(("baseline_guess", lambda o: bp.predict(o, deterministic=True)[0], None))
+
+        def predict_bp(o):
+            return bp.predict(o, deterministic=True)[0]
+
+        out.append(("baseline_guess", predict_bp, None, dict(setup.env_kwargs)))
     return out
 
 
@@ -664,9 +680,9 @@ def _guesses(setup: _Setup, n_steps: int) -> list[_Guess]:
     """Every controller's flight, as flown and rate-projected, each replayed through the
     env (the replay is the proof: a recovering guess is an upper bound on the optimum)."""
     out = []
-    for source, predict, norm in _controllers(setup):
+    for source, predict, norm, kw in _controllers(setup):
         for project in (True, False):
-            X, U, A = _rollout(setup, predict, norm, n_steps, project=project)
+            X, U, A = _rollout(setup, predict, norm, n_steps, project=project, env_kwargs=kw)
             rp = replay(
                 setup.env_id,
                 setup.scenario,

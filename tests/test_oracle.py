@@ -332,6 +332,41 @@ def test_shipped_policy_dir_matches_variant_and_fit():
     assert oracle.shipped_policy_dir(LONG, {"aero": "report-longitudinal"}) is None
 
 
+def test_policy_guess_flies_with_its_training_observation(tmp_path, monkeypatch):
+    """A shipped policy trained with ``observation_history`` still warm-starts the oracle:
+    its guess flies an env with the run's history (it used to be refused for its
+    observation shape, and the oracle went on without it), and the flight is the same
+    physics as the start's (the baseline's env is the start's own)."""
+    pytest.importorskip("stable_baselines3")
+    import yaml
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from gtm_gym.envs.sb3 import make_sb3_vec_env
+
+    kw = {"observation_history": 3}
+    venv = VecNormalize(make_sb3_vec_env(LONG, num_envs=2, seed=0, **kw))
+    PPO("MlpPolicy", venv, n_steps=8, batch_size=8, device="cpu").save(tmp_path / "model.zip")
+    venv.save(tmp_path / "vecnormalize.pkl")
+    cfg = {"env_id": LONG, "algo": "ppo", "normalize": True, "env_kwargs": kw}
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(cfg))
+    monkeypatch.setattr(oracle, "shipped_policy_dir", lambda *a: tmp_path)
+    setup = oracle._Setup(LONG, "nose_low", 0, None)
+    ctrl = {c[0]: c for c in oracle._controllers(setup)}
+    assert set(ctrl) == {"policy_guess", "baseline_guess"}
+    _, predict, norm, pkw = ctrl["policy_guess"]
+    assert pkw["observation_history"] == 3
+    assert "observation_history" not in ctrl["baseline_guess"][3]
+    X, U, A = oracle._rollout(setup, predict, norm, 5, env_kwargs=pkw)
+    assert X.shape[0] == U.shape[0] == A.shape[0] == 5 and np.all(np.isfinite(X))
+    # the same actions in the start's env fly the same states, bit for bit
+    env = gym.make(LONG, **setup.env_kwargs).unwrapped
+    env.reset(seed=0, options=setup.reset_options)
+    for a, x in zip(A, X, strict=True):
+        env.step(a)
+        assert np.array_equal(env.model_state, x)
+
+
 def test_projected_guess_is_a_trajectory_of_the_nlp_dynamics():
     """The rate-projected flight of the baseline keeps every servo demand inside the rate
     limit, so the env's clip never acts and the NLP's multiple-shooting defects vanish
@@ -347,7 +382,7 @@ def test_projected_guess_is_a_trajectory_of_the_nlp_dynamics():
         return g_core(w, 0.0)
 
     w_s, r = setup.par[oracle.P.SERVO_W], setup.par[oracle.P.SERVO_RATE]
-    _, predict, _ = next(c for c in oracle._controllers(setup) if c[0] == "baseline_guess")
+    _, predict, _, _ = next(c for c in oracle._controllers(setup) if c[0] == "baseline_guess")
     out = {}
     for project in (True, False):
         X, U, _ = oracle._rollout(setup, predict, None, 60, project=project)
