@@ -1,8 +1,10 @@
 # PPO on the 6-DoF environment flying the corrected 2019 fit (aero: cunis2019, with its NASA
 # design parameters and 100 Hz physics): the recipe of full_ppo.yaml with the altitude-loss term
 # weighted 3x (weight 1: 100 % validation but twice the baseline's altitude loss in a deep stall;
-# weight 10: 75 % validation at 7M steps). Trained agents/pretrained/full_cunis2019
-# (NUMBA_NUM_THREADS=1).
+# weight 10: 75 % validation at 7M steps). The first 4.75M steps of
+# agents/pretrained/full_cunis2019 (NUMBA_NUM_THREADS=1), which was then resumed to 10M with an
+# altitude-first reward (altitude_loss 10, load_factor 0.5, alpha_excess 0.25, flight_path 0.5,
+# control_effort 0.5; the command: agents/pretrained/README.md; best validation at 9.75M).
 env_id: GTMStallRecovery-v0
 env_kwargs:
   aero: cunis2019

@@ -4,7 +4,9 @@
 # baseline's altitude in a stall; 10 and 30 traded nose_low recoveries for altitude).
 # The first 3M steps of agents/pretrained/longitudinal_cunis2019 (NUMBA_NUM_THREADS=1), which
 # was then resumed to 18M with stall and nose_low weighted twice, altitude_loss 5 and
-# load_factor 4 (the commands: agents/pretrained/README.md; best validation at 18.0M).
+# load_factor 4, then to 24M with an altitude-first reward (altitude_loss 10, load_factor 0.5,
+# alpha_excess 0.25, flight_path 0.5; the commands: agents/pretrained/README.md; best
+# validation at 19.25M).
 env_id: GTMStallRecoveryLongitudinal-v0
 env_kwargs:
   aero: cunis2019

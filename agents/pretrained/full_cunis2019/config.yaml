@@ -5,7 +5,11 @@ env_kwargs:
   scenario: mixed
   reward_weights:
     failure: 20.0
-    altitude_loss: 3.0
+    altitude_loss: 10.0
+    load_factor: 0.5
+    alpha_excess: 0.25
+    flight_path: 0.5
+    control_effort: 0.5
 algo: ppo
 n_envs: 64
 n_timesteps: 10000000
@@ -15,7 +19,7 @@ progress_bar: false
 device: cpu
 eval:
   freq: 250000
-  n_episodes: 10
+  n_episodes: 20
   scenarios:
   - deep_stall
   - stall

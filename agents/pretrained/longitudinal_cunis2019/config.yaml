@@ -6,11 +6,13 @@ env_kwargs:
   reward_weights:
     failure: 20.0
     success: 20.0
-    altitude_loss: 5.0
-    load_factor: 4.0
+    altitude_loss: 10.0
+    load_factor: 0.5
+    alpha_excess: 0.25
+    flight_path: 0.5
 algo: ppo
 n_envs: 64
-n_timesteps: 18000000
+n_timesteps: 24000000
 seed: 0
 normalize: true
 progress_bar: false
@@ -31,7 +33,7 @@ hyperparams:
   n_epochs: 5
   gamma: 0.998
   gae_lambda: 0.95
-  learning_rate: lin_3e-4
+  learning_rate: lin_1e-4
   clip_range: 0.2
   ent_coef: 0.0
   policy_kwargs:
