@@ -130,18 +130,11 @@ def test_replay_flies_a_history_policy(tmp_path):
     used to make the default env and refuse the model's observation shape)."""
     pytest.importorskip("stable_baselines3")
     pytest.importorskip("rerun")
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
+    from policy_util import write_untrained_policy
 
     from gtm_gym import cli
-    from gtm_gym.envs.sb3 import make_sb3_vec_env
 
-    kw = {"observation_history": 2}
-    venv = VecNormalize(make_sb3_vec_env(LONG_ID, num_envs=2, seed=0, **kw))
-    PPO("MlpPolicy", venv, n_steps=8, batch_size=8, device="cpu").save(tmp_path / "model.zip")
-    venv.save(tmp_path / "vecnormalize.pkl")
-    cfg = {"env_id": LONG_ID, "algo": "ppo", "normalize": True, "env_kwargs": kw}
-    (tmp_path / "config.yaml").write_text(yaml.safe_dump(cfg))
+    write_untrained_policy(tmp_path, LONG_ID, {"observation_history": 2})
     out = tmp_path / "x.rrd"
     args = ["--policy", str(tmp_path), "--env", LONG_ID, "-o", str(out), "--no-view"]
     assert cli.replay_main(args) == 0

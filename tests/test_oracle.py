@@ -338,18 +338,9 @@ def test_policy_guess_flies_with_its_training_observation(tmp_path, monkeypatch)
     observation shape, and the oracle went on without it), and the flight is the same
     physics as the start's (the baseline's env is the start's own)."""
     pytest.importorskip("stable_baselines3")
-    import yaml
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
+    from policy_util import write_untrained_policy
 
-    from gtm_gym.envs.sb3 import make_sb3_vec_env
-
-    kw = {"observation_history": 3}
-    venv = VecNormalize(make_sb3_vec_env(LONG, num_envs=2, seed=0, **kw))
-    PPO("MlpPolicy", venv, n_steps=8, batch_size=8, device="cpu").save(tmp_path / "model.zip")
-    venv.save(tmp_path / "vecnormalize.pkl")
-    cfg = {"env_id": LONG, "algo": "ppo", "normalize": True, "env_kwargs": kw}
-    (tmp_path / "config.yaml").write_text(yaml.safe_dump(cfg))
+    write_untrained_policy(tmp_path, LONG, {"observation_history": 3})
     monkeypatch.setattr(oracle, "shipped_policy_dir", lambda *a: tmp_path)
     setup = oracle._Setup(LONG, "nose_low", 0, None)
     ctrl = {c[0]: c for c in oracle._controllers(setup)}
