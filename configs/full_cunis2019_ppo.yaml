@@ -4,7 +4,8 @@
 # weight 10: 75 % validation at 7M steps). The first 4.75M steps of
 # agents/pretrained/full_cunis2019 (NUMBA_NUM_THREADS=1), which was then resumed to 10M with an
 # altitude-first reward (altitude_loss 10, load_factor 0.5, alpha_excess 0.25, flight_path 0.5,
-# control_effort 0.5; the command: agents/pretrained/README.md; best validation at 9.75M).
+# control_effort 0.5; best validation at 9.75M) and from there to 15M with success 2 and
+# failure 40 (the commands: agents/pretrained/README.md; best validation at 14.5M).
 env_id: GTMStallRecovery-v0
 env_kwargs:
   aero: cunis2019

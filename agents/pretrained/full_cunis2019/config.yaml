@@ -4,7 +4,8 @@ env_kwargs:
   aero: cunis2019
   scenario: mixed
   reward_weights:
-    failure: 20.0
+    failure: 40.0
+    success: 2.0
     altitude_loss: 10.0
     load_factor: 0.5
     alpha_excess: 0.25
@@ -12,7 +13,7 @@ env_kwargs:
     control_effort: 0.5
 algo: ppo
 n_envs: 64
-n_timesteps: 10000000
+n_timesteps: 15000000
 seed: 0
 normalize: true
 progress_bar: false
