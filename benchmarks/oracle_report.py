@@ -2,6 +2,12 @@
 
     python benchmarks/oracle_report.py benchmarks/results/oracle_longitudinal \\
         --policy agents/pretrained/longitudinal --plots 3
+    python benchmarks/oracle_report.py benchmarks/results/oracle_full_cunis2019 \\
+        --policy agents/pretrained/full_cunis2019 --plots 0 --table stall:0
+
+``--table SCENARIO:SEED`` also prints the oracle's and the policy's flight from that start
+every 0.25 s (altitude, alpha, load factor, bank and the actions), to see how they fly. Per
+scenario it prints the mean altitude loss of both over the starts both recover.
 
 Reads ``oracle.json`` (written by ``gtm-oracle``), replays each stored oracle action
 sequence through the env (a second, independent check of the stored data), runs the policy
@@ -24,21 +30,27 @@ import numpy as np
 
 try:  # a checkout (PYTHONPATH=.): its own agents/ first, not an older installed copy
     from agents import oracle
-    from agents.evaluate import atomic_write, resolve_policy
+    from agents.evaluate import atomic_write, resolve_policy, with_policy_observation
 except ImportError:  # installed: the repository's agents/ folder is the package gtm_gym_agents
     from gtm_gym_agents import oracle
-    from gtm_gym_agents.evaluate import atomic_write, resolve_policy
+    from gtm_gym_agents.evaluate import atomic_write, resolve_policy, with_policy_observation
+
+
+#: The actions of each variant, in the action vector's order (the env's docstring).
+ACTION_NAMES = {2: ["elevator", "throttle"], 4: ["aileron", "elevator", "rudder", "throttle"]}
 
 
 def policy_trajectory(
     predict, normalizer, env_id: str, scenario: str, seed: int, env_kwargs: dict
 ) -> dict:
-    """One deterministic episode of a policy: metrics and per-step flight quantities."""
+    """One deterministic episode of a policy: metrics, per-step flight quantities and the
+    actions of each step (clipped to the action space, as the env applies them)."""
     env = gym.make(env_id, scenario=scenario, **env_kwargs)
     obs, info = env.reset(seed=seed)
     f = info["flight"]
-    keys = ("t", "altitude_m", "alpha_deg", "nz", "eta_deg")
+    keys = ("t", "altitude_m", "alpha_deg", "nz", "eta_deg", "phi_deg")
     tr = {k: [] for k in keys}
+    actions = []
 
     def rec(t, f):
         for k, v in zip(
@@ -49,6 +61,7 @@ def policy_trajectory(
                 math.degrees(f["alpha_rad"]),
                 f["nz_g"],
                 math.degrees(f["eta_rad"]),
+                math.degrees(f.get("phi_rad", 0.0)),  # the longitudinal env has no bank
             ),
             strict=True,
         ):
@@ -59,7 +72,8 @@ def policy_trajectory(
         o = obs[None, :]
         if normalizer is not None:
             o = normalizer(o)
-        a = np.asarray(predict(o), dtype=np.float64).reshape(-1)
+        a = np.clip(np.asarray(predict(o), dtype=np.float64).reshape(-1), -1.0, 1.0)
+        actions.append(a)
         obs, _, term, trunc, info = env.step(a)
         rec(info["time_s"], info["flight"])
         if term or trunc:
@@ -68,7 +82,35 @@ def policy_trajectory(
     return {
         "metrics": info["episode_metrics"],
         "trajectory": {k: np.array(v) for k, v in tr.items()},
+        "actions": np.array(actions),
     }
+
+
+def replayed(actions: np.ndarray):
+    """A ``predict`` that gives the stored actions in turn (the last one after they end, as
+    :func:`agents.oracle.replay` holds it)."""
+    step = iter(range(1 << 62))
+
+    def predict(_obs):
+        return actions[min(next(step), len(actions) - 1)]
+
+    return predict
+
+
+def flight_table(runs: dict[str, dict], action_names: list[str], every: int = 5) -> str:
+    """Markdown: each run's flight every ``every`` agent steps (state after the step, and
+    the actions of that step)."""
+    head = "| run | t (s) | altitude (m) | alpha (deg) | nz (g) | bank (deg) | "
+    head += " | ".join(action_names) + " |"
+    lines = [head, "|---" * (6 + len(action_names)) + "|"]
+    for label, run in runs.items():
+        tr, acts = run["trajectory"], run["actions"]
+        for k in range(0, len(acts), every):
+            cells = [f"{tr[key][k + 1]:.2f}" for key in ("t", "altitude_m", "alpha_deg", "nz")]
+            cells.append(f"{tr['phi_deg'][k + 1]:.1f}")
+            cells += [f"{x:+.2f}" for x in acts[k]]
+            lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def plot(path: Path, title: str, runs: dict[str, dict]) -> None:
@@ -105,7 +147,20 @@ def main(argv=None) -> int:
     ap.add_argument("results", help="folder with oracle.json (gtm-oracle --out)")
     ap.add_argument("--policy", default="agents/pretrained/longitudinal")
     ap.add_argument("--plots", type=int, default=2, help="plots per scenario (recovered starts)")
+    ap.add_argument(
+        "--table",
+        action="append",
+        default=[],
+        metavar="SCENARIO:SEED",
+        help="print the oracle's and the policy's flight from this start (repeatable)",
+    )
     args = ap.parse_args(argv)
+    tables = set()
+    for item in args.table:
+        sc, sep, seed = item.partition(":")
+        if not sep or not seed.isdigit():
+            ap.error(f"--table expects SCENARIO:SEED, got {item!r}")
+        tables.add((sc, int(seed)))
     folder = Path(args.results)
     data = json.loads((folder / "oracle.json").read_text(encoding="utf-8"))
     rows = data["results"]
@@ -114,21 +169,32 @@ def main(argv=None) -> int:
         return 1
     env_id = rows[0]["env_id"]
     suite_kw = oracle.suite_env_kwargs(data.get("command", ""))
-    predict, norm, desc = resolve_policy(args.policy, env_id, suite_kw)
+    # the policy flies with its training run's observation arguments (the physics is the
+    # start's either way)
+    policy_kw = with_policy_observation(args.policy, suite_kw)
+    extra = {k: v for k, v in policy_kw.items() if k not in suite_kw}
+    predict, norm, desc = resolve_policy(args.policy, env_id, policy_kw)
     bpredict, _, _ = resolve_policy("baseline", env_id, suite_kw)
+    n_act = gym.make(env_id, **suite_kw).action_space.shape[0]
+    action_names = ACTION_NAMES[n_act]
     policy_eps: dict[str, list] = {}
     base_eps: dict[str, list] = {}
     n_plots: dict[str, int] = {}
+    both: dict[str, list] = {}  # (oracle, policy) altitude loss where both recover
     for r in rows:
         sc, seed = r["scenario"], int(r["seed"])
         kw = dict(r.get("env_kwargs") or suite_kw)
-        pol = policy_trajectory(predict, norm, env_id, sc, seed, kw)
+        pol = policy_trajectory(predict, norm, env_id, sc, seed, {**kw, **extra})
         base = policy_trajectory(bpredict, None, env_id, sc, seed, kw)
         policy_eps.setdefault(sc, []).append(dict(pol["metrics"], seed=seed))
         base_eps.setdefault(sc, []).append(dict(base["metrics"], seed=seed))
         if r["found"]:
             rp = oracle.replay(env_id, sc, seed, np.array(r["actions"]), kw)
             same = rp["metrics"]["altitude_loss_m"] == r["replay_altitude_loss_m"]
+            if rp["metrics"]["recovered"] and pol["metrics"]["recovered"]:
+                both.setdefault(sc, []).append(
+                    (rp["metrics"]["altitude_loss_m"], pol["metrics"]["altitude_loss_m"])
+                )
             print(
                 f"{sc} seed {seed}: stored replay loss {r['replay_altitude_loss_m']:.4f} m, "
                 f"re-replayed {rp['metrics']['altitude_loss_m']:.4f} m "
@@ -138,6 +204,11 @@ def main(argv=None) -> int:
                 f"{base['metrics']['altitude_loss_m']:.1f} m "
                 f"({base['metrics']['termination_reason']})"
             )
+            if (sc, seed) in tables:
+                orc = policy_trajectory(
+                    replayed(np.array(r["actions"])), None, env_id, sc, seed, kw
+                )
+                print(flight_table({"oracle": orc, "policy": pol}, action_names))
             if n_plots.get(sc, 0) < args.plots:
                 n_plots[sc] = n_plots.get(sc, 0) + 1
                 plot(
@@ -149,6 +220,12 @@ def main(argv=None) -> int:
                         "baseline": base,
                     },
                 )
+    for sc, pairs in both.items():
+        o, q = np.mean(pairs, axis=0)
+        print(
+            f"{sc}: mean altitude loss over the {len(pairs)} starts both recover: oracle "
+            f"{o:.1f} m, policy {q:.1f} m"
+        )
     for label, eps in (("policy " + desc, policy_eps), ("baseline", base_eps)):
         print(f"\n{label}")
         print(oracle.comparison_markdown(oracle.compare(rows, eps)))

@@ -182,3 +182,29 @@ def test_summary_counts_the_source_of_the_recoveries_and_ipopt_convergence():
         "nose_low: 3 found, 1 none_found; replayed loss of the found mean 10.00 m "
         "(10.00-10.00); found by ipopt 2, policy_guess 1; IPOPT converged 2 of 4"
     )
+
+
+def test_report_table_flies_the_stored_plan():
+    """oracle_report.py's flight table flies a stored oracle plan through the same episode
+    as agents.oracle.replay (same loss, bit for bit, and the actions it applied are the
+    plan's), one row per 5 agent steps with the variant's action names."""
+    import json
+
+    import numpy as np
+
+    from agents.oracle import replay
+
+    mod = load_script("benchmarks/oracle_report.py")
+    data = json.loads(
+        (ROOT / "benchmarks/results/oracle_longitudinal_cunis2019/oracle.json").read_text()
+    )
+    r = next(r for r in data["results"] if r["found"])
+    env_id, kw = r["env_id"], {"aero": "cunis2019"}
+    acts = np.array(r["actions"])
+    flown = mod.policy_trajectory(mod.replayed(acts), None, env_id, r["scenario"], r["seed"], kw)
+    rp = replay(env_id, r["scenario"], int(r["seed"]), acts, kw)
+    assert flown["metrics"]["altitude_loss_m"] == rp["metrics"]["altitude_loss_m"]
+    assert np.array_equal(flown["actions"], rp["actions"])
+    table = mod.flight_table({"oracle": flown}, mod.ACTION_NAMES[acts.shape[1]]).splitlines()
+    assert table[0].endswith("| elevator | throttle |")
+    assert len(table) == 2 + -(-len(flown["actions"]) // 5)
