@@ -92,8 +92,12 @@ def deep_merge(base: dict, over: dict) -> dict:
 
 #: Config keys a ``--resume`` may not change (``--set``): the saved model was built with them.
 RESUME_FIXED = ("env_id", "algo", "normalize", "hyperparams")
-#: The hyperparameters a ``--resume`` may change: the schedule of the continued steps.
-RESUME_SETTABLE = ("learning_rate",)
+#: The hyperparameters a ``--resume`` may change: the schedule of the continued steps, and
+#: the discount and GAE factors (scalars of the algorithm and its rollout buffer, not of the
+#: networks: a load with them rebuilds the buffer; the value net then re-learns its targets).
+RESUME_SETTABLE = ("learning_rate", "gamma", "gae_lambda")
+#: Of :data:`RESUME_SETTABLE`, those passed to ``load`` as ``custom_objects``.
+RESUME_LOAD_OVERRIDES = ("gamma", "gae_lambda")
 
 
 def resume_changes(cfg: dict, saved: dict) -> list[str]:
@@ -492,6 +496,11 @@ def check_config(cfg: dict) -> None:
     _check_eval(cfg["eval"])
     if not isinstance(cfg["hyperparams"], dict):
         fail(f"hyperparams must be a mapping, got {cfg['hyperparams']!r}")
+    for key in ("gamma", "gae_lambda"):
+        v = cfg["hyperparams"].get(key)
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 < v <= 1.0
+        if v is not None and not ok:
+            fail(f"hyperparams.{key} must be a number in (0, 1], got {v!r}")
     if not isinstance(cfg["env_kwargs"], dict):
         fail(f"env_kwargs must be a mapping, got {cfg['env_kwargs']!r}")
 
@@ -711,11 +720,19 @@ def _build(cfg: dict, run_dir: Path, resume: bool, new_lr: bool = False):
                     fail(f"--resume {run_dir}: model.zip has no vecnormalize.pkl beside it")
                 venv = vecnorm = VecNormalize.load(str(vn_path), venv.venv)
                 vecnorm.training = True
+            # the saved values, unless the resume's config sets others (the buffer is built
+            # from them at load)
+            overrides = {
+                k: float(cfg["hyperparams"][k])
+                for k in RESUME_LOAD_OVERRIDES
+                if k in cfg["hyperparams"]
+            }
             model = algo_cls.load(
                 str(run_dir / "model.zip"),
                 env=venv,
                 device=cfg["device"],
                 tensorboard_log=str(run_dir),
+                custom_objects=overrides,
             )
             if new_lr and model.num_timesteps < int(cfg["n_timesteps"]):
                 start = 1.0 - model.num_timesteps / int(cfg["n_timesteps"])

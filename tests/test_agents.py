@@ -253,6 +253,36 @@ def test_resume_with_a_new_learning_rate(runs, tmp_path):
         assert str(got) == lr
 
 
+def test_resume_with_a_new_discount(runs, tmp_path, capsys):
+    """``--set hyperparams.gamma=...`` (and ``gae_lambda``) on a resume: the loaded model and
+    its rollout buffer use the new values (the buffer's returns are built with them), the
+    run's config records them; a value outside (0, 1] is refused before anything is written."""
+    import shutil
+
+    from stable_baselines3 import PPO
+
+    saved = PPO.load(runs["ppo"] / "model.zip")
+    assert (saved.gamma, saved.gae_lambda) != (0.995, 0.9)
+    run = tmp_path / "resumed_gamma"
+    shutil.copytree(runs["ppo"], run)
+    sets = ["--set", "hyperparams.gamma=0.995", "--set", "hyperparams.gae_lambda=0.9"]
+    assert train.main(["--resume", str(run), "--set", "n_timesteps=768", *sets]) == 0
+    model = PPO.load(run / "model.zip")
+    assert model.num_timesteps >= 768
+    assert (model.gamma, model.gae_lambda) == (0.995, 0.9)
+    assert (model.rollout_buffer.gamma, model.rollout_buffer.gae_lambda) == (0.995, 0.9)
+    hp = yaml.safe_load((run / "config.yaml").read_text())["hyperparams"]
+    assert (hp["gamma"], hp["gae_lambda"]) == (0.995, 0.9)
+    before = sorted(p.name for p in run.iterdir())
+    for bad in ("hyperparams.gamma=1.5", "hyperparams.gae_lambda=0", "hyperparams.gamma=x"):
+        with pytest.raises(SystemExit) as e:
+            train.main(["--resume", str(run), "--set", "n_timesteps=1024", "--set", bad])
+        assert e.value.code == 2
+        err = capsys.readouterr().err
+        assert bad.split("=")[0] in err and "(0, 1]" in err
+    assert sorted(p.name for p in run.iterdir()) == before
+
+
 def test_best_model_rule_breaks_success_ties_by_altitude_loss():
     # the rule that picks best_model.zip: success first, then the lower mean altitude loss
     rows = [
