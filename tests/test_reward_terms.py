@@ -5,9 +5,10 @@ step dt): ``alpha_excess`` -w (alpha - 12 deg)+ / 10 deg; ``flight_path`` -w (-5
 gamma)+ / 30 deg; ``attitude`` -w |bank| / 180 deg; ``load_factor`` -w (g beyond 0.5 g inside
 the failure limits [-1, 2.5] g, capped at 5 g); ``control_effort`` -w mean(a^2); per step:
 ``altitude_loss`` -w (new altitude lost, m) / 100 (capped at 100 m); ``control_rate`` -w
-mean((a - a_prev)^2); events: ``success`` +w, ``failure`` -w. The states are built by hand
-(``options["state"]``); the flight quantities after each step come from ``env.flight``.
-Distinct weights, so a term using another term's weight fails.
+mean((a - a_prev)^2); events: ``success`` +w, ``failure`` -w; ``lateral_effort`` -w
+mean(aileron^2, rudder^2) per second (6-DoF only, 0 on the longitudinal model). The states
+are built by hand (``options["state"]``); the flight quantities after each step come from
+``env.flight``. Distinct weights, so a term using another term's weight fails.
 
 The second part pins the compiled functions of :mod:`gtm_gym.envs.reward` on hand-built inputs
 (flight quantities, episode accumulators and configuration written slot by slot): each term's
@@ -36,6 +37,7 @@ W = {
     "control_rate": 0.6,
     "success": 11.0,
     "failure": 13.0,
+    "lateral_effort": 0.8,
 }
 DT = 0.05  # 20 Hz agent step
 #: The terms' fixed scales as documented; the kernel is checked against them below, and so
@@ -81,6 +83,10 @@ def expected(g, a, a_prev, alt_min_before, reason):
         "control_rate": -W["control_rate"] * float(np.mean((a - a_prev) ** 2)),
         "success": W["success"] if reason == "success" else 0.0,
         "failure": -W["failure"] if reason in FAILURES else 0.0,
+        # aileron and rudder of the 6-DoF actions; none on the longitudinal model
+        "lateral_effort": -W["lateral_effort"] * DT * 0.5 * (a[0] ** 2 + a[2] ** 2)
+        if a.shape[0] == 4
+        else 0.0,
     }
 
 
@@ -137,6 +143,7 @@ def test_terms_of_a_banked_stalled_descent():
         "altitude_loss",
         "control_effort",
         "control_rate",
+        "lateral_effort",
     }
     assert want <= seen
 
@@ -150,7 +157,7 @@ def test_load_factor_term_in_a_hard_pull():
         "throttle": 0.5,
     }
     seen, _ = fly("GTMStallRecoveryLongitudinal-v0", state, [[-1.0, 0.0]])
-    assert "load_factor" in seen
+    assert "load_factor" in seen and "lateral_effort" not in seen
 
 
 def test_failure_term_at_the_altitude_floor():
@@ -187,9 +194,9 @@ def hand_g(alpha_deg=3.0, gamma_deg=0.0, phi_deg=0.0, nz=1.0, alt_m=1000.0):
     return g
 
 
-def terms_of(code, g, alt_drop=0.0, effort=0.0, rate=0.0):
+def terms_of(code, g, alt_drop=0.0, effort=0.0, rate=0.0, lateral=0.0):
     t = np.full(TERM.N, np.nan)  # every slot must be written
-    total = reward.reward_terms(code, g, alt_drop, effort, rate, hand_cfg(), t)
+    total = reward.reward_terms(code, g, alt_drop, effort, rate, lateral, hand_cfg(), t)
     return dict(zip(TERM_NAMES, t, strict=True)), total, t
 
 
@@ -202,9 +209,15 @@ REL = 1e-12
 def test_every_shaping_term_of_a_known_state():
     """alpha 22 deg (10 deg over 12), gamma -35 deg (30 deg under -5), bank 90 deg (half of
     180), 50 m of new altitude lost (half of 100), nz 3 g (1 g beyond 2.5 - 0.5), effort
-    0.5, rate 0.25: each term is its weight times 1 or 1/2 (times dt where per second)."""
+    0.5, rate 0.25, lateral 0.25: each term is its weight times 1, 1/2 or 1/4 (times dt where
+    per second)."""
     got, total, t = terms_of(
-        END.RUNNING, hand_g(22.0, -35.0, 90.0, 3.0), alt_drop=50.0, effort=0.5, rate=0.25
+        END.RUNNING,
+        hand_g(22.0, -35.0, 90.0, 3.0),
+        alt_drop=50.0,
+        effort=0.5,
+        rate=0.25,
+        lateral=0.25,
     )
     want = {
         "alpha_excess": -1.3 * DT * 1.0,
@@ -216,6 +229,7 @@ def test_every_shaping_term_of_a_known_state():
         "control_rate": -0.6 * 0.25,
         "success": 0.0,
         "failure": 0.0,
+        "lateral_effort": -0.8 * DT * 0.25,
     }
     assert list(got) == list(want)  # the order of TERM_NAMES
     for name, value in want.items():
@@ -252,7 +266,7 @@ def test_event_terms_of_every_outcome(code):
     """success: +w only on a success; failure: -w on every end but success and the time
     limit; a non-finite end has no shaping terms at all."""
     name = END_NAMES[code]
-    got, total, _ = terms_of(code, hand_g(22.0), effort=0.5)
+    got, total, _ = terms_of(code, hand_g(22.0), effort=0.5, lateral=0.5)
     assert got["success"] == (11.0 if name == "success" else 0.0)
     assert got["failure"] == (-13.0 if name in FAILURES | {"non_finite"} else 0.0)
     if name == "non_finite":
@@ -260,14 +274,23 @@ def test_event_terms_of_every_outcome(code):
     else:
         assert got["alpha_excess"] == pytest.approx(-1.3 * DT, rel=REL)
         assert got["control_effort"] == pytest.approx(-0.35 * DT * 0.5, rel=REL)
+        assert got["lateral_effort"] == pytest.approx(-0.8 * DT * 0.5, rel=REL)
 
 
 def test_control_effort_and_rate_are_means_of_squares():
-    """Dyadic numbers: the means are exact (0.375 = (0.25 + 0.25 + 1) / 4)."""
+    """Dyadic numbers: the means are exact (0.375 = (0.25 + 0.25 + 1) / 4; the lateral
+    effort of (aileron, elevator, rudder, throttle) = (0.5, -0.5, 1, 0) is (0.25 + 1) / 2; the
+    two longitudinal actions have none)."""
     a, prev = np.array([0.5, -0.5, 1.0, 0.0]), np.zeros(4)
-    assert reward.control_effort_rate(a, prev) == (0.375, 0.375)
-    assert reward.control_effort_rate(a, a.copy()) == (0.375, 0.0)
-    assert reward.control_effort_rate(np.array([1.0, -1.0]), np.array([-1.0, 1.0])) == (1.0, 4.0)
+    assert reward.control_effort_rate(a, prev) == (0.375, 0.375, 0.625)
+    assert reward.control_effort_rate(a, a.copy()) == (0.375, 0.0, 0.625)
+    # elevator and throttle alone: no lateral effort
+    assert reward.control_effort_rate(np.array([0.0, 1.0, 0.0, -1.0]), np.zeros(4))[2] == 0.0
+    assert reward.control_effort_rate(np.array([1.0, -1.0]), np.array([-1.0, 1.0])) == (
+        1.0,
+        4.0,
+        0.0,
+    )
 
 
 def test_peaks_and_new_altitude_lost():

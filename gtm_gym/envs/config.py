@@ -38,6 +38,7 @@ REWARD_PRESETS: dict[str, dict[str, float]] = {
         "control_rate": 0.1,
         "success": 10.0,
         "failure": 10.0,
+        "lateral_effort": 0.0,
     },
     "sparse": {
         "alpha_excess": 0.0,
@@ -49,6 +50,7 @@ REWARD_PRESETS: dict[str, dict[str, float]] = {
         "control_rate": 0.0,
         "success": 1.0,
         "failure": 1.0,
+        "lateral_effort": 0.0,
     },
 }
 

@@ -640,12 +640,12 @@ def _step_one(
     # the episode's peaks (not of a state outside the data's envelope, or diverged), the
     # actions' effort and rate, then the success hold and the time limit
     alt_drop = update_peaks(ep, g, in_data(code))
-    effort, rate = control_effort_rate(A[i], A_prev[i])
+    effort, rate, lateral = control_effort_rate(A[i], A_prev[i])
     for j in range(A.shape[1]):
         ep[EP.ACTIVITY] += abs(A[i, j] - A_prev[i, j])
         A_prev[i, j] = A[i, j]
     code = step_end(code, g, ep, cfg, pt[PT.SPEED_MIN])
-    REW[i] = reward_terms(code, g, alt_drop, effort, rate, cfg, TERMS[i])
+    REW[i] = reward_terms(code, g, alt_drop, effort, rate, lateral, cfg, TERMS[i])
     CODE[i] = code
     if code == END.NON_FINITE:
         for k in range(OBS.shape[1]):

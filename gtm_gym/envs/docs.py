@@ -79,7 +79,9 @@ ${observation_table}
     ${altitude_loss_m} m (per step); ``load_factor`` -w (g beyond ${load_factor_margin_g} g
     inside the failure limits, at most ${load_factor_cap_g} g);
     ``control_effort`` -w mean(a^2); ``control_rate`` -w mean((a - a_prev)^2) (per step);
-    ``success`` +w once; ``failure`` -w once (``gtm_gym.envs.config.REWARD_SCALES``).
+    ``success`` +w once; ``failure`` -w once; ``lateral_effort`` -w mean(aileron^2,
+    rudder^2) (6-DoF; 0 on the longitudinal model: cross-control without the throttle)
+    (``gtm_gym.envs.config.REWARD_SCALES``).
     The ``"dense"`` weights:
 ${dense_weights}.
 

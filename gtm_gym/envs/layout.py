@@ -93,18 +93,20 @@ class CF(IntEnum):
     # envelope (alpha_min, alpha_max, beta_max, phat_max, qhat_max, rhat_max)
     E_ALPHA_MIN, E_ALPHA_MAX, E_BETA, E_PHAT, E_QHAT, E_RHAT = 15, 16, 17, 18, 19, 20
     # reward weights (order of TERM)
-    W0 = 21  # 9 entries
+    W0 = 21  # TERM.N (10) entries
     # action mapping: delta mode rates (rad/s for surfaces, fraction/s for throttle)
-    DELTA_SURFACE_RATE, DELTA_THROTTLE_RATE = 30, 31
-    S_PITCH = 32
-    N = 33
+    DELTA_SURFACE_RATE, DELTA_THROTTLE_RATE = 31, 32
+    S_PITCH = 33
+    N = 34
 
 
 class TERM(IntEnum):
     """Reward terms (info["reward_terms"] keys in this order)."""
 
     ALPHA, FLIGHT_PATH, ATTITUDE, ALTITUDE, LOAD, EFFORT, RATE, SUCCESS, FAILURE = range(9)
-    N = 9
+    # last, so that a zero weight adds -0.0 after the others: the sum is unchanged, bit for bit
+    LATERAL = 9
+    N = 10
 
 
 #: Names of the :class:`TERM` slots, in order: the keys of ``info["reward_terms"]``, of
@@ -119,6 +121,7 @@ TERM_NAMES = (
     "control_rate",
     "success",
     "failure",
+    "lateral_effort",
 )
 
 

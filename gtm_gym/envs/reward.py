@@ -11,7 +11,9 @@ with its weight ``cfg[CF.W0 + k]``:
   -w (alpha - ``CF.S_ALPHA``)+ / 10 deg; ``flight_path`` -w (``CF.S_GAMMA`` - gamma)+ /
   30 deg; ``attitude`` -w |bank| / 180 deg; ``load_factor`` -w (g beyond 0.5 g inside the
   failure limits ``CF.F_NZ_MIN``, ``CF.F_NZ_MAX``, capped at 5 g); ``control_effort``
-  -w mean(a^2);
+  -w mean(a^2); ``lateral_effort`` -w mean(aileron^2, rudder^2) of the 6-DoF actions (0 on the
+  longitudinal model: it charges cross-control without charging the throttle, which the
+  optimal recoveries use at its limits);
 - per step: ``altitude_loss`` -w (new altitude lost, m) / ``ALT_SCALE`` (capped at
   ``ALT_SCALE``); ``control_rate`` -w mean((a - a_prev)^2);
 - events: ``success`` +w, ``failure`` -w (:func:`~gtm_gym.envs.termination.is_failure`).
@@ -46,8 +48,9 @@ def update_peaks(ep, g, valid):
 
 @njit(cache=True, nogil=True, inline="always")
 def control_effort_rate(a, a_prev):
-    """(mean(a^2), mean((a - a_prev)^2)) of one aircraft's actions (the clipped actions of
-    this step and of the step before)."""
+    """(mean(a^2), mean((a - a_prev)^2), lateral) of one aircraft's actions (the clipped
+    actions of this step and of the step before); ``lateral`` is mean(a[0]^2, a[2]^2) of the
+    6-DoF actions (aileron, elevator, rudder, throttle), 0 for the two longitudinal ones."""
     n = a.shape[0]
     effort = 0.0
     rate = 0.0
@@ -55,15 +58,16 @@ def control_effort_rate(a, a_prev):
         effort += a[j] * a[j]
         d = a[j] - a_prev[j]
         rate += d * d
-    return effort / n, rate / n
+    lateral = 0.5 * (a[0] * a[0] + a[2] * a[2]) if n == 4 else 0.0
+    return effort / n, rate / n, lateral
 
 
 @njit(cache=True, nogil=True, inline="always")
-def reward_terms(code, g, alt_drop, effort, rate, cfg, terms):
+def reward_terms(code, g, alt_drop, effort, rate, lateral, cfg, terms):
     """Write the :class:`~gtm_gym.envs.layout.TERM` terms of a step into ``terms`` and return
     their sum (added in ``TERM`` order): ``code`` is the step's final outcome
     (:class:`~gtm_gym.envs.layout.END`), ``alt_drop`` (m) from :func:`update_peaks`,
-    ``effort`` and ``rate`` from :func:`control_effort_rate`."""
+    ``effort``, ``rate`` and ``lateral`` from :func:`control_effort_rate`."""
     w = cfg[CF.W0 : CF.W0 + TERM.N]
     dt = cfg[CF.DT_AGENT]
     if code == END.NON_FINITE:
@@ -85,6 +89,7 @@ def reward_terms(code, g, alt_drop, effort, rate, cfg, terms):
         terms[TERM.LOAD] = -w[TERM.LOAD] * dt * min(excess, 5.0)
         terms[TERM.EFFORT] = -w[TERM.EFFORT] * dt * effort
         terms[TERM.RATE] = -w[TERM.RATE] * rate
+        terms[TERM.LATERAL] = -w[TERM.LATERAL] * dt * lateral
     terms[TERM.SUCCESS] = w[TERM.SUCCESS] if code == END.SUCCESS else 0.0
     terms[TERM.FAILURE] = -w[TERM.FAILURE] if is_failure(code) else 0.0
     total = 0.0

@@ -256,7 +256,7 @@ class Setup:
         a[CF.F_NZ_MAX] = f["nz_max"]
         a[CF.F_OVERSPEED] = f["overspeed_mps"]
         a[CF.E_ALPHA_MIN : CF.E_ALPHA_MIN + 6] = env.as_array()
-        a[CF.W0 : CF.W0 + 9] = [config_mod.reward_weights(cfg)[t] for t in TERM_NAMES]
+        a[CF.W0 : CF.W0 + layout.TERM.N] = [config_mod.reward_weights(cfg)[t] for t in TERM_NAMES]
         a[CF.DELTA_SURFACE_RATE] = math.radians(cfg["delta_surface_rate_dps"])
         a[CF.DELTA_THROTTLE_RATE] = cfg["delta_throttle_rate"]
         return a
