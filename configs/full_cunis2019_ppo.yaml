@@ -4,8 +4,11 @@
 # weight 10: 75 % validation at 7M steps). The first 4.75M steps of
 # agents/pretrained/full_cunis2019 (NUMBA_NUM_THREADS=1), which was then resumed to 10M with an
 # altitude-first reward (altitude_loss 10, load_factor 0.5, alpha_excess 0.25, flight_path 0.5,
-# control_effort 0.5; best validation at 9.75M) and from there to 15M with success 2 and
-# failure 40 (the commands: agents/pretrained/README.md; best validation at 14.5M).
+# control_effort 0.5; best validation at 9.75M), from there to 15M with success 2 and
+# failure 40 (best validation at 14.5M), then (eleventh session) to 20M with gamma 0.995 and
+# attitude 3, to 25M with attitude 6, and to 30M with control_effort 0.05, whose final model
+# is shipped (chosen on configs/selection/full_cunis2019.yaml; the commands:
+# agents/pretrained/README.md).
 env_id: GTMStallRecovery-v0
 env_kwargs:
   aero: cunis2019

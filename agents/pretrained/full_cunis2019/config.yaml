@@ -10,10 +10,11 @@ env_kwargs:
     load_factor: 0.5
     alpha_excess: 0.25
     flight_path: 0.5
-    control_effort: 0.5
+    control_effort: 0.05
+    attitude: 6
 algo: ppo
 n_envs: 64
-n_timesteps: 15000000
+n_timesteps: 30000000
 seed: 0
 normalize: true
 progress_bar: false
@@ -34,9 +35,9 @@ hyperparams:
   n_steps: 64
   batch_size: 1024
   n_epochs: 5
-  gamma: 0.99
+  gamma: 0.995
   gae_lambda: 0.95
-  learning_rate: lin_3e-4
+  learning_rate: lin_1e-4
   clip_range: 0.2
   ent_coef: 0.0
   policy_kwargs:
