@@ -12,7 +12,7 @@ import pytest
 
 import gtm_gym  # noqa: F401
 from gtm_gym.dynamics import FC, LC, Parameters
-from gtm_gym.envs.layout import G_NAMES, TERM_NAMES, G
+from gtm_gym.envs.layout import G_NAMES, TERM, TERM_NAMES, G
 
 
 def _single(env_id="GTMStallRecovery-v0", **kw):
@@ -23,7 +23,7 @@ def test_single_views_match_info_and_stay_live():
     env = _single()
     obs, info = env.reset(seed=4)
     flight, commands, terms = env.flight, env.commands, env.reward_terms
-    assert flight.shape == (G.N,) and commands.shape == (FC.N,) and terms.shape == (9,)
+    assert flight.shape == (G.N,) and commands.shape == (FC.N,) and terms.shape == (TERM.N,)
     assert env.flight_names == G_NAMES and env.reward_term_names == TERM_NAMES
     assert env.command_names == ("xi_rad", "eta_rad", "zeta_rad", "thrust_n")
     assert dict(zip(G_NAMES, flight.tolist(), strict=True)) == info["flight"]
@@ -85,7 +85,7 @@ def test_vector_views():
     ).unwrapped
     venv.reset(seed=10)
     assert venv.flight.shape == (n, G.N) and venv.commands.shape == (n, LC.N)
-    assert venv.reward_terms.shape == (n, 9)
+    assert venv.reward_terms.shape == (n, TERM.N)
     ep = venv.episode
     assert ep.max_steps == 600 and ep.step.tolist() == [0] * n and len(ep.initial_condition) == n
     for i in range(n):  # env i reset with seed s is the single env reset with seed s + i
