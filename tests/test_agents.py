@@ -190,6 +190,14 @@ def test_resume_continues(runs, tmp_path):
     )
 
 
+def _refused_resume(run, item, capsys) -> str:
+    """The one-line error of a resume of ``run`` with ``--set item`` (exit status 2)."""
+    with pytest.raises(SystemExit) as e:
+        train.main(["--resume", str(run), "--set", "n_timesteps=1024", "--set", item])
+    assert e.value.code == 2
+    return capsys.readouterr().err
+
+
 def test_resume_refuses_settings_the_saved_model_cannot_take(runs, tmp_path, capsys):
     import shutil
 
@@ -197,10 +205,7 @@ def test_resume_refuses_settings_the_saved_model_cannot_take(runs, tmp_path, cap
     shutil.copytree(runs["ppo"], run)
     before = sorted(p.name for p in run.iterdir())
     for item in ("hyperparams.n_epochs=3", "algo=sac", "normalize=false"):
-        with pytest.raises(SystemExit) as e:
-            train.main(["--resume", str(run), "--set", "n_timesteps=384", "--set", item])
-        assert e.value.code == 2
-        err = capsys.readouterr().err
+        err = _refused_resume(run, item, capsys)
         assert (
             "cannot change when a run is resumed" in err and item.split(".")[0].split("=")[0] in err
         )
@@ -275,10 +280,7 @@ def test_resume_with_a_new_discount(runs, tmp_path, capsys):
     assert (hp["gamma"], hp["gae_lambda"]) == (0.995, 0.9)
     before = sorted(p.name for p in run.iterdir())
     for bad in ("hyperparams.gamma=1.5", "hyperparams.gae_lambda=0", "hyperparams.gamma=x"):
-        with pytest.raises(SystemExit) as e:
-            train.main(["--resume", str(run), "--set", "n_timesteps=1024", "--set", bad])
-        assert e.value.code == 2
-        err = capsys.readouterr().err
+        err = _refused_resume(run, bad, capsys)
         assert bad.split("=")[0] in err and "(0, 1]" in err
     assert sorted(p.name for p in run.iterdir()) == before
 
