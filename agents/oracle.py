@@ -748,6 +748,7 @@ def replay(
             "V_mps",
             "theta_deg",
             "q_dps",
+            "phi_deg",
         )
     }
 
@@ -761,6 +762,7 @@ def replay(
         tr["V_mps"].append(f["V_mps"])
         tr["theta_deg"].append(math.degrees(f["theta_rad"]))
         tr["q_dps"].append(math.degrees(f["q_rad_s"]))
+        tr["phi_deg"].append(math.degrees(f.get("phi_rad", 0.0)))  # longitudinal: no bank
 
     f0 = dict(zip(_g_names(), u.flight.tolist(), strict=True))
     rec(0.0, f0)

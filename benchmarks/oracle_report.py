@@ -86,20 +86,10 @@ def policy_trajectory(
     }
 
 
-def replayed(actions: np.ndarray):
-    """A ``predict`` that gives the stored actions in turn (the last one after they end, as
-    :func:`agents.oracle.replay` holds it)."""
-    step = iter(range(1 << 62))
-
-    def predict(_obs):
-        return actions[min(next(step), len(actions) - 1)]
-
-    return predict
-
-
 def flight_table(runs: dict[str, dict], action_names: list[str], every: int = 5) -> str:
     """Markdown: each run's flight every ``every`` agent steps (state after the step, and
-    the actions of that step)."""
+    the actions of that step); a run is :func:`policy_trajectory`'s or
+    :func:`agents.oracle.replay`'s result."""
     head = "| run | t (s) | altitude (m) | alpha (deg) | nz (g) | bank (deg) | "
     head += " | ".join(action_names) + " |"
     lines = [head, "|---" * (6 + len(action_names)) + "|"]
@@ -205,10 +195,7 @@ def main(argv=None) -> int:
                 f"({base['metrics']['termination_reason']})"
             )
             if (sc, seed) in tables:
-                orc = policy_trajectory(
-                    replayed(np.array(r["actions"])), None, env_id, sc, seed, kw
-                )
-                print(flight_table({"oracle": orc, "policy": pol}, action_names))
+                print(flight_table({"oracle": rp, "policy": pol}, action_names))
             if n_plots.get(sc, 0) < args.plots:
                 n_plots[sc] = n_plots.get(sc, 0) + 1
                 plot(

@@ -185,9 +185,10 @@ def test_summary_counts_the_source_of_the_recoveries_and_ipopt_convergence():
 
 
 def test_report_table_flies_the_stored_plan():
-    """oracle_report.py's flight table flies a stored oracle plan through the same episode
-    as agents.oracle.replay (same loss, bit for bit, and the actions it applied are the
-    plan's), one row per 5 agent steps with the variant's action names."""
+    """oracle_report.py's flight table of a stored oracle plan, as agents.oracle.replay flies
+    it (its stored replay loss, bit for bit; the actions it applied are the plan's, the last
+    one held): one row per 5 agent steps with the variant's action names, the plan's actions
+    in the action columns and no bank on the longitudinal model."""
     import json
 
     import numpy as np
@@ -199,12 +200,14 @@ def test_report_table_flies_the_stored_plan():
         (ROOT / "benchmarks/results/oracle_longitudinal_cunis2019/oracle.json").read_text()
     )
     r = next(r for r in data["results"] if r["found"])
-    env_id, kw = r["env_id"], {"aero": "cunis2019"}
     acts = np.array(r["actions"])
-    flown = mod.policy_trajectory(mod.replayed(acts), None, env_id, r["scenario"], r["seed"], kw)
-    rp = replay(env_id, r["scenario"], int(r["seed"]), acts, kw)
-    assert flown["metrics"]["altitude_loss_m"] == rp["metrics"]["altitude_loss_m"]
-    assert np.array_equal(flown["actions"], rp["actions"])
-    table = mod.flight_table({"oracle": flown}, mod.ACTION_NAMES[acts.shape[1]]).splitlines()
+    rp = replay(r["env_id"], r["scenario"], int(r["seed"]), acts, {"aero": "cunis2019"})
+    assert rp["metrics"]["altitude_loss_m"] == r["replay_altitude_loss_m"]
+    n = min(len(acts), len(rp["actions"]))
+    assert np.array_equal(rp["actions"][:n], acts[:n])
+    table = mod.flight_table({"oracle": rp}, mod.ACTION_NAMES[acts.shape[1]]).splitlines()
     assert table[0].endswith("| elevator | throttle |")
-    assert len(table) == 2 + -(-len(flown["actions"]) // 5)
+    assert len(table) == 2 + -(-len(rp["actions"]) // 5)
+    first = table[2].split(" | ")
+    assert first[5] == "0.0"  # bank
+    assert first[6:8] == [f"{acts[0, 0]:+.2f}", f"{acts[0, 1]:+.2f} |"]
