@@ -27,6 +27,7 @@ import math
 
 from numba import njit
 
+from gtm_gym.dynamics.kernels import FC
 from gtm_gym.envs.layout import ALT_SCALE, CF, END, EP, TERM, G
 from gtm_gym.envs.termination import is_failure
 
@@ -58,7 +59,8 @@ def control_effort_rate(a, a_prev):
         effort += a[j] * a[j]
         d = a[j] - a_prev[j]
         rate += d * d
-    lateral = 0.5 * (a[0] * a[0] + a[2] * a[2]) if n == 4 else 0.0
+    # the 6-DoF actions are in command order (FC); the longitudinal ones have no lateral
+    lateral = 0.5 * (a[FC.XI] * a[FC.XI] + a[FC.ZETA] * a[FC.ZETA]) if n == FC.N else 0.0
     return effort / n, rate / n, lateral
 
 
