@@ -95,9 +95,8 @@ RESUME_FIXED = ("env_id", "algo", "normalize", "hyperparams")
 #: The hyperparameters a ``--resume`` may change: the schedule of the continued steps, and
 #: the discount and GAE factors (scalars of the algorithm and its rollout buffer, not of the
 #: networks: a load with them rebuilds the buffer; the value net then re-learns its targets).
-RESUME_SETTABLE = ("learning_rate", "gamma", "gae_lambda")
-#: Of :data:`RESUME_SETTABLE`, those passed to ``load`` as ``custom_objects``.
-RESUME_LOAD_OVERRIDES = ("gamma", "gae_lambda")
+DISCOUNT_HYPERPARAMS = ("gamma", "gae_lambda")  # in (0, 1]; passed to ``load`` on a resume
+RESUME_SETTABLE = ("learning_rate", *DISCOUNT_HYPERPARAMS)
 
 
 def resume_changes(cfg: dict, saved: dict) -> list[str]:
@@ -496,7 +495,7 @@ def check_config(cfg: dict) -> None:
     _check_eval(cfg["eval"])
     if not isinstance(cfg["hyperparams"], dict):
         fail(f"hyperparams must be a mapping, got {cfg['hyperparams']!r}")
-    for key in ("gamma", "gae_lambda"):
+    for key in DISCOUNT_HYPERPARAMS:
         v = cfg["hyperparams"].get(key)
         ok = isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 < v <= 1.0
         if v is not None and not ok:
@@ -724,7 +723,7 @@ def _build(cfg: dict, run_dir: Path, resume: bool, new_lr: bool = False):
             # from them at load)
             overrides = {
                 k: float(cfg["hyperparams"][k])
-                for k in RESUME_LOAD_OVERRIDES
+                for k in DISCOUNT_HYPERPARAMS
                 if k in cfg["hyperparams"]
             }
             model = algo_cls.load(
