@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gtm_gym.dynamics import frames
 from gtm_gym.envs.layout import V_OFFSET, V_SCALE
 
 DEG = math.pi / 180.0
@@ -125,7 +126,8 @@ class BaselinePolicy:
         q = self._col(obs, "q")
         nz = self._col(obs, "nz") + 1.0
         if self.variant == "full":
-            phi = np.arctan2(self._col(obs, "sin_phi"), self._col(obs, "cos_phi"))
+            # libm's atan2 (numpy's differs in the last bit on AVX-512 CPUs)
+            phi = frames.arctan2(self._col(obs, "sin_phi"), self._col(obs, "cos_phi"))
             cphi = np.cos(phi)
         else:
             phi = np.zeros_like(V)

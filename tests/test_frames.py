@@ -130,3 +130,25 @@ def test_model_outputs_use_the_same_attitude(angles):
     o = m.outputs(x, u)
     ref = frames.euler_from_quaternion(x[:, 6:10])
     np.testing.assert_allclose(np.stack([o["phi"], o["theta"], o["psi"]], -1), ref, 0, TOL)
+
+
+def test_array_trigonometry_is_libms_bit_for_bit():
+    """frames.arctan2 / arcsin / tan give math's (libm's) numbers, whatever SIMD loops numpy
+    would take on this CPU (its AVX-512 ones differ in the last bit), so trajectories that
+    go through the trim and the baseline do not depend on the CPU; scalars and broadcasting
+    work as with numpy."""
+    import math
+
+    rng = np.random.default_rng(3)
+    y, x = rng.uniform(-4.0, 4.0, (2, 20000))
+    s = rng.uniform(-1.0, 1.0, 20000)
+    cases = (
+        (frames.arctan2(y, x), [math.atan2(a, b) for a, b in zip(y, x, strict=True)]),
+        (frames.arcsin(s), [math.asin(v) for v in s]),
+        (frames.tan(x), [math.tan(v) for v in x]),
+    )
+    for got, want in cases:
+        assert got.dtype == np.float64
+        assert got.tobytes() == np.array(want).tobytes()
+    assert float(frames.arctan2(1.0, -1.0)) == math.atan2(1.0, -1.0)
+    assert frames.arctan2(y[:3, None], x[None, :4]).shape == (3, 4)

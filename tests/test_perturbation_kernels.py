@@ -111,7 +111,9 @@ def _reference(s, rng, ic_altitude, x):
         wn, we, wd = s.wind[:3].tolist()
         if s.kind == layout.FULL:
             R = frames.dcm_from_quaternion(x[FS.Q0 : FS.Q3 + 1])
-            x[FS.U : FS.W + 1] += R.T @ np.array([wn, we, wd])
+            # R^T w summed in order (a BLAS product's rounding depends on the CPU's kernel)
+            for k in range(3):
+                x[FS.U + k] += R[0, k] * wn + R[1, k] * we + R[2, k] * wd
         else:
             vx = x[LS.V] * math.cos(x[LS.GAMMA]) + wn
             vz = x[LS.V] * math.sin(x[LS.GAMMA]) - wd

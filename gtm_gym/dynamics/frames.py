@@ -31,9 +31,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, vectorize
 
 __all__ = [
+    "arcsin",
+    "arctan2",
     "dcm_from_euler",
     "dcm_from_quaternion",
     "dcm_terms",
@@ -44,6 +46,7 @@ __all__ = [
     "quaternion_from_euler_scalar",
     "quaternion_multiply",
     "quaternion_terms",
+    "tan",
 ]
 
 
@@ -109,6 +112,31 @@ def quaternion_from_euler_scalar(phi, theta, psi):
     return quaternion_terms(cr, sr, cp, sp, cy, sy)
 
 
+# ----------------------------------------------------------------- libm's numbers on arrays
+# numpy's arctan2, arcsin and tan (also exp, log, ...) run AVX-512 (SVML) loops on CPUs that
+# have it and libm's everywhere else; the two differ in the last bit, so a trajectory that
+# went through them would depend on the CPU. Array code whose numbers reach a trajectory
+# (the trim, the env's reset, the baseline's actions) calls these instead: compiled calls
+# of libm, the numbers of ``math`` and of the kernels on every x86-64 CPU
+# (``tests/test_frames.py`` checks them against ``math`` bit for bit).
+@vectorize(["float64(float64, float64)"], cache=True)
+def arctan2(y, x):
+    """Elementwise ``math.atan2(y, x)`` (rad)."""
+    return math.atan2(y, x)
+
+
+@vectorize(["float64(float64)"], cache=True)
+def arcsin(x):
+    """Elementwise ``math.asin(x)`` (rad)."""
+    return math.asin(x)
+
+
+@vectorize(["float64(float64)"], cache=True)
+def tan(x):
+    """Elementwise ``math.tan(x)``."""
+    return math.tan(x)
+
+
 # ----------------------------------------------------------------- arrays (numpy)
 def quaternion_from_euler(phi, theta, psi) -> np.ndarray:
     """Unit quaternions ``(..., 4)`` (scalar first), body -> NED, of ZYX Euler angles (rad)."""
@@ -122,9 +150,7 @@ def euler_from_quaternion(q) -> np.ndarray:
     """Euler angles ``(..., 3)`` = (phi, theta, psi) in rad of unit quaternions ``(..., 4)``."""
     q = np.asarray(q, dtype=np.float64)
     fy, fx, st, py, px = euler_terms.py_func(q[..., 0], q[..., 1], q[..., 2], q[..., 3])
-    return np.stack(
-        [np.arctan2(fy, fx), np.arcsin(np.clip(st, -1.0, 1.0)), np.arctan2(py, px)], axis=-1
-    )
+    return np.stack([arctan2(fy, fx), arcsin(np.clip(st, -1.0, 1.0)), arctan2(py, px)], axis=-1)
 
 
 def dcm_from_quaternion(q) -> np.ndarray:

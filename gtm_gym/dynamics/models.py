@@ -14,6 +14,7 @@ import numpy as np
 
 from gtm_gym import aero as aero_pkg
 from gtm_gym.aero.model import AeroModel, LongitudinalAeroModel
+from gtm_gym.dynamics import frames
 from gtm_gym.dynamics import kernels as K
 from gtm_gym.dynamics.frames import dcm_from_quaternion, quaternion_from_euler
 from gtm_gym.dynamics.kernels import FC, FO, FO_NAMES, FS, LC, LO, LO_NAMES, LS, QUAT, RATES, VEL
@@ -359,7 +360,7 @@ class FullModel(_Model):
         mu_d = (Zd * Ydd - Yd * Zdd) / (Yd * Yd + Zd * Zd)
         phi, theta = o["phi"], o["theta"]
         p, q, r = omega[..., 0], omega[..., 1], omega[..., 2]
-        phi_d = p + (q * np.sin(phi) + r * np.cos(phi)) * np.tan(theta)
+        phi_d = p + (q * np.sin(phi) + r * np.cos(phi)) * frames.tan(theta)
         theta_d = q * np.cos(phi) - r * np.sin(phi)
         psi_d = (q * np.sin(phi) + r * np.cos(phi)) / np.cos(theta)
         return {

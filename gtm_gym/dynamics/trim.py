@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gtm_gym.dynamics import frames
 from gtm_gym.dynamics.frames import euler_from_quaternion_scalar, quaternion_from_euler
 from gtm_gym.dynamics.kernels import FS, LS
 from gtm_gym.dynamics.models import FullModel, LongitudinalModel
@@ -411,7 +412,7 @@ def equilibria(
                 s = g / np.hypot(A[:, 0], A[:, 1])
                 f = s[:, None] * A[:, :2] + T * B[:, :2]
                 ok = np.isfinite(s)
-        return G, s, np.arctan2(f[:, 0], f[:, 1]), ok
+        return G, s, frames.arctan2(f[:, 0], f[:, 1]), ok  # libm's, on every CPU
 
     grid = np.linspace(env.alpha_min_rad, env.alpha_max_rad, int(n_grid))
     G, _, _, ok = parts(grid)
@@ -550,7 +551,7 @@ def _reduced_rhs(model: Model, state: np.ndarray):
         Xd = model.derivatives(X, U)
         ph, th = Z[..., 6], Z[..., 7]
         p, q, r = Z[..., 3], Z[..., 4], Z[..., 5]
-        phid = p + (q * np.sin(ph) + r * np.cos(ph)) * np.tan(th)
+        phid = p + (q * np.sin(ph) + r * np.cos(ph)) * frames.tan(th)
         thd = q * np.cos(ph) - r * np.sin(ph)
         return np.concatenate(
             [Xd[..., body], phid[..., None], thd[..., None], Xd[..., act]], axis=-1
