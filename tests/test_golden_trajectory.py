@@ -16,8 +16,11 @@ autoresets) under the settings of ``PERTURBED`` there, and single envs with ever
 observations, rewards, terminations, truncations and ``info["perturbation"]``
 (``EXPECTED_PERTURBED``).
 
-The values are for float64 on x86-64 Linux with the pinned numpy/numba (libm and numpy's SIMD
-trigonometry may differ in the last bit on other platforms): the test runs only there.
+The values are for float64 on x86-64 Linux (glibc's libm): the test runs only there. They hold
+with and without AVX-512: numpy's SIMD loops for arctan2, tan, exp ... (AVX-512 ones differ
+from libm in the last bit) are kept out of every trajectory (``gtm_gym.dynamics.frames.arctan2``
+and its siblings); checked on an AVX-512 CPU and with them disabled
+(``NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL"``).
 """
 
 from __future__ import annotations
