@@ -223,6 +223,63 @@ def test_dryden_statistics():
     assert np.isfinite(g).all()
 
 
+def _exact_filter_steps(lengths, ds, n, span, z):
+    """The filters' exact discrete steps in plain Python from the normals ``z`` (in the
+    kernel's order: the six of the stationary start, then six per step): the states
+    (u, p, v1, v2, w1, w2) after each step."""
+
+    def cascade(x1, x2, d, n1, n2):
+        e, em = math.exp(-d), math.expm1(-2.0 * d)
+        q11 = -0.5 * em
+        q12 = 0.25 * (-em - 2.0 * d * (1.0 + em))
+        q22 = 0.25 * (-em - (2.0 * d + 2.0 * d * d) * (1.0 + em))
+        l11 = math.sqrt(q11)
+        l21 = q12 / l11
+        l22 = math.sqrt(max(q22 - l21 * l21, 0.0))
+        return e * x1 + l11 * n1, e * (d * x1 + x2) + l21 * n1 + l22 * n2
+
+    s = [z[0], z[1], math.sqrt(0.5) * z[2], math.sqrt(0.125) * (z[2] + z[3])]
+    s += [math.sqrt(0.5) * z[4], math.sqrt(0.125) * (z[4] + z[5])]
+    out = []
+    dp = ds * math.pi / (4.0 * span)
+    for k in range(n):
+        n1, n2, n3, n4, n5, n6 = z[6 + 6 * k : 12 + 6 * k]
+        du = ds / lengths[0]
+        s[0] = math.exp(-du) * s[0] + math.sqrt(-math.expm1(-2.0 * du)) * n1
+        s[1] = math.exp(-dp) * s[1] + math.sqrt(-math.expm1(-2.0 * dp)) * n2
+        s[2], s[3] = cascade(s[2], s[3], ds / lengths[1], n3, n4)
+        s[4], s[5] = cascade(s[4], s[5], ds / lengths[2], n5, n6)
+        out.append(list(s))
+    return np.array(out)
+
+
+@pytest.mark.parametrize(
+    "lengths", [(533.4, 533.4, 533.4), (300.0, 300.0, 120.0), (80.0, 60.0, 40.0)]
+)
+def test_turbulence_filters_are_the_exact_steps(lengths):
+    """The kernel's filter states (which share the exponentials of filters of equal scale
+    length: above 2000 ft all three are one) against the exact discrete steps written out
+    in plain Python with the same normals, to 1e-12 (libm against LLVM's math: a few ulp
+    over 300 steps)."""
+    from gtm_gym.dynamics import atmosphere as atm
+
+    span, ds, n = 2.088, 2.1, 300
+    t = np.zeros(atm.T.N)
+    t[atm.T.KEY] = 99.0
+    t[atm.T.SU], t[atm.T.SV], t[atm.T.SW] = 1.5, 1.5, 1.0
+    t[atm.T.LU], t[atm.T.LV], t[atm.T.LW] = lengths
+    t[atm.T.SP] = atm.sigma_p(1.0, lengths[2], span)
+    atm.turbulence_start(t, span)
+    got = []
+    for _ in range(n):
+        atm.turbulence_advance(t, ds, span)
+        got.append([t[atm.T.XU], t[atm.T.XP], t[atm.T.XV1], t[atm.T.XV2]])
+        got[-1] += [t[atm.T.XW1], t[atm.T.XW2]]
+    z, _ = _normals(99.0, 6 + 6 * n)  # the same generator: the kernel's normals, in order
+    want = _exact_filter_steps(lengths, ds, n, span, z)
+    np.testing.assert_allclose(np.array(got), want, rtol=1e-12, atol=1e-12)
+
+
 def test_dryden_scales_follow_the_handbook():
     su, sv, sw, lu, lv, lw = pert.atm.dryden_scales(100.0 * 0.3048, 30 * 0.514444)
     # MIL-F-8785C low altitude, h = 100 ft: L_w = h, L_u = h / (0.177 + 0.000823 h)^1.2,

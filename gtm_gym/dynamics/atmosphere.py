@@ -110,18 +110,28 @@ def _ziggurat_tables() -> tuple[np.ndarray, np.ndarray]:
 _ZIG_X, _ZIG_F = _ziggurat_tables()
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def normal(state, k_key, k_ctr):
     """A standard normal from the generator (key ``state[k_key]``, counter
     ``state[k_ctr]``, advanced by the draws used: one, 98.5 % of the time)."""
+    # the accepted first draw inline (no call: 18 normals per env-step with turbulence and
+    # noise on), the rest of the ziggurat's loop in a call
     key, ctr = state[k_key], state[k_ctr]
+    z = _bits(key, ctr)
+    i = int(z & uint64(0xFF))
+    x = float(int64(z >> uint64(11))) * (1.0 / 9007199254740992.0) * _ZIG_X[i]
+    if x < _ZIG_X[i + 1]:  # inside the layer's rectangle under the curve
+        state[k_ctr] = ctr + 1.0
+        return x * (1.0 - float(int64((z >> uint64(7)) & uint64(2))))
+    return _normal_rejected(state, k_ctr, key, ctr + 1.0, z, i, x)
+
+
+@njit(cache=True, nogil=True)
+def _normal_rejected(state, k_ctr, key, ctr, z, i, x):
+    """:func:`normal` after a draw ``z`` (layer ``i``, abscissa ``x``) outside its layer's
+    rectangle, ``ctr`` the counter after it: the tail or the wedge test, and new draws
+    until one is accepted."""
     while True:
-        z = _bits(key, ctr)
-        ctr += 1.0
-        i = int(z & uint64(0xFF))
-        x = float(int64(z >> uint64(11))) * (1.0 / 9007199254740992.0) * _ZIG_X[i]
-        if x < _ZIG_X[i + 1]:  # inside the layer's rectangle under the curve
-            break
         if i == 0:  # the tail beyond r (Marsaglia 1964)
             while True:
                 a = -math.log(uniform(key, ctr)) / _ZIG_R
@@ -134,6 +144,12 @@ def normal(state, k_key, k_ctr):
         y = _ZIG_F[i] + uniform(key, ctr) * (_ZIG_F[i + 1] - _ZIG_F[i])
         ctr += 1.0
         if y < math.exp(-0.5 * x * x):  # under the curve in the layer's wedge
+            break
+        z = _bits(key, ctr)
+        ctr += 1.0
+        i = int(z & uint64(0xFF))
+        x = float(int64(z >> uint64(11))) * (1.0 / 9007199254740992.0) * _ZIG_X[i]
+        if x < _ZIG_X[i + 1]:
             break
     state[k_ctr] = ctr
     # the sign from bit 8, without a branch (it would be mispredicted half the time)
@@ -199,8 +215,10 @@ def _ou_a(x, a, d, n):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _cascade(x1, x2, d, n1, n2):
-    """Exact step of x1' = -x1 + n, x2' = x1 - x2 (unit white noise) over d."""
+def _cascade_coefficients(d):
+    """The pole e = exp(-d), expm1(-2d) and the Cholesky factor (l11, l21, l22) of the
+    noise covariance of the exact step of x1' = -x1 + n, x2' = x1 - x2 (unit white noise)
+    over d (:func:`_cascade_with`)."""
     e = math.exp(-d)
     em = math.expm1(-2.0 * d)  # e^-2d - 1, accurate for small d
     q11 = -0.5 * em
@@ -209,6 +227,13 @@ def _cascade(x1, x2, d, n1, n2):
     l11 = math.sqrt(q11)
     l21 = q12 / l11 if l11 > 0.0 else 0.0
     l22 = math.sqrt(max(q22 - l21 * l21, 0.0))
+    return e, em, l11, l21, l22
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _cascade_with(x1, x2, d, c, n1, n2):
+    """The exact step of the cascade over d, its :func:`_cascade_coefficients` ``c`` given."""
+    e, _, l11, l21, l22 = c
     return e * x1 + l11 * n1, e * (d * x1 + x2) + l21 * n1 + l22 * n2
 
 
@@ -248,17 +273,25 @@ def turbulence_advance(t, ds, span):
     if ds <= 1e-9:  # (nearly) still: the field does not move past the aircraft
         _turbulence_sample(t, t[T.WPREV], t[T.VPREV])
         return
+    # above 2000 ft the three scales are one (MIL-HDBK-1797): the filters of equal
+    # d = ds / L share their exp, expm1 and covariance factor (the same numbers)
+    du, dv, dw = ds / t[T.LU], ds / t[T.LV], ds / t[T.LW]
+    cv = _cascade_coefficients(dv)
+    cw = cv if dw == dv else _cascade_coefficients(dw)
     n1, n2 = normal_pair(t, T.KEY, T.CTR)
-    t[T.XU] = _ou(t[T.XU], ds / t[T.LU], n1)
+    if du == dv:  # _ou(x, du, n) with the cascade's exp(-du) and expm1(-2 du)
+        t[T.XU] = cv[0] * t[T.XU] + math.sqrt(-cv[1]) * n1
+    else:
+        t[T.XU] = _ou(t[T.XU], du, n1)
     # the p filter and the q_g pole share length 4b/pi: one exp for both
     # (exp(-ds pi / 4b) below is bit for bit exp(-dp): negation is exact)
     dp = ds * math.pi / (4.0 * span)
     aq = math.exp(-dp)
     t[T.XP] = _ou_a(t[T.XP], aq, dp, n2)
     n1, n2 = normal_pair(t, T.KEY, T.CTR)
-    t[T.XV1], t[T.XV2] = _cascade(t[T.XV1], t[T.XV2], ds / t[T.LV], n1, n2)
+    t[T.XV1], t[T.XV2] = _cascade_with(t[T.XV1], t[T.XV2], dv, cv, n1, n2)
     n1, n2 = normal_pair(t, T.KEY, T.CTR)
-    t[T.XW1], t[T.XW2] = _cascade(t[T.XW1], t[T.XW2], ds / t[T.LW], n1, n2)
+    t[T.XW1], t[T.XW2] = _cascade_with(t[T.XW1], t[T.XW2], dw, cw, n1, n2)
     wg = t[T.SW] * (_SQRT3 * t[T.XW1] + (1.0 - _SQRT3) * t[T.XW2])
     vg = t[T.SV] * (_SQRT3 * t[T.XV1] + (1.0 - _SQRT3) * t[T.XV2])
     ar = math.exp(-ds * math.pi / (3.0 * span))
