@@ -302,7 +302,7 @@ def load_cached(run_dir: Path, suite: dict, policy: str) -> dict | None:
 def oracle_table(reports: dict) -> list[str]:
     """The oracle columns (issue 15) per scenario for the own policy and the baseline, from the
     committed oracle data, with how many of the suite's starts that data covers."""
-    from .oracle import _by_guess, compare
+    from .oracle import _by_guess, compare, losses_cell, ratio_cell, success_cell
 
     lines: list[str] = []
     for (variant, fit), (csv_path, suite_path) in ORACLE_DATA.items():
@@ -331,25 +331,25 @@ def oracle_table(reports: dict) -> list[str]:
             f"{n_all} starts of `{suite_path}` solved{partial}. Oracle success over the starts "
             "solved; policy success on the starts the oracle recovers; mean ratio of the "
             "policy's altitude loss to the oracle's over the starts both recover (the oracle's "
-            'floored at 1 m). "k a guess\'s flight": recoveries where IPOPT found nothing '
+            "floored at 1 m), and the two mean losses over those starts. 95 % intervals in "
+            "brackets: Wilson for success, a seeded bootstrap over the starts for the ratio "
+            "(with 10 starts they are wide: read them before a difference between two "
+            'policies). "k a guess\'s flight": recoveries where IPOPT found nothing '
             "better than a controller's own flight (an upper bound, not an optimum; the "
             "policy's ratio over its own flight is 1).",
             "",
             f"| scenario | starts solved | oracle success | {own} success on oracle-recovered "
-            f"| {own} / oracle loss | baseline success on oracle-recovered "
-            "| baseline / oracle loss |",
-            "|---|---:|---:|---:|---:|---:|---:|",
+            f"| {own} / oracle loss | mean loss, {own} / oracle (m) "
+            "| baseline success on oracle-recovered | baseline / oracle loss |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|",
         ]
         for sc, seeds in suite["scenarios"].items():
             c = cols[own].get(sc)
             if c is None:
-                lines.append(f"| {sc} | 0 of {len(seeds)} | - | - | - | - | - |")
+                lines.append(f"| {sc} | 0 of {len(seeds)} | - | - | - | - | - | - |")
                 continue
             b = cols["baseline"][sc]
-            cells = []
-            for col in (c, b):
-                ps, lr = col["policy_success_on_oracle_recovered"], col["loss_ratio_mean"]
-                cells += ["-" if ps is None else f"{ps:.0%}", "-" if lr is None else f"{lr:.2f}"]
+            cells = [success_cell(c), ratio_cell(c), losses_cell(c), success_cell(b), ratio_cell(b)]
             lines.append(
                 f"| {sc} | {c['starts']} of {len(seeds)} | {c['oracle_success']:.0%} "
                 f"({c['oracle_recovered']}{_by_guess(c)}) | " + " | ".join(cells) + " |"

@@ -1103,11 +1103,16 @@ def compare(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict
     ``policy_results``: scenario -> episodes with ``seed``, ``recovered``,
     ``altitude_loss_m`` (``gtm-eval``'s ``results.json`` ``episodes``). Only starts in
     both count. Returns scenario -> ``oracle_success`` (fraction of the starts the oracle
-    ran that it recovered), ``policy_success_on_oracle_recovered``, ``loss_ratio_mean``
-    (mean over starts both recovered of policy / oracle altitude loss, the oracle's loss
-    floored at 1 m so that a near-zero optimum does not dominate), and the counts
-    (``oracle_by_guess``: the oracle's recoveries whose ``source`` is a guess's flight).
+    ran that it recovered), ``policy_success_on_oracle_recovered`` with its Wilson 95 %
+    interval ``policy_success_ci``, ``loss_ratio_mean`` (mean over starts both recovered of
+    policy / oracle altitude loss, the oracle's loss floored at 1 m so that a near-zero
+    optimum does not dominate) with its seeded bootstrap 95 % interval over those starts
+    ``loss_ratio_ci``, the two mean losses over the same starts (``policy_loss_mean_m``,
+    ``oracle_loss_mean_m``, unfloored) and the counts (``oracle_by_guess``: the oracle's
+    recoveries whose ``source`` is a guess's flight).
     """
+    from .stats import bootstrap_ci, wilson_interval
+
     by_start = {}
     for r in oracle_rows:
         by_start[(str(r["scenario"]), int(r["seed"]))] = r
@@ -1119,11 +1124,9 @@ def compare(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict
             continue
         rec = [s for s in starts if _truthy(by_start[(scenario, s)]["found"])]
         pol_ok = [s for s in rec if bool(pol[s]["recovered"])]
-        ratios = [
-            float(pol[s]["altitude_loss_m"])
-            / max(1.0, float(by_start[(scenario, s)]["replay_altitude_loss_m"]))
-            for s in pol_ok
-        ]
+        pol_loss = [float(pol[s]["altitude_loss_m"]) for s in pol_ok]
+        ora_loss = [float(by_start[(scenario, s)]["replay_altitude_loss_m"]) for s in pol_ok]
+        ratios = [p / max(1.0, o) for p, o in zip(pol_loss, ora_loss, strict=True)]
         out[scenario] = {
             "starts": len(starts),
             "oracle_recovered": len(rec),
@@ -1137,7 +1140,13 @@ def compare(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict
             ),
             "oracle_success": len(rec) / len(starts),
             "policy_success_on_oracle_recovered": (len(pol_ok) / len(rec)) if rec else None,
+            "policy_success_ci": wilson_interval(len(pol_ok), len(rec)) if rec else None,
             "loss_ratio_mean": float(np.mean(ratios)) if ratios else None,
+            # over starts, not over episodes of one start: how much the figure would move
+            # with another draw of the same number of starts
+            "loss_ratio_ci": bootstrap_ci(ratios) if ratios else None,
+            "policy_loss_mean_m": float(np.mean(pol_loss)) if pol_loss else None,
+            "oracle_loss_mean_m": float(np.mean(ora_loss)) if ora_loss else None,
         }
     return out
 
@@ -1155,19 +1164,37 @@ def comparison_markdown(columns: dict) -> str:
     """A Markdown table of :func:`compare`'s columns."""
     lines = [
         "| scenario | starts | oracle success | policy success on oracle-recovered "
-        "| policy / oracle altitude loss (mean) |",
-        "|---|---|---|---|---|",
+        "| policy / oracle altitude loss (mean ratio [95 % CI]) | mean loss, policy / oracle (m) |",
+        "|---|---|---|---|---|---|",
     ]
     for sc, c in columns.items():
-        ps = c["policy_success_on_oracle_recovered"]
-        lr = c["loss_ratio_mean"]
         lines.append(
             f"| {sc} | {c['starts']} | {c['oracle_success']:.0%} ({c['oracle_recovered']}"
-            f"{_by_guess(c)}) "
-            f"| {'-' if ps is None else format(ps, '.0%')} "
-            f"| {'-' if lr is None else format(lr, '.2f')} |"
+            f"{_by_guess(c)}) | {success_cell(c)} | {ratio_cell(c)} | {losses_cell(c)} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def success_cell(c: dict) -> str:
+    """``policy_success_on_oracle_recovered`` of a :func:`compare` column with its interval."""
+    ps, ci = c["policy_success_on_oracle_recovered"], c.get("policy_success_ci")
+    if ps is None:
+        return "-"
+    return f"{ps:.0%}" + ("" if ci is None else f" [{ci[0]:.0%}, {ci[1]:.0%}]")
+
+
+def ratio_cell(c: dict) -> str:
+    """``loss_ratio_mean`` of a :func:`compare` column with its bootstrap interval."""
+    lr, ci = c["loss_ratio_mean"], c.get("loss_ratio_ci")
+    if lr is None:
+        return "-"
+    return f"{lr:.2f}" + ("" if ci is None else f" [{ci[0]:.2f}, {ci[1]:.2f}]")
+
+
+def losses_cell(c: dict) -> str:
+    """The mean altitude losses (m) of policy and oracle over the starts both recover."""
+    p, o = c.get("policy_loss_mean_m"), c.get("oracle_loss_mean_m")
+    return "-" if p is None or o is None else f"{p:.1f} / {o:.1f}"
 
 
 # --------------------------------------------------------------------------- suites

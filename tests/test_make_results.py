@@ -143,8 +143,13 @@ def test_oracle_table_states_its_coverage(tmp_path, monkeypatch):
     }
     text = "\n".join(make_results.oracle_table(reports))
     assert "3 of 200 starts" in text and "partial" in text
-    assert "| nose_low | 2 of 50 | 100% (2; 1 a guess's flight) | 100% | 1.25 | 0% | - |" in text
-    assert "| stall | 1 of 50 | 0% (0) | - | - | - | - |" in text
+    # ratios 30/20 and 30/30: mean 1.25, the bootstrap's interval spans the two; Wilson for
+    # 2 of 2 and 0 of 2; the mean losses over the two starts, policy / oracle
+    assert (
+        "| nose_low | 2 of 50 | 100% (2; 1 a guess's flight) | 100% [34%, 100%] "
+        "| 1.25 [1.00, 1.50] | 30.0 / 25.0 | 0% [0%, 66%] | - |"
+    ) in text
+    assert "| stall | 1 of 50 | 0% (0) | - | - | - | - | - |" in text
     assert "| deep_stall | 0 of 50 |" in text
 
 

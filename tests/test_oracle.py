@@ -283,7 +283,39 @@ def test_compare_columns():
     assert c["oracle_success"] == pytest.approx(2 / 3)
     assert c["policy_success_on_oracle_recovered"] == 0.5
     assert c["loss_ratio_mean"] == pytest.approx(1.5)
-    assert "| a | 3 | 67% (2) | 50% | 1.50 |" in oracle.comparison_markdown({"a": c})
+    # one ratio: its interval is the point; the losses are over the same start (seed 0)
+    assert c["loss_ratio_ci"] == (pytest.approx(1.5), pytest.approx(1.5))
+    assert (c["policy_loss_mean_m"], c["oracle_loss_mean_m"]) == (75.0, 50.0)
+    lo, hi = c["policy_success_ci"]
+    assert 0.0 < lo < 0.5 < hi < 1.0  # Wilson, 1 of 2
+    assert "| a | 3 | 67% (2) | 50% [9%, 91%] | 1.50 [1.50, 1.50] | 75.0 / 50.0 |" in (
+        oracle.comparison_markdown({"a": c})
+    )
+
+
+def test_compare_ratio_interval_brackets_the_mean_and_is_reproducible():
+    """The bootstrap interval of the mean ratio lies between the smallest and largest ratio
+    and around their mean, the same on every call (seeded); the oracle's loss is floored at
+    1 m for the ratio only (the mean losses are the raw ones)."""
+    oracle_loss = [0.0, 2.0, 4.0, 8.0, 10.0, 5.0]
+    policy_loss = [3.0, 3.0, 6.0, 8.0, 20.0, 10.0]
+    rows = [
+        {"scenario": "s", "seed": i, "found": True, "outcome": "found", "replay_altitude_loss_m": o}
+        for i, o in enumerate(oracle_loss)
+    ]
+    pol = {
+        "s": [
+            {"seed": i, "recovered": True, "altitude_loss_m": p} for i, p in enumerate(policy_loss)
+        ]
+    }
+    c = oracle.compare(rows, pol)["s"]
+    ratios = [p / max(1.0, o) for p, o in zip(policy_loss, oracle_loss, strict=True)]
+    assert c["loss_ratio_mean"] == pytest.approx(sum(ratios) / len(ratios))
+    lo, hi = c["loss_ratio_ci"]
+    assert min(ratios) <= lo < c["loss_ratio_mean"] < hi <= max(ratios)
+    assert oracle.compare(rows, pol)["s"]["loss_ratio_ci"] == (lo, hi)
+    assert c["oracle_loss_mean_m"] == pytest.approx(sum(oracle_loss) / 6)
+    assert c["policy_success_ci"] == (pytest.approx(0.6097, abs=1e-3), 1.0)  # Wilson, 6 of 6
 
 
 def test_gtm_oracle_cli_rejects_bad_arguments(tmp_path, capsys):
