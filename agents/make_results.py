@@ -77,6 +77,9 @@ ORACLE_DATA: dict[tuple[str, str], tuple[str | tuple[str, ...], str]] = {
             "benchmarks/results/oracle_full_cunis2019/oracle.csv",
             # nose_low and spiral with elastic load-factor limits (--elastic-nz 100)
             "benchmarks/results/oracle_full_cunis2019_elastic/oracle.csv",
+            # stall and high_bank, the two scenarios furthest from the goal: seeds 0-19 (the
+            # first ten are oracle_full_cunis2019's rows, solved with the same settings)
+            "benchmarks/results/oracle_full_cunis2019_20/oracle.csv",
         ),
         "configs/benchmarks/full_cunis2019.yaml",
     ),
