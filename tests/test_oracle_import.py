@@ -151,7 +151,14 @@ def test_summary_prints_the_oracle_columns_of_a_policys_results(tmp_path, capsys
     assert mod.main([str(folder), "--policy-results", str(path)]) == 0
     out = capsys.readouterr().out
     line = next(ln for ln in out.splitlines() if ln.startswith("| nose_low |"))
-    assert line.endswith("| 100% | 2.00 |"), line
+    cells = [c.strip() for c in line.strip().strip("|").split("|")]
+    # success on the oracle's recoveries (all) with its Wilson interval; the ratio is 2 on
+    # every start, so its bootstrap interval is the point; the mean losses over those starts
+    assert cells[3].startswith("100% [") and cells[3].endswith(", 100%]"), line
+    assert cells[4] == "2.00 [2.00, 2.00]", line
+    ora = [float(r["replay_altitude_loss_m"]) for r in recovered]
+    pol = [2.0 * max(1.0, o) for o in ora]
+    assert cells[5] == f"{sum(pol) / len(pol):.1f} / {sum(ora) / len(ora):.1f}", line
     assert f"({len(recovered)})" in line
     assert mod.main([str(folder), "--policy-results", str(tmp_path / "none.json")]) == 2
 
