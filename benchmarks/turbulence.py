@@ -39,6 +39,16 @@ def _state(lengths: tuple[float, float, float]) -> np.ndarray:
     return t
 
 
+def _best_cpu_s(run, repeats: int) -> float:
+    """The least CPU time (s) of ``repeats`` calls of ``run()``."""
+    best = np.inf
+    for _ in range(repeats):
+        c = time.process_time()
+        run()
+        best = min(best, time.process_time() - c)
+    return best
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=2_000_000)
@@ -50,19 +60,11 @@ def main() -> None:
     for lengths in ((533.4, 533.4, 533.4), (500.0, 500.0, 300.0), (200.0, 150.0, 60.0)):
         t = _state(lengths)
         atm.turbulence_series(t, 2.0, 10, SPAN_M)  # compile / load
-        best = np.inf
-        for _ in range(args.repeats):
-            c = time.process_time()
-            atm.turbulence_series(t, 2.0, n, SPAN_M)
-            best = min(best, time.process_time() - c)
+        best = _best_cpu_s(lambda t=t: atm.turbulence_series(t, 2.0, n, SPAN_M), args.repeats)
         print(f"| {lengths[0]:g}, {lengths[1]:g}, {lengths[2]:g} | {best / n * 1e9:.0f} |")
     t = _state((100.0, 100.0, 100.0))
     _normals(t, 10)
-    best = np.inf
-    for _ in range(args.repeats):
-        c = time.process_time()
-        _normals(t, 5 * n)
-        best = min(best, time.process_time() - c)
+    best = _best_cpu_s(lambda: _normals(t, 5 * n), args.repeats)
     print(f"| (one standard normal) | {best / (5 * n) * 1e9:.1f} |")
 
 

@@ -117,13 +117,27 @@ def normal(state, k_key, k_ctr):
     # the accepted first draw inline (no call: 18 normals per env-step with turbulence and
     # noise on), the rest of the ziggurat's loop in a call
     key, ctr = state[k_key], state[k_ctr]
-    z = _bits(key, ctr)
-    i = int(z & uint64(0xFF))
-    x = float(int64(z >> uint64(11))) * (1.0 / 9007199254740992.0) * _ZIG_X[i]
+    z, i, x = _layer_draw(key, ctr)
     if x < _ZIG_X[i + 1]:  # inside the layer's rectangle under the curve
         state[k_ctr] = ctr + 1.0
-        return x * (1.0 - float(int64((z >> uint64(7)) & uint64(2))))
+        return _signed(x, z)
     return _normal_rejected(state, k_ctr, key, ctr + 1.0, z, i, x)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _layer_draw(key, ctr):
+    """One 64-bit draw ``z`` and what it picks: the layer ``i`` (low 8 bits) and the
+    abscissa ``x`` in [0, x_i) (top 53 bits)."""
+    z = _bits(key, ctr)
+    i = int(z & uint64(0xFF))
+    return z, i, float(int64(z >> uint64(11))) * (1.0 / 9007199254740992.0) * _ZIG_X[i]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _signed(x, z):
+    """``x`` with the sign of bit 8 of ``z``, without a branch (it would be mispredicted
+    half the time)."""
+    return x * (1.0 - float(int64((z >> uint64(7)) & uint64(2))))
 
 
 @njit(cache=True, nogil=True)
@@ -145,15 +159,12 @@ def _normal_rejected(state, k_ctr, key, ctr, z, i, x):
         ctr += 1.0
         if y < math.exp(-0.5 * x * x):  # under the curve in the layer's wedge
             break
-        z = _bits(key, ctr)
+        z, i, x = _layer_draw(key, ctr)
         ctr += 1.0
-        i = int(z & uint64(0xFF))
-        x = float(int64(z >> uint64(11))) * (1.0 / 9007199254740992.0) * _ZIG_X[i]
         if x < _ZIG_X[i + 1]:
             break
     state[k_ctr] = ctr
-    # the sign from bit 8, without a branch (it would be mispredicted half the time)
-    return x * (1.0 - float(int64((z >> uint64(7)) & uint64(2))))
+    return _signed(x, z)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -211,7 +222,13 @@ def _ou(x, d, n):
 @njit(cache=True, nogil=True, inline="always")
 def _ou_a(x, a, d, n):
     """:func:`_ou` with its pole a = exp(-d) given."""
-    return a * x + math.sqrt(-math.expm1(-2.0 * d)) * n
+    return _ou_ae(x, a, math.expm1(-2.0 * d), n)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _ou_ae(x, a, em, n):
+    """:func:`_ou` with its pole a = exp(-d) and em = expm1(-2 d) given."""
+    return a * x + math.sqrt(-em) * n
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -279,8 +296,8 @@ def turbulence_advance(t, ds, span):
     cv = _cascade_coefficients(dv)
     cw = cv if dw == dv else _cascade_coefficients(dw)
     n1, n2 = normal_pair(t, T.KEY, T.CTR)
-    if du == dv:  # _ou(x, du, n) with the cascade's exp(-du) and expm1(-2 du)
-        t[T.XU] = cv[0] * t[T.XU] + math.sqrt(-cv[1]) * n1
+    if du == dv:  # the cascade's exp(-du) and expm1(-2 du)
+        t[T.XU] = _ou_ae(t[T.XU], cv[0], cv[1], n1)
     else:
         t[T.XU] = _ou(t[T.XU], du, n1)
     # the p filter and the q_g pole share length 4b/pi: one exp for both
