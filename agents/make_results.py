@@ -336,7 +336,7 @@ def oracle_table(reports: dict) -> list[str]:
             "policy's altitude loss to the oracle's over the starts both recover (the oracle's "
             "floored at 1 m), and the two mean losses over those starts. 95 % intervals in "
             "brackets: Wilson for success, a seeded bootstrap over the starts for the ratio "
-            "(with 10 starts they are wide: read them before a difference between two "
+            "(with 10-20 starts they are wide: read them before a difference between two "
             'policies). "k a guess\'s flight": recoveries where IPOPT found nothing '
             "better than a controller's own flight (an upper bound, not an optimum; the "
             "policy's ratio over its own flight is 1).",
