@@ -16,6 +16,7 @@ from gtm_gym.dynamics import FullModel, Parameters
 from gtm_gym.dynamics.trim import trim_level
 from gtm_gym.envs import ConfigError
 from gtm_gym.envs import perturbation as pert
+from gtm_gym.envs.layout import CF
 
 FULL_ID = "GTMStallRecovery-v0"
 LONG_ID = "GTMStallRecoveryLongitudinal-v0"
@@ -701,3 +702,52 @@ def test_aero_list_both_fits():
             assert np.array_equal(obs, vobs[k][i]), (i, name, k)
             if te or tr:
                 break
+
+
+@pytest.mark.parametrize(
+    ("env_id", "kwargs"),
+    [
+        (FULL_ID, {"randomize": "strong", "aero": ["cunis2018", "cunis2019"]}),
+        (LONG_ID, {"randomize": "strong"}),
+        (FULL_ID, {"randomize": {"mass": [0.9, 1.1]}}),  # parameters only, nominal tables
+        (FULL_ID, {}),
+    ],
+)
+def test_episode_model_is_the_aircraft_the_env_flies(env_id, kwargs):
+    """The env's episode_model() integrates, in its own step, to the env's state bit for bit
+    (the drawn parameters, tables and model), while the nominal model does not."""
+    env = gym.make(env_id, scenario="stall", **kwargs).unwrapped
+    speed_nominal = gym.make(env_id, scenario="stall").unwrapped._setup.cfg_array[CF.S_SPEED]
+    moved = 0.0
+    for seed in range(3):
+        _, info = env.reset(seed=seed)
+        model, speed_min = env.episode_model()
+        assert np.array_equal(model.par, env._PAR[0])
+        # the success speed scales with the 1-g stall speed: sqrt(m / (rho C_Z scale))
+        d = info.get("perturbation", {}).get("parameters", {})
+        if info.get("perturbation", {}).get("aero", "cunis2018") == "cunis2018":
+            k = d.get("mass", 1.0) / (d.get("air_density", 1.0) * d.get("aero_static_Z", 1.0))
+            assert speed_min == pytest.approx(speed_nominal * math.sqrt(k), rel=1e-12)
+        rng = np.random.default_rng(seed)
+        for _ in range(5):
+            a = rng.uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32)
+            env.step_past_end(a)  # the commands of a, then their flight from this state
+            x, u = env.model_state.copy(), env.commands.copy()
+            env.step_past_end(a)
+            n_sub = env._setup.n_sub
+            assert np.array_equal(model.step(x, u, n_sub=n_sub), env.model_state)
+            nominal = env._setup.model.step(x, u, n_sub=n_sub)
+            moved = max(moved, float(np.max(np.abs(nominal - env.model_state))))
+    assert (moved > 1e-6) == bool(kwargs)
+
+
+def test_episode_model_needs_a_reset_and_keeps_the_nominal_model():
+    env = gym.make(FULL_ID, randomize="strong").unwrapped
+    with pytest.raises(RuntimeError, match="reset"):
+        env.episode_model()
+    nominal = env._setup.model.par.copy()
+    env.reset(seed=1)
+    model, _ = env.episode_model()
+    assert model is not env._setup.model
+    assert np.array_equal(env._setup.model.par, nominal)
+    assert not np.array_equal(model.par, nominal)

@@ -8,7 +8,9 @@ a hot path; environments call the kernels directly.
 
 from __future__ import annotations
 
+import copy
 import math
+from typing import TypeVar
 
 import numpy as np
 
@@ -58,6 +60,9 @@ def _check_step(dt: float, n_sub: int) -> None:
         raise ValueError(f"dt must be in (0, 0.1] s, got {dt}")
     if int(n_sub) != n_sub or n_sub < 1:
         raise ValueError(f"n_sub must be an integer >= 1, got {n_sub}")
+
+
+_M = TypeVar("_M", bound="_Model")
 
 
 class _Model:
@@ -130,6 +135,34 @@ class _Model:
         self._par = np.ascontiguousarray(value, dtype=np.float64)
         if hasattr(self, "_aero_args"):
             self._pack_args()
+
+    def with_arrays(
+        self: _M,
+        par: np.ndarray,
+        vals: np.ndarray | None = None,
+        dvals: np.ndarray | None = None,
+    ) -> _M:
+        """A copy of this model that flies another parameter array (:class:`P` layout, as
+        ``par``) and, if given, other values of its aero table and of its rate-derivative
+        table (same monomials, ``aero.vals`` / ``dvals`` layouts): one perturbed aircraft
+        (``gtm_gym.envs.perturbation``). This model is left as it is."""
+        par = np.array(par, dtype=np.float64)
+        if par.shape != self._par.shape:
+            raise ValueError(f"par must have shape {self._par.shape}, got {par.shape}")
+        m = copy.copy(self)
+        if vals is not None:
+            vals = np.array(vals, dtype=np.float64)
+            if vals.shape != self.aero.vals.shape:
+                raise ValueError(f"vals must have shape {self.aero.vals.shape}, got {vals.shape}")
+            m.aero = copy.copy(self.aero)
+            m.aero.vals = vals
+        if dvals is not None:
+            dvals = np.array(dvals, dtype=np.float64)
+            if dvals.shape != self.dvals.shape:
+                raise ValueError(f"dvals must have shape {self.dvals.shape}, got {dvals.shape}")
+            m.dvals = dvals
+        m.par = par  # rebuilds the kernel argument tuples from the new arrays
+        return m
 
     def derivatives(self, state: np.ndarray, controls: np.ndarray) -> np.ndarray:
         """Time derivative of the state (same shape), batched over leading axes."""

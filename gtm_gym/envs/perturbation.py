@@ -549,6 +549,8 @@ class EpisodeDraws:
         from gtm_gym.envs.layout import FULL
 
         self.model_names = tuple(model_names)
+        self.models = tuple(models)
+        self.classes = tuple(classes)
         self.n_models = len(models)
         self.kind = kind
         draw = ParameterDraw(ranges)
@@ -763,6 +765,21 @@ class EpisodeDraws:
         if self.sensor:
             out["sensor_bias"] = dict(zip(self.noise_names, v[self.b0 :], strict=True))
         return out
+
+    def episode_model(self, row: np.ndarray) -> Any:
+        """The dynamics model one aircraft flies (its record ``row``): the drawn aero model
+        with the drawn parameters and aero scale factors applied, through the Python
+        references (:func:`apply_parameters`, :func:`scaled_tables`), which give the
+        compiled draw's numbers bit for bit. Its ``aero.table`` stays the nominal one."""
+        v = row.tolist()
+        m = int(v[0])
+        q = self.models[m]
+        d = dict(zip(self.param_keys, v[3 : self.t0], strict=True))
+        par = apply_parameters(q.par, d)
+        if not self.per_table:
+            return q.with_arrays(par)
+        vals, dvals = scaled_tables(q, d, self.classes[m], q.aero.table.outputs)
+        return q.with_arrays(par, vals, dvals)
 
     def stacked_info(self, rec: np.ndarray, rows: npt.ArrayLike, n: int) -> dict:
         """The vector env's ``info["perturbation"]`` for ``rows`` of ``n`` aircraft: per

@@ -10,10 +10,11 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 import numpy as np
 
+from gtm_gym.dynamics.models import FullModel, LongitudinalModel
 from gtm_gym.envs import core
 from gtm_gym.envs import perturbation as pert
 from gtm_gym.envs.docs import ENV_DOC
-from gtm_gym.envs.layout import END, END_NAMES, EP, G_NAMES, TERM_NAMES
+from gtm_gym.envs.layout import CF, END, END_NAMES, EP, G_NAMES, TERM_NAMES
 from gtm_gym.envs.packed import PackedState
 from gtm_gym.envs.scenarios import InitialCondition, Sampler
 from gtm_gym.envs.setup import (
@@ -198,6 +199,21 @@ class GTMStallRecoveryEnv(PackedState, gym.Env):
         if core.env_step(*self._step_args) < 0:
             raise ValueError(f"action must be finite, got {action}")
         return self._OBS[0].copy(), int(self._CODE[0])
+
+    def episode_model(self) -> tuple[FullModel | LongitudinalModel, float]:
+        """``(model, success_speed_mps)``: the dynamics model this episode's aircraft flies
+        (a :class:`~gtm_gym.dynamics.FullModel` or
+        :class:`~gtm_gym.dynamics.LongitudinalModel`; under ``randomize=`` or a list of
+        ``aero=`` models, the drawn model with the drawn parameters and aero scale factors
+        applied) and the airspeed its success test asks for. Wind, turbulence and sensor
+        noise are not part of it. For tools that model the episode outside the env (the
+        recovery oracle); call after :meth:`reset`."""
+        if self._ic is None:
+            raise RuntimeError("call reset() before episode_model()")
+        s = self._setup
+        if not s.perturbed:
+            return s.model, float(s.cfg_array[CF.S_SPEED])
+        return s.episodes.episode_model(self._pinfo[0]), float(self._PT[0, core.PT.SPEED_MIN])
 
     def _info(self, code: int) -> dict:
         # G_NAMES / TERM_NAMES have the arrays' lengths by construction (checked at import)
