@@ -126,7 +126,8 @@ class OracleResult:
     """IPOPT's return status of the last solve that decided the outcome."""
     source: str
     """What the reported recovery is: "ipopt" (the optimiser's final iterate, converged or
-    not), "policy_guess" or "baseline_guess" (a controller's flight, replayed), "" if none."""
+    not), "policy_guess", "robust_policy_guess" (perturbed envs) or "baseline_guess" (a
+    controller's flight, replayed), "" if none."""
     reason: str
     actions: np.ndarray
     altitude_loss_m: float
@@ -159,6 +160,20 @@ class OracleResult:
         return d
 
 
+def unmodelled_arguments(env_kwargs: dict) -> str:
+    """Why the optimiser cannot model an env with these arguments ("" if it can): the
+    turbulence (a field the flight path samples) and the wind are not in its model;
+    ``randomize=``, a list of ``aero=`` models (it solves the episode's drawn aircraft),
+    ``sensor_noise`` and ``observation_delay_steps`` are (the actions are open loop)."""
+    bad = [k for k in ("turbulence", "wind") if env_kwargs.get(k) is not None]
+    if not bad:
+        return ""
+    return (
+        f"{' and '.join(bad)} must be None: the optimiser does not model them (randomize, "
+        "a list of aero models, sensor_noise and observation_delay_steps are fine)"
+    )
+
+
 # --------------------------------------------------------------------------- the problem
 class _Setup:
     """What the optimiser needs from one env: model, limits, start, action map."""
@@ -183,6 +198,9 @@ class _Setup:
             raise ValueError(
                 "oracle: action_mode must be 'absolute' (delta actions are not supported)"
             )
+        unmodelled = unmodelled_arguments(s.cfg)
+        if unmodelled:
+            raise ValueError(f"oracle: {unmodelled}")
         self.env = env
         self.seed = int(seed)
         self.state = dict(state) if state else None
@@ -190,9 +208,12 @@ class _Setup:
         _, info = env.reset(seed=seed, options=self.reset_options)
         self.info0 = info
         self.full = s.kind == core.FULL
-        self.model = s.model
-        self.par = s.model.par
+        # the aircraft this episode flies (randomize= / a list of aero= models: the drawn one)
+        self.model, speed_min = env.episode_model()
+        self.par = self.model.par
         self.cfg = s.cfg_array.copy()  # thresholds exactly as the kernel tests them
+        self.cfg[CF.S_SPEED] = speed_min
+        self.perturbed = bool(s.perturbed)
         self.dt = float(s.dt_agent)
         self.n_sub = int(s.n_sub)
         self.max_steps = int(s.max_steps)
@@ -223,8 +244,8 @@ class _Setup:
             self.alt_i = LS.ALT
             self.thr_i = LC.THRUST
         self.t_idle, self.t_max = float(p[P.T_IDLE]), float(p[P.T_MAX])
-        self.surface_lag = s.model.surface_lag
-        self.engine_lag = s.model.engine_lag
+        self.surface_lag = self.model.surface_lag
+        self.engine_lag = self.model.engine_lag
 
     # decision controls: surfaces in rad, throttle 0..1 -> commands (rad, N) -> actions
     def commands(self, v: np.ndarray) -> np.ndarray:
@@ -552,7 +573,7 @@ class _Problem:
 
 # --------------------------------------------------------------------------- guesses
 PRETRAINED = Path(__file__).resolve().parent / "pretrained"
-GUESS_SOURCES = ("policy_guess", "baseline_guess")
+GUESS_SOURCES = ("policy_guess", "robust_policy_guess", "baseline_guess")
 SOURCES = ("ipopt", *GUESS_SOURCES)
 RATE_SHRINK = 1.0 - 1e-9  # a projected command's servo demand, as a fraction of the limit
 
@@ -631,8 +652,12 @@ def _controllers(setup: _Setup) -> list[tuple[str, Callable, object, dict]]:
     training run's observation arguments (``observation``, ``observation_history``), then
     the baseline, flown in the start's env."""
     out: list[tuple[str, Callable, object, dict]] = []
-    pol = shipped_policy_dir(setup.env_id, setup.env_kwargs)
-    if pol is not None:
+    policies = [("policy_guess", shipped_policy_dir(setup.env_id, setup.env_kwargs))]
+    if setup.perturbed:  # a perturbed aircraft: the robust policy too, if there is one
+        policies.append(("robust_policy_guess", robust_policy_dir(setup.env_id)))
+    for source, pol in policies:
+        if pol is None:
+            continue
         from .evaluate import resolve_policy, with_policy_observation
 
         try:
@@ -641,7 +666,7 @@ def _controllers(setup: _Setup) -> list[tuple[str, Callable, object, dict]]:
         except Exception as e:  # a warm start, not a requirement: say why and go on
             print(f"oracle: no policy guess from {pol}: {type(e).__name__}: {e}", file=sys.stderr)
         else:
-            out.append(("policy_guess", predict, norm, kw))
+            out.append((source, predict, norm, kw))
     names = setup.env.observation_names
     if "alpha" in names:
         from .baseline import BaselinePolicy
@@ -674,6 +699,15 @@ def shipped_policy_dir(env_id: str, env_kwargs: dict | None = None) -> Path | No
     if cfg.get("env_id") != env_id or trained.get("aero", "cunis2018") != fit:
         return None
     return path
+
+
+def robust_policy_dir(env_id: str) -> Path | None:
+    """``agents/pretrained/full_robust`` for the 6-DoF env if its model and config exist (it
+    trains on both fits under randomisation), else None."""
+    path = PRETRAINED / "full_robust"
+    if "Longitudinal" in env_id or not (path / "model.zip").is_file():
+        return None
+    return path if (path / "config.yaml").is_file() else None
 
 
 def _guesses(setup: _Setup, n_steps: int) -> list[_Guess]:
@@ -1422,10 +1456,12 @@ def run_suite(
     jit: bool = False,
     ipopt_options: dict | None = None,
     elastic_nz: float = 0.0,
+    seeds: Sequence[int] | None = None,
 ) -> list[dict]:
-    """Solve every start of a suite (or the first ``max_starts`` per scenario), writing
-    ``oracle.csv`` / ``oracle.json`` in ``out`` after each start (atomically).
-    ``ipopt_options``: IPOPT options for every solve (:func:`ipopt_warm_options`)."""
+    """Solve every start of a suite (or the first ``max_starts`` per scenario, or only the
+    ``seeds`` listed), writing ``oracle.csv`` / ``oracle.json`` in ``out`` after each start
+    (atomically). ``ipopt_options``: IPOPT options for every solve
+    (:func:`ipopt_warm_options`)."""
     env_id, env_kwargs = suite["env_id"], dict(suite.get("env_kwargs") or {})
     rows: list[dict] = []
     actions: dict = {}
@@ -1435,8 +1471,12 @@ def run_suite(
             rows.append(r)
     have = {(str(r["scenario"]), int(r["seed"])) for r in rows}
     per_scenario = []
+    only = None if seeds is None else {int(x) for x in seeds}
     for name in scenarios or list(suite["scenarios"]):  # in the order asked for
-        seeds = suite["scenarios"][name]
+        listed = suite["scenarios"][name]
+        chosen = listed[:max_starts] if max_starts else listed
+        if only is not None:
+            chosen = [x for x in chosen if int(x) in only]
         per_scenario.append(
             [
                 (
@@ -1451,7 +1491,7 @@ def run_suite(
                     dict(ipopt_options or {}),
                     float(elastic_nz),
                 )
-                for seed in (seeds[:max_starts] if max_starts else seeds)
+                for seed in chosen
                 if (name, int(seed)) not in have
             ]
         )
@@ -1495,6 +1535,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--scenarios", default=None, help="comma-separated subset of the suite's")
     ap.add_argument(
         "--max-starts", type=int, default=None, help="only the first N seeds of each scenario"
+    )
+    ap.add_argument(
+        "--seeds",
+        default=None,
+        help="comma-separated seeds: only these starts of each scenario (seeds the suite lists)",
     )
     ap.add_argument(
         "--time-limit",
@@ -1585,6 +1630,29 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
+    seeds = None
+    if args.seeds is not None:
+        try:
+            seeds = [int(x) for x in args.seeds.split(",")]
+        except ValueError:
+            print(
+                f"gtm-oracle: error: --seeds must be comma-separated integers, got {args.seeds!r}",
+                file=sys.stderr,
+            )
+            return 2
+        listed = {int(x) for n in scen or suite["scenarios"] for x in suite["scenarios"][n]}
+        missing = sorted(set(seeds) - listed)
+        if missing:
+            print(
+                f"gtm-oracle: error: --seeds {missing} not in the suite's seeds of the "
+                f"scenarios asked for ({min(listed)}..{max(listed)})",
+                file=sys.stderr,
+            )
+            return 2
+    unmodelled = unmodelled_arguments(suite.get("env_kwargs") or {})
+    if unmodelled:
+        print(f"gtm-oracle: error: {unmodelled}", file=sys.stderr)
+        return 2
     command = "gtm-oracle " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:]))
     run_suite(
         suite,
@@ -1600,6 +1668,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         jit=args.jit,
         ipopt_options=ipopt_warm_options(args.mu_init, args.bound_push),
         elastic_nz=args.elastic_nz,
+        seeds=seeds,
     )
     return 0
 
@@ -1622,4 +1691,5 @@ __all__ = [
     "run_suite",
     "solve",
     "suite_env_kwargs",
+    "unmodelled_arguments",
 ]

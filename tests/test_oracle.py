@@ -521,3 +521,39 @@ def test_nlp_engine_clip_equals_the_env_when_the_output_leaves_idle_max(env_id, 
     assert raw.min() < setup.t_idle - 1.0 and raw.max() > setup.t_max + 1.0, (raw.min(), raw.max())
     assert worst <= width / 2 + 1e-12, worst
     assert worst_raw > 1.0, worst_raw
+
+
+def test_oracle_solves_the_drawn_aircraft():
+    """Under randomize= the optimiser models the episode's drawn aircraft (parameters and
+    scaled aero tables, the success speed), and its plan recovers that aircraft in the env."""
+    kw = {"randomize": "strong"}
+    setup = oracle._Setup(LONG, "custom", 3, kw, MILD)
+    assert np.array_equal(setup.par, setup.env._PAR[0])
+    assert not np.array_equal(setup.par, setup.env._setup.model.par)
+    r = oracle.solve(LONG, "custom", 3, env_kwargs=kw, time_limit_s=4.5, state=MILD)
+    _check_replay(r)
+    assert abs(r.replay_altitude_loss_m - r.altitude_loss_m) < 0.05
+
+
+def test_oracle_refuses_what_it_does_not_model(tmp_path, capsys):
+    for kw in ({"turbulence": "light"}, {"wind": {"speed_mps": 5.0}}):
+        with pytest.raises(ValueError, match=next(iter(kw))):
+            oracle.solve(LONG, "custom", 0, env_kwargs=kw, time_limit_s=4.5, state=MILD)
+    args = ["--suite", "configs/benchmarks/full_robust.yaml", "--out", str(tmp_path)]
+    assert oracle.main(args) == 2
+    assert "turbulence must be None" in capsys.readouterr().err
+    assert oracle.unmodelled_arguments({"randomize": "strong", "sensor_noise": "high"}) == ""
+
+
+def test_gtm_oracle_seeds_option(tmp_path, capsys, monkeypatch):
+    base = ["--suite", "configs/benchmarks/longitudinal.yaml", "--out", str(tmp_path)]
+    assert oracle.main([*base, "--seeds", "1,x"]) == 2
+    assert "--seeds must be comma-separated integers" in capsys.readouterr().err
+    assert oracle.main([*base, "--seeds", "3,999"]) == 2
+    assert "--seeds [999] not in the suite" in capsys.readouterr().err
+    # only the seeds asked for, in every scenario that lists them (the tasks, not solved)
+    suite = {"env_id": LONG, "env_kwargs": {}, "scenarios": {"stall": [0, 1, 2], "nose_low": [2]}}
+    tasks: list = []
+    monkeypatch.setattr(oracle, "_map_tasks", lambda t, w, done: tasks.extend(t) or "test")
+    oracle.run_suite(suite, tmp_path, seeds=[2])
+    assert [(t[1], t[2]) for t in tasks] == [("stall", 2), ("nose_low", 2)]
