@@ -42,6 +42,13 @@ and the reported loss of IPOPT's answer is the replay's (``altitude_loss_m`` kee
 plan's: they differ by the rounded clip's effect, 1.5e-4 m on deep_stall where IPOPT
 converged; a converged solve whose replay misses the success test is repeated once with
 the clip rounded over :data:`ENGINE_CLIP_REFINE_N`).
+Perturbed aircraft: under ``randomize=`` or a list of ``aero=`` models the optimiser models
+the episode's drawn aircraft (``env.unwrapped.episode_model()``: its parameters, scaled aero
+tables and success speed), so the answer is what that aircraft can do; the robust policy
+(``agents/pretrained/full_robust``) is flown as one more warm start. Turbulence and wind are
+refused (:func:`unmodelled_arguments`); sensor noise and observation delay change nothing
+an open-loop action sequence does. The suites ``configs/benchmarks/*_robust_still_air.yaml``
+are the robust suites without turbulence, for this.
 When the optimiser finds nothing, probes try to certify that nothing exists: the least
 peak airspeed with every other limit kept (above the overspeed limit: "infeasible by
 probe"), and the least altitude loss with the altitude floor lifted (below the floor:

@@ -1,0 +1,67 @@
+"""benchmarks/stochastic_recoveries.py (its recoveries are flights of the env itself) and
+benchmarks/perturbation_failures.py (the drawn parameters it compares)."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from gtm_gym.envs import perturbation as pert
+from tests.script_util import ROOT, load_script
+
+pytest.importorskip("stable_baselines3")
+POLICY = ROOT / "agents" / "pretrained" / "full"
+
+
+def test_best_stochastic_flight_replays_to_its_recovery(tmp_path):
+    if not (POLICY / "model.zip").is_file():
+        pytest.skip("no pretrained full policy")
+    mod = load_script("benchmarks/stochastic_recoveries.py")
+    suite = ROOT / "configs" / "benchmarks" / "full_robust_still_air.yaml"
+    out = tmp_path / "r.json"
+    args = ["--suite", str(suite), "--seeds", "0", "--policy", str(POLICY), "--rollouts", "3"]
+    assert mod.main([*args, "--out", str(out)]) == 0
+    row = json.loads(out.read_text())["starts"]["0"][str(POLICY)]
+    assert 0 <= row["recovered"] <= 3
+    if not row["recovered"]:
+        pytest.skip("no stochastic flight recovered seed 0 (nothing to replay)")
+    # the certificate: the stored actions, flown open loop from the same start, recover
+    env = gym.make(
+        "GTMStallRecovery-v0", scenario="mixed", randomize="strong", sensor_noise="moderate"
+    )
+    env.reset(seed=0)
+    for a in np.array(row["best_actions"]):
+        _, _, term, trunc, info = env.step(a)
+        if term or trunc:
+            break
+    m = info["episode_metrics"]
+    assert m["recovered"]
+    # the same flight (the stored loss is rounded to the millimetre)
+    assert round(m["altitude_loss_m"], 3) == row["least_loss_m"]
+
+
+def test_bad_seeds_refused(capsys):
+    mod = load_script("benchmarks/stochastic_recoveries.py")
+    args = ["--suite", "configs/benchmarks/full.yaml", "--seeds", "a", "--policy", "x"]
+    assert mod.main(args) == 2
+    assert "--seeds must be comma-separated integers" in capsys.readouterr().err
+
+
+def test_perturbation_failures_reads_the_drawn_parameters():
+    mod = load_script("benchmarks/perturbation_failures.py")
+    kw = {"randomize": "strong"}
+    eps = [{"seed": s, "recovered": s % 2 == 0, "scenario": "stall"} for s in range(4)]
+    results = {"env_id": "GTMStallRecovery-v0", "env_kwargs": kw, "episodes": {"stall": eps}}
+    keys, x, failed = mod.positions(results)
+    assert failed.tolist() == [False, True, False, True]
+    env = gym.make("GTMStallRecovery-v0", scenario="stall", **kw)
+    _, info = env.reset(seed=3)
+    lo, hi = pert.RANDOMIZE_PRESETS["strong"]["mass"]
+    mass = info["perturbation"]["parameters"]["mass"]
+    assert x[3, keys.index("mass")] == pytest.approx((mass - lo) / (hi - lo), rel=1e-12)
+    assert np.all((x >= 0.0) & (x <= 1.0))
+    with pytest.raises(ValueError, match="randomize"):
+        mod.positions(dict(results, env_kwargs={}))
