@@ -25,6 +25,8 @@ def test_best_stochastic_flight_replays_to_its_recovery(tmp_path):
     args = ["--suite", str(suite), "--seeds", "0", "--policy", str(POLICY), "--rollouts", "3"]
     assert mod.main([*args, "--out", str(out)]) == 0
     row = json.loads(out.read_text())["starts"]["0"][str(POLICY)]
+    # the policy's own (deterministic) flight recovers this start (gtm-eval on the suite)
+    assert row["deterministic"] == "success"
     assert 0 <= row["recovered"] <= 3
     if not row["recovered"]:
         pytest.skip("no stochastic flight recovered seed 0 (nothing to replay)")
@@ -65,3 +67,22 @@ def test_perturbation_failures_reads_the_drawn_parameters():
     assert np.all((x >= 0.0) & (x <= 1.0))
     with pytest.raises(ValueError, match="randomize"):
         mod.positions(dict(results, env_kwargs={}))
+
+
+def _results(path, recovered: dict[int, bool]):
+    eps = [{"seed": s, "recovered": ok} for s, ok in recovered.items()]
+    path.write_text(json.dumps({"episodes": {"mixed": eps}}))
+    return str(path)
+
+
+def test_recovered_by_any_counts_the_union(tmp_path, capsys):
+    mod = load_script("benchmarks/recovered_by_any.py")
+    a = _results(tmp_path / "a.json", {0: True, 1: False, 2: False, 3: True})
+    b = _results(tmp_path / "b.json", {0: False, 1: True, 2: False, 3: True})
+    assert mod.main([a, b]) == 0
+    out = capsys.readouterr().out
+    assert "failed by all: [2]" in out
+    assert "recovered by at least one: 3 of 4" in out
+    c = _results(tmp_path / "c.json", {0: True, 1: True})
+    assert mod.main([a, c]) == 2
+    assert "ran other starts" in capsys.readouterr().err

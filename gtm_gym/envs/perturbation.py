@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -22,6 +22,9 @@ from gtm_gym.dynamics import atmosphere as atm
 from gtm_gym.dynamics.atmosphere import MAX_GUSTS, WC
 from gtm_gym.dynamics.parameters import P
 from gtm_gym.envs.errors import ConfigError
+
+if TYPE_CHECKING:
+    from gtm_gym.dynamics.models import FullModel, LongitudinalModel
 
 _KT = 0.514444
 
@@ -766,7 +769,7 @@ class EpisodeDraws:
             out["sensor_bias"] = dict(zip(self.noise_names, v[self.b0 :], strict=True))
         return out
 
-    def episode_model(self, row: np.ndarray) -> Any:
+    def episode_model(self, row: np.ndarray) -> FullModel | LongitudinalModel:
         """The dynamics model one aircraft flies (its record ``row``): the drawn aero model
         with the drawn parameters and aero scale factors applied, through the Python
         references (:func:`apply_parameters`, :func:`scaled_tables`), which give the
