@@ -86,3 +86,45 @@ def test_recovered_by_any_counts_the_union(tmp_path, capsys):
     c = _results(tmp_path / "c.json", {0: True, 1: True})
     assert mod.main([a, c]) == 2
     assert "ran other starts" in capsys.readouterr().err
+
+
+def test_gust_load_factor_is_linear_in_the_turbulence_intensity():
+    """Trimmed flight held open loop: still air leaves nz at 1 g; the moderate preset (twice
+    the light one's intensity, 30 against 15 kt) gives twice the nz spread, as a response
+    that is linear in small gusts must (10 %: the 5 s open-loop drift and the nonlinearity)."""
+    mod = load_script("benchmarks/gust_load_factor.py")
+    light, moderate = (
+        mod.gust_response("cunis2018", t, 40.0, 10, 5.0) for t in ("light", "moderate")
+    )
+    still = mod.gust_response("cunis2018", None, 40.0, 2, 5.0)
+    assert still["nz_std_g"] < 1e-3 and still["nz_p99_excursion_g"] < 1e-3
+    assert moderate["nz_std_g"] / light["nz_std_g"] == pytest.approx(2.0, rel=0.1)
+    assert moderate["samples"] == 10 * 100  # no flight ended early
+
+
+@pytest.mark.parametrize("fit_file", ["stochastic_cunis2018.json", "stochastic_cunis2019.json"])
+def test_stored_turbulent_recoveries_replay(fit_file):
+    """The stored turbulent-suite recoveries (benchmarks/results/robust_turbulent/, cited in
+    the README) are certificates: each best flight, replayed open loop from its start in its
+    suite's env (gusts, drawn aircraft, sensor noise), recovers with its stored loss."""
+    import yaml
+
+    data = json.loads((ROOT / "benchmarks/results/robust_turbulent" / fit_file).read_text())
+    suite = yaml.safe_load((ROOT / data["suite"]).read_text())
+    env = gym.make(suite["env_id"], scenario=data["scenario"], **suite["env_kwargs"])
+    n = 0
+    for seed, rows in data["starts"].items():
+        for row in rows.values():
+            if not row["recovered"]:
+                assert row["best_actions"] is None or not row["best_actions"]
+                continue
+            env.reset(seed=int(seed))
+            for a in np.array(row["best_actions"]):
+                _, _, term, trunc, info = env.step(a)
+                if term or trunc:
+                    break
+            m = info["episode_metrics"]
+            assert m["recovered"], (seed, m["termination_reason"])
+            assert round(m["altitude_loss_m"], 3) == row["least_loss_m"]
+            n += 1
+    assert n >= 1
