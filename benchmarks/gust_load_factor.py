@@ -3,6 +3,7 @@ controls held at trim, in the env's Dryden turbulence.
 
     python benchmarks/gust_load_factor.py [--aero cunis2018] [--turbulence moderate]
         [--speeds 40,55,70] [--episodes 40] [--seconds 5]
+    python benchmarks/gust_load_factor.py --normal-force [--aero cunis2019] [--qhat -5e-4]
 
 A recovery ends in failure when nz leaves [-1, 2.5] g (``failure.nz_min``/``nz_max``), and
 the turbulence's vertical gusts move nz whatever the controller does: a policy that pulls to
@@ -13,6 +14,12 @@ early), ``--episodes`` seeds for ``--seconds`` each (short, so the open-loop air
 near its trim), and prints per speed the standard deviation of nz and its 99th percentile
 excursion from its mean (trim nz is cos(alpha), not 1), and the standard deviations of
 alpha and beta. The figures are from the env's steps (20 Hz samples of ``info["flight"]``).
+
+``--normal-force`` instead prints the fit's body-axis normal-force coefficient C_Z at
+alpha 20-60 deg (eta -5 deg) at zero and at a small nose-down normalised pitch rate
+(``--qhat``, default -5e-4: -3.3 deg/s at 16 m/s): the 2018 fit's C_Z,q_hat (about 58 times
+the 2019 fit's, MODEL_NOTES) turns such a rate into a reversal of the normal force at high
+alpha, so nz drops below -1 g in a stall (C_Z > 0 pushes the aircraft down in body axes).
 """
 
 from __future__ import annotations
@@ -78,6 +85,21 @@ def gust_response(
     }
 
 
+def normal_force(aero: str, qhat: float, alphas_deg=(20, 30, 40, 45, 50, 55, 60)) -> list:
+    """(alpha_deg, C_Z at q_hat 0, C_Z at ``qhat``) of the nominal ``aero`` model, eta -5 deg."""
+    env = gym.make(ENV_ID, aero=aero)
+    env.reset(seed=0)
+    model, _ = env.unwrapped.episode_model()
+    env.close()
+    eta = np.radians(-5.0)
+    rows = []
+    for a in alphas_deg:
+        c0 = model.aero.coefficients(np.radians(a), 0.0, 0.0, eta, 0.0, 0.0, 0.0, 0.0)
+        cq = model.aero.coefficients(np.radians(a), 0.0, 0.0, eta, 0.0, 0.0, qhat, 0.0)
+        rows.append((float(a), float(c0[2]), float(cq[2])))
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--aero", default="cunis2018")
@@ -85,7 +107,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--speeds", default="40,55,70", help="comma-separated trim speeds (m/s)")
     ap.add_argument("--episodes", type=int, default=40)
     ap.add_argument("--seconds", type=float, default=5.0)
+    ap.add_argument("--normal-force", action="store_true", help="print C_Z against alpha")
+    ap.add_argument("--qhat", type=float, default=-5e-4, help="with --normal-force")
     args = ap.parse_args(argv)
+    if args.normal_force:
+        print(f"{args.aero}: C_Z at eta -5 deg, q_hat 0 and {args.qhat:g}")
+        print("alpha_deg  C_Z(q_hat=0)  C_Z(q_hat)")
+        for a, c0, cq in normal_force(args.aero, args.qhat):
+            print(f"{a:9.0f}  {c0:12.3f}  {cq:10.3f}")
+        return 0
     try:
         speeds = [float(s) for s in args.speeds.split(",")]
     except ValueError:

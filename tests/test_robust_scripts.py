@@ -128,3 +128,49 @@ def test_stored_turbulent_recoveries_replay(fit_file):
             assert round(m["altitude_loss_m"], 3) == row["least_loss_m"]
             n += 1
     assert n >= 1
+
+
+def test_normal_force_pitch_rate_term_of_each_fit():
+    """MODEL_NOTES 7b: C_Z,q_hat is -2196 on the 2018 fit and -37.8 on the 2019 fit at the
+    35 m/s trim. The script's slopes, at high alpha too, keep those orders of magnitude, and
+    on the 2018 fit a -5e-4 q_hat reverses the normal force (C_Z > 0) from 40 deg up."""
+    mod = load_script("benchmarks/gust_load_factor.py")
+    qhat = -5e-4
+    for fit, lo, hi in (("cunis2018", 1000.0, 1e4), ("cunis2019", 10.0, 100.0)):
+        for alpha, c0, cq in mod.normal_force(fit, qhat):
+            assert c0 < -1.0  # lift up at every alpha without the rate
+            assert lo < (cq - c0) / -qhat < hi, (fit, alpha)
+            if fit == "cunis2018" and alpha >= 40:
+                assert cq > 0.0
+
+
+def test_failure_states_groups_failures_by_reason(tmp_path, capsys):
+    mod = load_script("benchmarks/failure_states.py")
+
+    def ep(ok, reason, alpha, nz_min):
+        return {
+            "recovered": ok,
+            "termination_reason": reason,
+            "peak_alpha_deg": alpha,
+            "nz_min": nz_min,
+            "nz_max": 1.5,
+            "duration_s": 3.0,
+        }
+
+    eps = [
+        ep(True, "success", 10.0, 0.5),
+        ep(False, "load_factor", 50.0, -1.1),
+        ep(False, "load_factor", 60.0, -1.3),
+        ep(False, "load_factor", 55.0, -1.2),
+        ep(False, "overspeed", 3.0, 0.4),
+    ]
+    rows = mod.failure_states({"episodes": {"nose_high": eps}})["nose_high"]
+    assert list(rows) == ["load_factor", "overspeed"]  # most frequent first
+    assert rows["load_factor"]["count"] == 3
+    assert rows["load_factor"]["peak_alpha_deg"] == (50.0, 55.0, 60.0)
+    assert rows["load_factor"]["nz_min"] == (-1.3, -1.2, -1.1)
+    path = tmp_path / "results.json"
+    path.write_text(json.dumps({"policy": "p", "env_id": "e", "episodes": {"nose_high": eps}}))
+    assert mod.main([str(path)]) == 0
+    assert "nose_high: 5 episodes, 4 failures" in capsys.readouterr().out
+    assert mod.main([str(tmp_path / "missing.json")]) == 2
