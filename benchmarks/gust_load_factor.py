@@ -17,8 +17,9 @@ alpha and beta. The figures are from the env's steps (20 Hz samples of ``info["f
 
 ``--normal-force`` instead prints the fit's body-axis normal-force coefficient C_Z at
 alpha 20-60 deg (eta -5 deg) at zero and at a small nose-down normalised pitch rate
-(``--qhat``, default -5e-4: -3.3 deg/s at 16 m/s): the 2018 fit's C_Z,q_hat (about 58 times
-the 2019 fit's, MODEL_NOTES) turns such a rate into a reversal of the normal force at high
+(``--qhat``, default -5e-4: -3.3 deg/s at 16 m/s), and the slope C_Z,q_hat at the 35 m/s trim
+(2018 fit -2194, 2019 fit -37.8: 58 times; MODEL_NOTES 7b gives -2196 and -37.8). The 2018
+fit's slope turns such a rate into a reversal of the normal force at high
 alpha, so nz drops below -1 g in a stall (C_Z > 0 pushes the aircraft down in body axes).
 """
 
@@ -31,7 +32,7 @@ import gymnasium as gym
 import numpy as np
 
 import gtm_gym  # noqa: F401  (registers the ids)
-from gtm_gym.dynamics.trim import trim_level
+from gtm_gym.envs import trimmed_level_start
 
 ENV_ID = "GTMStallRecovery-v0"
 WIDE_NZ = {"nz_min": -10.0, "nz_max": 10.0}  # nothing ends a flight for its load factor
@@ -41,12 +42,7 @@ def trim_start(env, speed_mps: float) -> tuple[dict, np.ndarray]:
     """(reset state, held action) of wings-level trim at ``speed_mps`` for the env's model."""
     env.reset(seed=0)
     model, _ = env.unwrapped.episode_model()
-    p = model.params
-    t = trim_level(model, speed_mps)
-    throttle = (t.thrust_n - p.thrust_idle_n) / (p.thrust_max_n - p.thrust_idle_n)
-    state = {"V": speed_mps, "alpha": t.alpha, "theta": t.alpha, "eta": t.eta, "throttle": throttle}
-    eta_unit = t.eta / p.eta_max_rad if t.eta >= 0 else -t.eta / p.eta_min_rad
-    return state, np.array([0.0, eta_unit, 0.0, 2.0 * throttle - 1.0], dtype=np.float32)
+    return trimmed_level_start(model, speed_mps)
 
 
 def gust_response(
@@ -100,6 +96,22 @@ def normal_force(aero: str, qhat: float, alphas_deg=(20, 30, 40, 45, 50, 55, 60)
     return rows
 
 
+def normal_force_pitch_slope(aero: str, speed_mps: float = 35.0) -> tuple[float, float]:
+    """(trim alpha in deg, dC_Z/dq_hat there) of the nominal ``aero`` model in wings-level
+    trim at ``speed_mps``; a central difference (+-1e-6 in q_hat)."""
+    env = gym.make(ENV_ID, aero=aero)
+    env.reset(seed=0)
+    model, _ = env.unwrapped.episode_model()
+    env.close()
+    state, _ = trimmed_level_start(model, speed_mps)
+    alpha, eta, h = state["alpha_rad"], state["eta_rad"], 1e-6
+
+    def c_z(qhat: float) -> float:
+        return float(model.aero.coefficients(alpha, 0.0, 0.0, eta, 0.0, 0.0, qhat, 0.0)[2])
+
+    return float(np.degrees(alpha)), (c_z(h) - c_z(-h)) / (2.0 * h)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--aero", default="cunis2018")
@@ -115,6 +127,8 @@ def main(argv: list[str] | None = None) -> int:
         print("alpha_deg  C_Z(q_hat=0)  C_Z(q_hat)")
         for a, c0, cq in normal_force(args.aero, args.qhat):
             print(f"{a:9.0f}  {c0:12.3f}  {cq:10.3f}")
+        alpha_trim, slope = normal_force_pitch_slope(args.aero)
+        print(f"C_Z,q_hat at the 35 m/s trim (alpha {alpha_trim:.2f} deg): {slope:.1f}")
         return 0
     try:
         speeds = [float(s) for s in args.speeds.split(",")]

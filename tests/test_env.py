@@ -15,9 +15,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import gtm_gym
-from gtm_gym.dynamics import FullModel, Parameters
-from gtm_gym.dynamics.trim import trim_level
-from gtm_gym.envs import ConfigError
+from gtm_gym.dynamics import FullModel
+from gtm_gym.envs import ConfigError, trimmed_level_start
 from gtm_gym.envs import scenarios as scen
 from gtm_gym.envs.layout import END_NAMES
 
@@ -331,12 +330,8 @@ def test_pickle_round_trip(env_id):
 
 # ----------------------------------------------------------------------- hand-made states
 def _trim_state(V: float = 40.0):
-    p = Parameters.seed()
-    t = trim_level(FullModel(), V)
-    throttle = (t.thrust_n - p.thrust_idle_n) / (p.thrust_max_n - p.thrust_idle_n)
-    state = {"V": V, "alpha": t.alpha, "theta": t.alpha, "eta": t.eta, "throttle": throttle}
-    eta_unit = t.eta / p.eta_max_rad if t.eta >= 0 else -t.eta / p.eta_min_rad
-    return state, eta_unit, 2.0 * throttle - 1.0
+    state, action = trimmed_level_start(FullModel(), V)
+    return state, float(action[1]), float(action[3])
 
 
 def _hold(env, action, n: int):
@@ -366,6 +361,33 @@ def test_success_on_trimmed_level_flight(env_id):
     assert m["duration_s"] == pytest.approx(3.0)
     assert r == pytest.approx(10.0, abs=0.01)
     assert info["reward_terms"]["success"] == 10.0
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_trimmed_level_start_holds_a_climb(env_id):
+    # a 3-deg climb at 45 m/s trimmed on the model the env flies: held for 4 s, the
+    # airspeed, the flight path and the pitch rate stay at the trim's (ROS2 at 5 ms
+    # integrates it far better than these bounds; a wrong action map, or the trim of another
+    # model such as LongitudinalModel()'s Section III fit, drifts metres per second)
+    gamma = math.radians(3.0)
+    env = gym.make(env_id, success={"hold_s": 60.0})
+    env.reset(seed=0)
+    state, action = trimmed_level_start(env.unwrapped.episode_model()[0], 45.0, gamma)
+    assert action.shape == ((4,) if env_id == FULL_ID else (2,))
+    env.reset(seed=0, options={"state": state})
+    for _ in range(80):
+        _, _, te, tr, info = env.step(action)
+        assert not (te or tr)
+    f = info["flight"]
+    assert f["V_mps"] == pytest.approx(45.0, abs=0.05)
+    assert f["gamma_rad"] == pytest.approx(gamma, abs=math.radians(0.1))
+    assert abs(f["q_rad_s"]) < math.radians(0.1)
+
+
+def test_trimmed_level_start_refuses_a_trim_beyond_the_limits():
+    # a 30-deg descent at 60 m/s needs thrust below idle: named, with the allowed range
+    with pytest.raises(ValueError, match=r"thrust .* N \(allowed \[7.8"):
+        trimmed_level_start(FullModel(), 60.0, math.radians(-30.0))
 
 
 @pytest.mark.parametrize("env_id", IDS)

@@ -142,6 +142,11 @@ def test_normal_force_pitch_rate_term_of_each_fit():
             assert lo < (cq - c0) / -qhat < hi, (fit, alpha)
             if fit == "cunis2018" and alpha >= 40:
                 assert cq > 0.0
+    # the slope at the 35 m/s trim: MODEL_NOTES' figures to 0.5 % (its trim is its own)
+    _, slope_2018 = mod.normal_force_pitch_slope("cunis2018")
+    _, slope_2019 = mod.normal_force_pitch_slope("cunis2019")
+    assert slope_2018 == pytest.approx(-2196.0, rel=5e-3)
+    assert slope_2019 == pytest.approx(-37.8, rel=5e-3)
 
 
 def test_failure_states_groups_failures_by_reason(tmp_path, capsys):

@@ -12,9 +12,8 @@ import pytest
 from numba import njit
 
 import gtm_gym  # noqa: F401  (registers the ids)
-from gtm_gym.dynamics import FullModel, Parameters
-from gtm_gym.dynamics.trim import trim_level
-from gtm_gym.envs import ConfigError
+from gtm_gym.dynamics import FullModel
+from gtm_gym.envs import ConfigError, trimmed_level_start
 from gtm_gym.envs import perturbation as pert
 from gtm_gym.envs.layout import CF
 
@@ -41,12 +40,8 @@ AIR_KEYS = (
 
 
 def _trim(V: float = 40.0):
-    p = Parameters.seed()
-    t = trim_level(FullModel(), V)
-    throttle = (t.thrust_n - p.thrust_idle_n) / (p.thrust_max_n - p.thrust_idle_n)
-    state = {"V": V, "alpha": t.alpha, "theta": t.alpha, "eta": t.eta, "throttle": throttle}
-    eta_unit = t.eta / p.eta_max_rad if t.eta >= 0 else -t.eta / p.eta_min_rad
-    return state, eta_unit, 2.0 * throttle - 1.0
+    state, action = trimmed_level_start(FullModel(), V)
+    return state, float(action[1]), float(action[3])
 
 
 def _action(env_id, eta_u, thr_u):

@@ -1,6 +1,7 @@
 """Gymnasium environments: scenarios, rewards, termination, the Env and the vector env."""
 
 from gtm_gym.envs.config import ConfigError, UnknownArgumentError
+from gtm_gym.envs.setup import trimmed_level_start
 from gtm_gym.envs.single import GTMStallRecoveryEnv, GTMStallRecoveryLongitudinalEnv
 from gtm_gym.envs.vector import GTMStallRecoveryLongitudinalVectorEnv, GTMStallRecoveryVectorEnv
 
@@ -11,4 +12,5 @@ __all__ = [
     "GTMStallRecoveryLongitudinalVectorEnv",
     "GTMStallRecoveryVectorEnv",
     "UnknownArgumentError",
+    "trimmed_level_start",
 ]

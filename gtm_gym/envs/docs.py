@@ -93,6 +93,8 @@ ${dense_weights}.
     alpha_rad, beta_rad, phi_rad, theta_rad, psi_rad, p_rad_s, q_rad_s, r_rad_s, altitude_m,
     xi_rad, eta_rad, zeta_rad, and throttle 0..1; angles also as ``_deg``, rates as ``_dps``;
     :mod:`gtm_gym.envs.state_keys`) or scales severity (0..1).
+    :func:`gtm_gym.envs.trimmed_level_start` gives a trimmed start and the action that
+    holds it.
 
     ## Episode End
     Terminated on success: alpha < ${alpha_max_deg} deg, |bank| < ${bank_max_deg} deg,

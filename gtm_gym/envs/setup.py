@@ -14,7 +14,14 @@ import numpy as np
 from gymnasium import spaces
 
 from gtm_gym import aero as aero_pkg
-from gtm_gym.dynamics import FullModel, LongitudinalModel, Parameters, frames, stall_speed
+from gtm_gym.dynamics import (
+    FullModel,
+    LongitudinalModel,
+    Parameters,
+    frames,
+    stall_speed,
+    trim_level,
+)
 from gtm_gym.dynamics.kernels import FC, FS, LC, LS
 from gtm_gym.dynamics.parameters import P
 from gtm_gym.envs import config as config_mod
@@ -351,6 +358,47 @@ class Setup:
         if d["V_mps"] <= 0:
             raise ValueError(f"options['state']['V_mps'] must be > 0 m/s, got {d['V_mps']}")
         return InitialCondition(scenario="custom", **d)
+
+
+def trimmed_level_start(
+    model: FullModel | LongitudinalModel, speed_mps: float, gamma_rad: float = 0.0
+) -> tuple[dict[str, float], np.ndarray]:
+    """Steady wings-level flight of ``model`` at ``speed_mps`` and flight-path angle
+    ``gamma_rad``: ``(state, action)``, the start state for ``reset(options={"state":
+    state})`` and the ``action_mode="absolute"`` action that holds its elevator and throttle
+    (``[xi, eta, zeta, throttle]`` for a :class:`FullModel`, ``[eta, throttle]`` for a
+    :class:`LongitudinalModel`; with ``action_mode="delta"`` zeros hold them).
+
+    Raises :class:`gtm_gym.dynamics.TrimError` where no trim exists (below the stall speed)
+    and ``ValueError`` where the trim needs thrust or elevator beyond the limits.
+
+    Trim the model the env flies: ``env.unwrapped.episode_model()[0]`` after a reset (the
+    drawn aircraft of a perturbed episode). ``LongitudinalModel()`` with no arguments is the
+    report's separate Section III fit, not what the longitudinal env flies."""
+    p = model.params
+    t = trim_level(model, speed_mps, gamma_rad)
+    if not t.feasible:
+        raise ValueError(
+            f"trimmed_level_start: speed_mps={speed_mps}, gamma_rad={gamma_rad} needs "
+            f"thrust {t.thrust_n:.2f} N (allowed [{p.thrust_idle_n}, {p.thrust_max_n}]) and "
+            f"eta {math.degrees(t.eta):.2f} deg (allowed [{math.degrees(p.eta_min_rad):.1f}, "
+            f"{math.degrees(p.eta_max_rad):.1f}])"
+        )
+    throttle = (t.thrust_n - p.thrust_idle_n) / (p.thrust_max_n - p.thrust_idle_n)
+    state = {
+        "V_mps": float(speed_mps),
+        "alpha_rad": float(t.alpha),
+        "theta_rad": float(t.alpha + gamma_rad),
+        "eta_rad": float(t.eta),
+        "throttle": float(throttle),
+    }
+    eta_action = _unit(t.eta, p.eta_min_rad, p.eta_max_rad)
+    throttle_action = 2.0 * throttle - 1.0
+    if isinstance(model, FullModel):
+        action = [0.0, eta_action, 0.0, throttle_action]
+    else:
+        action = [eta_action, throttle_action]
+    return state, np.array(action, dtype=np.float32)
 
 
 def _unit(deflection: float, lo: float, hi: float) -> float:
