@@ -179,3 +179,24 @@ def test_failure_states_groups_failures_by_reason(tmp_path, capsys):
     assert mod.main([str(path)]) == 0
     assert "nose_high: 5 episodes, 4 failures" in capsys.readouterr().out
     assert mod.main([str(tmp_path / "missing.json")]) == 2
+
+
+def test_pitch_authority_of_each_fit_from_a_nose_high_start():
+    """MODEL_NOTES 7b: the 2018 fit's pitch damping is 56 times the 2019 fit's at trim. From
+    nose_high starts a held full push reaches a few deg/s nose down on 2018 (and ends on the
+    load factor in the deep stall), tens of deg/s on 2019; a 9 deg/s pitch-up at 30 m/s adds
+    more forward force than full thrust on 2018 (the q_hat terms of C_X), next to nothing on
+    2019."""
+    mod = load_script("benchmarks/pitch_authority.py")
+    for seed in (0, 1):
+        r18 = mod.push("cunis2018", seed, -1.0)
+        r19 = mod.push("cunis2019", seed, -1.0)
+        assert -10.0 < r18["q_min_first_s_dps"] < 0.0 and r18["end"] == "load_factor"
+        assert r19["q_min_first_s_dps"] < -30.0
+    env = gym.make(mod.ENV_ID)
+    env.reset(seed=0)
+    thrust_max_n = env.unwrapped.episode_model()[0].params.thrust_max_n  # 136.3 N
+    fx18, _ = mod.pitch_up_force("cunis2018")
+    fx19, _ = mod.pitch_up_force("cunis2019")
+    assert fx18 > thrust_max_n
+    assert abs(fx19) < 0.05 * thrust_max_n
