@@ -102,7 +102,15 @@ def test_gust_load_factor_is_linear_in_the_turbulence_intensity():
     assert moderate["samples"] == 10 * 100  # no flight ended early
 
 
-@pytest.mark.parametrize("fit_file", ["stochastic_cunis2018.json", "stochastic_cunis2019.json"])
+@pytest.mark.parametrize(
+    "fit_file",
+    [
+        "stochastic_cunis2018.json",
+        "stochastic_cunis2019.json",
+        "stochastic_cunis2018_session16.json",
+        "stochastic_cunis2019_session16.json",
+    ],
+)
 def test_stored_turbulent_recoveries_replay(fit_file):
     """The stored turbulent-suite recoveries (benchmarks/results/robust_turbulent/, cited in
     the README) are certificates: each best flight, replayed open loop from its start in its
