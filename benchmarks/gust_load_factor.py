@@ -81,12 +81,18 @@ def gust_response(
     }
 
 
-def normal_force(aero: str, qhat: float, alphas_deg=(20, 30, 40, 45, 50, 55, 60)) -> list:
-    """(alpha_deg, C_Z at q_hat 0, C_Z at ``qhat``) of the nominal ``aero`` model, eta -5 deg."""
+def nominal_model(aero: str):
+    """The dynamics model the 6-DoF env flies for ``aero`` (its parameters included)."""
     env = gym.make(ENV_ID, aero=aero)
     env.reset(seed=0)
     model, _ = env.unwrapped.episode_model()
     env.close()
+    return model
+
+
+def normal_force(aero: str, qhat: float, alphas_deg=(20, 30, 40, 45, 50, 55, 60)) -> list:
+    """(alpha_deg, C_Z at q_hat 0, C_Z at ``qhat``) of the nominal ``aero`` model, eta -5 deg."""
+    model = nominal_model(aero)
     eta = np.radians(-5.0)
     rows = []
     for a in alphas_deg:
@@ -99,10 +105,7 @@ def normal_force(aero: str, qhat: float, alphas_deg=(20, 30, 40, 45, 50, 55, 60)
 def normal_force_pitch_slope(aero: str, speed_mps: float = 35.0) -> tuple[float, float]:
     """(trim alpha in deg, dC_Z/dq_hat there) of the nominal ``aero`` model in wings-level
     trim at ``speed_mps``; a central difference (+-1e-6 in q_hat)."""
-    env = gym.make(ENV_ID, aero=aero)
-    env.reset(seed=0)
-    model, _ = env.unwrapped.episode_model()
-    env.close()
+    model = nominal_model(aero)
     state, _ = trimmed_level_start(model, speed_mps)
     alpha, eta, h = state["alpha_rad"], state["eta_rad"], 1e-6
 

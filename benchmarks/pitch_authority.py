@@ -90,7 +90,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"--throttle must be in [-1, 1], got {args.throttle}", file=sys.stderr)
         return 2
     if not 10.0 <= args.speed <= 75.0 or not 0.0 < abs(args.pitch_rate_dps) <= 60.0:
-        print("--speed must be in [10, 75] m/s, --pitch-rate-dps in [-60, 60] (not 0)")
+        print(
+            f"--speed must be in [10, 75] m/s and --pitch-rate-dps in [-60, 60] (not 0), got "
+            f"{args.speed} and {args.pitch_rate_dps}",
+            file=sys.stderr,
+        )
         return 2
     print(f"push: full nose-down elevator, throttle action {args.throttle:g}, held")
     print("fit        seed  q_min_first_s_dps  end             end_s")
