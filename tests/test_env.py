@@ -386,8 +386,10 @@ def test_trimmed_level_start_holds_a_climb(env_id):
 
 def test_trimmed_level_start_refuses_a_trim_beyond_the_limits():
     # a 30-deg descent at 60 m/s needs thrust below idle: named, with the allowed range
-    with pytest.raises(ValueError, match=r"thrust .* N \(allowed \[7.8"):
+    with pytest.raises(ValueError, match=r"thrust .* N \(allowed \[7.8") as refused:
         trimmed_level_start(FullModel(), 60.0, math.radians(-30.0))
+    # the elevator that trim needs is inside its range, so it is not named
+    assert "eta" not in str(refused.value)
 
 
 @pytest.mark.parametrize("env_id", IDS)

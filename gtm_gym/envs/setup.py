@@ -378,11 +378,20 @@ def trimmed_level_start(
     p = model.params
     t = trim_level(model, speed_mps, gamma_rad)
     if not t.feasible:
+        # name only what is out of range (both when both are)
+        needs = []
+        if not p.thrust_idle_n <= t.thrust_n <= p.thrust_max_n:
+            needs.append(
+                f"thrust {t.thrust_n:.2f} N (allowed [{p.thrust_idle_n}, {p.thrust_max_n}])"
+            )
+        if not p.eta_min_rad <= t.eta <= p.eta_max_rad:
+            needs.append(
+                f"eta {math.degrees(t.eta):.2f} deg (allowed [{math.degrees(p.eta_min_rad):.1f}, "
+                f"{math.degrees(p.eta_max_rad):.1f}])"
+            )
         raise ValueError(
             f"trimmed_level_start: speed_mps={speed_mps}, gamma_rad={gamma_rad} needs "
-            f"thrust {t.thrust_n:.2f} N (allowed [{p.thrust_idle_n}, {p.thrust_max_n}]) and "
-            f"eta {math.degrees(t.eta):.2f} deg (allowed [{math.degrees(p.eta_min_rad):.1f}, "
-            f"{math.degrees(p.eta_max_rad):.1f}])"
+            + " and ".join(needs)
         )
     throttle = (t.thrust_n - p.thrust_idle_n) / (p.thrust_max_n - p.thrust_idle_n)
     state = {
