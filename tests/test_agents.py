@@ -190,6 +190,37 @@ def test_resume_continues(runs, tmp_path):
     )
 
 
+def test_set_log_std_changes_only_the_noise_and_the_resume_goes_on(runs, tmp_path, capsys):
+    import shutil
+
+    import torch
+    from stable_baselines3 import PPO
+
+    from agents import set_log_std as sls
+
+    run = tmp_path / "quiet"
+    shutil.copytree(runs["ppo"], run)
+    old = PPO.load(run / "model.zip", device="cpu")
+    assert sls.main([str(run), "--log-std", "-4.5", "-3.0"]) == 0
+    new = PPO.load(run / "model.zip", device="cpu")
+    np.testing.assert_allclose(new.policy.log_std.detach().numpy(), [-4.5, -3.0], rtol=1e-6)
+    # every other weight and the step count unchanged
+    for (name, a), (_, b) in zip(
+        old.policy.state_dict().items(), new.policy.state_dict().items(), strict=True
+    ):
+        if name != "log_std":
+            assert torch.equal(a, b), name
+    assert new.num_timesteps == old.num_timesteps
+    # refused: a wrong count, a value out of range (named, with the range); the file stays
+    before = (run / "model.zip").read_bytes()
+    assert sls.main([str(run), "--log-std", "-4.5"]) == 2
+    assert "2 action dimensions, got 1" in capsys.readouterr().err
+    assert sls.main([str(run), "--log-std", "-4.5", "5"]) == 2
+    assert "log_std[1] must be in [-20.0, 2.0], got 5.0" in capsys.readouterr().err
+    assert (run / "model.zip").read_bytes() == before
+    assert train.main(["--resume", str(run), "--set", "n_timesteps=384"]) == 0
+
+
 def _refused_resume(run, item, capsys) -> str:
     """The one-line error of a resume of ``run`` with ``--set item`` (exit status 2)."""
     with pytest.raises(SystemExit) as e:
