@@ -5,8 +5,9 @@
 # The first 3M steps of agents/pretrained/longitudinal_cunis2019 (NUMBA_NUM_THREADS=1), which
 # was then resumed to 18M with stall and nose_low weighted twice, altitude_loss 5 and
 # load_factor 4, then to 24M with an altitude-first reward (altitude_loss 10, load_factor 0.5,
-# alpha_excess 0.25, flight_path 0.5; the commands: agents/pretrained/README.md; best
-# validation at 19.25M).
+# alpha_excess 0.25, flight_path 0.5; best validation at 19.25M), then from that model with
+# its exploration noise cut (python -m agents.set_log_std) to 29.25M on a mixture that draws
+# the steep, fast nose_low corner often (the commands: agents/pretrained/README.md).
 env_id: GTMStallRecoveryLongitudinal-v0
 env_kwargs:
   aero: cunis2019

@@ -2,7 +2,7 @@ name: final_long19
 env_id: GTMStallRecoveryLongitudinal-v0
 env_kwargs:
   aero: cunis2019
-  scenario: configs/scenarios/longitudinal_stall_nose_low_x2.yaml
+  scenario: configs/scenarios/longitudinal_steep_nose_low.yaml
   reward_weights:
     failure: 20.0
     success: 20.0
@@ -12,7 +12,7 @@ env_kwargs:
     flight_path: 0.5
 algo: ppo
 n_envs: 64
-n_timesteps: 24000000
+n_timesteps: 29250000
 seed: 0
 normalize: true
 progress_bar: false
