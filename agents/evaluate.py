@@ -255,6 +255,16 @@ class ElevatorActivity:
         }
 
 
+def recording_label(scenario: str | None) -> str:
+    """The file-name part of a scenario's recordings: its name, or for a scenario given as a
+    YAML path its file stem (``configs/scenarios/x.yaml`` -> ``x``, not nested folders)."""
+    if scenario is None:
+        return "default"
+    if scenario.endswith((".yaml", ".yml")) or "/" in scenario or "\\" in scenario:
+        return Path(scenario).stem
+    return scenario
+
+
 def run_episodes(  # noqa: C901 (one lockstep loop over the episodes, its options inline)
     predict: Callable[[np.ndarray], np.ndarray],
     env_id: str,
@@ -287,7 +297,7 @@ def run_episodes(  # noqa: C901 (one lockstep loop over the episodes, its option
 
         Path(rerun_dir).mkdir(parents=True, exist_ok=True)
         for k in range(min(n_rerun, n)):
-            rrd[k] = str(Path(rerun_dir) / f"{scenario or 'default'}_seed{int(seeds[k])}.rrd")
+            rrd[k] = str(Path(rerun_dir) / f"{recording_label(scenario)}_seed{int(seeds[k])}.rrd")
             envs[k] = RerunRecorder(envs[k], rrd[k])
     results: list[dict | None] = [None] * n
     first = []

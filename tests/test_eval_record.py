@@ -58,6 +58,36 @@ def test_gtm_eval_writes_one_recording_per_scenario(tmp_path):
     assert sum(c.num_rows for c in alt) == steps + 1  # the reset row plus one per step
 
 
+def test_a_scenario_file_records_under_its_stem(tmp_path):
+    # a suite may name a scenario by its YAML path: the recording is <stem>_seed<N>.rrd in
+    # recordings/, not a file in folders copied from the path
+    scenario = tmp_path / "scen" / "steep.yaml"
+    scenario.parent.mkdir()
+    scenario.write_text(
+        yaml.safe_dump(
+            {
+                "name": "steep",
+                "variants": ["longitudinal"],
+                "draw": {"V_mps": [45.0, 55.0], "theta_deg": [-60.0, -43.0]},
+            }
+        )
+    )
+    suite = tmp_path / "suite.yaml"
+    suite.write_text(
+        yaml.safe_dump(
+            {
+                "env_id": "GTMStallRecoveryLongitudinal-v0",
+                "scenarios": {str(scenario): {"seeds": [3]}},
+            }
+        )
+    )
+    out = tmp_path / "out"
+    argv = ["--policy", "baseline", "--suite", str(suite), "--out", str(out), "--no-plots"]
+    assert ev.main([*argv, "--map-grid", "0", "--record", "1"]) == 0
+    assert [p.name for p in (out / "recordings").iterdir()] == ["steep_seed3.rrd"]
+    assert ev.recording_label("stall") == "stall" and ev.recording_label(None) == "default"
+
+
 def test_record_needs_a_non_negative_count(tmp_path, capsys):
     rc = ev.main(
         [
