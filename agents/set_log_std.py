@@ -39,6 +39,13 @@ def set_log_std(run_dir: str | Path, log_std: list[float]) -> list[float]:
     for k, v in enumerate(log_std):
         if not (math.isfinite(v) and lo <= v <= hi):
             raise ValueError(f"set_log_std: log_std[{k}] must be in [{lo}, {hi}], got {v}")
+    from gtm_gym.policies import run_config
+
+    algo = run_config(path).get("algo", "ppo")
+    if algo != "ppo":
+        raise ValueError(
+            f"set_log_std: {run_dir} is a {algo} run; only a PPO policy has a log_std to set"
+        )
     model = PPO.load(str(path), device="cpu")
     current = model.policy.log_std
     if len(log_std) != current.numel():
@@ -64,9 +71,11 @@ def main(argv: list[str] | None = None) -> int:
         help="one value per action dimension (natural log of the standard deviation)",
     )
     args = ap.parse_args(argv)
+    from gtm_gym.policies import PolicyLoadError
+
     try:
         before = set_log_std(args.run_dir, args.log_std)
-    except (ValueError, FileNotFoundError) as e:
+    except (ValueError, FileNotFoundError, PolicyLoadError) as e:
         print(e, file=sys.stderr)
         return 2
     print(f"log_std {[round(b, 4) for b in before]} -> {args.log_std} in {args.run_dir}/model.zip")

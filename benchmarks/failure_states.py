@@ -9,7 +9,11 @@ A failure's reason says which limit ended the flight, not what state the aircraf
 this prints, for the episodes of each reason, how many there are and the min / median / max
 of ``peak_alpha_deg``, ``nz_min``, ``nz_max`` and ``duration_s`` (the episode metrics
 ``gtm-eval`` stores), so a load-factor failure at alpha 55 deg reads differently from one at
-a 2.5 g pull.
+a 2.5 g pull. With ``--starts`` it also resets the env of every failed episode (its seed and
+scenario, the results' env arguments) and prints the start: airspeed, alpha, pitch, flight
+path, pitch rate, bank and altitude, so a cluster of failures in one corner of a scenario's
+draw shows (the longitudinal cunis2019 nose_low failures all start faster than 45 m/s on a
+flight path steeper than -43 deg: agents/pretrained/README.md).
 """
 
 from __future__ import annotations
@@ -22,6 +26,16 @@ from pathlib import Path
 import numpy as np
 
 FIELDS = ("peak_alpha_deg", "nz_min", "nz_max", "duration_s")
+#: The start quantities ``--starts`` prints: (name, key of ``info["flight"]``, scale).
+START_FIELDS = (
+    ("V_mps", "V_mps", 1.0),
+    ("alpha_deg", "alpha_rad", 180.0 / np.pi),
+    ("theta_deg", "theta_rad", 180.0 / np.pi),
+    ("gamma_deg", "gamma_rad", 180.0 / np.pi),
+    ("q_dps", "q_rad_s", 180.0 / np.pi),
+    ("phi_deg", "phi_rad", 180.0 / np.pi),
+    ("altitude_m", "altitude_m", 1.0),
+)
 
 
 def failure_states(results: dict) -> dict[str, dict[str, dict]]:
@@ -43,9 +57,39 @@ def failure_states(results: dict) -> dict[str, dict[str, dict]]:
     return out
 
 
+def failure_starts(results: dict) -> dict[str, list[dict]]:
+    """scenario -> one row per failed episode: its seed, reason and start (the reset's
+    ``info["flight"]`` in :data:`START_FIELDS` units), in the results' order."""
+    import gymnasium as gym
+
+    import gtm_gym  # noqa: F401 (registers the envs)
+
+    out: dict[str, list[dict]] = {}
+    for scenario, episodes in (results.get("episodes") or {}).items():
+        failed = [e for e in episodes if not e["recovered"]]
+        if not failed:
+            continue
+        kw = dict(results.get("env_kwargs") or {})
+        kw["scenario"] = scenario
+        env = gym.make(results["env_id"], **kw)
+        rows = []
+        for e in failed:
+            _, info = env.reset(seed=int(e["seed"]))
+            f = info["flight"]
+            row = {"seed": int(e["seed"]), "reason": e["termination_reason"]}
+            row.update({name: float(f[key]) * scale for name, key, scale in START_FIELDS})
+            rows.append(row)
+        env.close()
+        out[scenario] = rows
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("results", help="a gtm-eval results.json")
+    ap.add_argument(
+        "--starts", action="store_true", help="also print every failed episode's start state"
+    )
     args = ap.parse_args(argv)
     path = Path(args.results)
     try:
@@ -63,6 +107,13 @@ def main(argv: list[str] | None = None) -> int:
                 for f, (lo, mid, hi) in ((f, r[f]) for f in FIELDS)
             )
             print(f"  {reason:15s} {r['count']:3d}  (min / median / max) {cells}")
+    if args.starts:
+        for scenario, rows in failure_starts(results).items():
+            print(f"{scenario}: the failed episodes' starts")
+            print("  seed   reason          " + " ".join(f"{n:>10s}" for n, _, _ in START_FIELDS))
+            for r in rows:
+                cells = " ".join(f"{r[n]:10.2f}" for n, _, _ in START_FIELDS)
+                print(f"  {r['seed']:<6d} {r['reason']:15s} {cells}")
     return 0
 
 

@@ -218,6 +218,12 @@ def test_set_log_std_changes_only_the_noise_and_the_resume_goes_on(runs, tmp_pat
     assert sls.main([str(run), "--log-std", "-4.5", "5"]) == 2
     assert "log_std[1] must be in [-20.0, 2.0], got 5.0" in capsys.readouterr().err
     assert (run / "model.zip").read_bytes() == before
+    sac = tmp_path / "sac"
+    shutil.copytree(runs["sac"], sac)
+    sac_before = (sac / "model.zip").read_bytes()
+    assert sls.main([str(sac), "--log-std", "-4.5", "-3.0"]) == 2
+    assert "is a sac run; only a PPO policy has a log_std" in capsys.readouterr().err
+    assert (sac / "model.zip").read_bytes() == sac_before
     assert train.main(["--resume", str(run), "--set", "n_timesteps=384"]) == 0
 
 

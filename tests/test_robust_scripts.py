@@ -189,6 +189,32 @@ def test_failure_states_groups_failures_by_reason(tmp_path, capsys):
     assert mod.main([str(tmp_path / "missing.json")]) == 2
 
 
+def test_failure_states_prints_the_failed_starts(tmp_path, capsys):
+    mod = load_script("benchmarks/failure_states.py")
+    eps = [
+        {"recovered": True, "termination_reason": "success", "seed": 0},
+        {"recovered": False, "termination_reason": "load_factor", "seed": 7},
+    ]
+    results = {
+        "env_id": "GTMStallRecoveryLongitudinal-v0",
+        "env_kwargs": {"aero": "cunis2019"},
+        "episodes": {"nose_low": eps},
+    }
+    (row,) = mod.failure_starts(results)["nose_low"]  # only the failure
+    assert row["seed"] == 7 and row["reason"] == "load_factor"
+    # a wings-level longitudinal start: flight path = pitch - alpha (to rounding); nose_low
+    # draws a nose-down pitch and an airspeed inside the model's envelope
+    assert row["gamma_deg"] == pytest.approx(row["theta_deg"] - row["alpha_deg"], abs=1e-9)
+    assert row["theta_deg"] < -10.0 and 20.0 < row["V_mps"] < 70.0 and row["phi_deg"] == 0.0
+    for e in eps:  # the table's other columns
+        e.update(peak_alpha_deg=5.0, nz_min=0.5, nz_max=2.6, duration_s=0.2)
+    path = tmp_path / "results.json"
+    path.write_text(json.dumps({"policy": "p", **results}))
+    assert mod.main([str(path), "--starts"]) == 0
+    out = capsys.readouterr().out
+    assert "nose_low: the failed episodes' starts" in out and f"{row['V_mps']:10.2f}" in out
+
+
 def test_pitch_authority_of_each_fit_from_a_nose_high_start():
     """MODEL_NOTES 7b: the 2018 fit's pitch damping is 56 times the 2019 fit's at trim. From
     nose_high starts a held full push reaches a few deg/s nose down on 2018 (and ends on the
