@@ -122,7 +122,7 @@ def test_infeasible_trim_is_flagged(full):
     p = full.params
     t = trim_level(full, 50.0, math.radians(-10.0))
     assert t.thrust_n < p.thrust_idle_n
-    assert not t.feasible
+    assert not t.feasible and t.limits_exceeded == ("thrust",)  # the elevator is in range
     assert t.residual < 1e-9
     # the model itself clips the thrust to idle, so for it this is not an equilibrium
     assert abs(full.derivatives(t.state, t.controls)[FS.U]) > 0.1

@@ -72,6 +72,8 @@ class TrimResult:
             [eta_min_rad, eta_max_rad]. The solvers do not enforce the limits:
             an infeasible result is an equilibrium of the equations with the
             limits lifted, but not of the model, which clips its controls.
+        limits_exceeded: which of ``"thrust"`` and ``"eta"`` lie outside their limits
+            (empty exactly when ``feasible``).
     """
 
     alpha: float
@@ -83,6 +85,7 @@ class TrimResult:
     controls: np.ndarray
     residual: float
     feasible: bool
+    limits_exceeded: tuple[str, ...] = ()
 
     @property
     def alpha_deg(self) -> float:
@@ -161,8 +164,13 @@ class _Symmetric:
     def result(self, alpha, V, gamma, eta, thrust, altitude=1000.0) -> TrimResult:
         x, u = self.state_controls(alpha, V, gamma, eta, thrust, altitude)
         p = self.model.params
-        feasible = bool(
-            p.thrust_idle_n <= thrust <= p.thrust_max_n and p.eta_min_rad <= eta <= p.eta_max_rad
+        exceeded = tuple(
+            name
+            for name, inside in (
+                ("thrust", p.thrust_idle_n <= thrust <= p.thrust_max_n),
+                ("eta", p.eta_min_rad <= eta <= p.eta_max_rad),
+            )
+            if not inside
         )
         gamma = math.remainder(float(gamma), 2.0 * math.pi)
         return TrimResult(
@@ -174,7 +182,8 @@ class _Symmetric:
             state=x,
             controls=u,
             residual=self.residual(x, u),
-            feasible=feasible,
+            feasible=not exceeded,
+            limits_exceeded=exceeded,
         )
 
 

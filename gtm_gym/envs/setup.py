@@ -380,11 +380,11 @@ def trimmed_level_start(
     if not t.feasible:
         # name only what is out of range (both when both are)
         needs = []
-        if not p.thrust_idle_n <= t.thrust_n <= p.thrust_max_n:
+        if "thrust" in t.limits_exceeded:
             needs.append(
                 f"thrust {t.thrust_n:.2f} N (allowed [{p.thrust_idle_n}, {p.thrust_max_n}])"
             )
-        if not p.eta_min_rad <= t.eta <= p.eta_max_rad:
+        if "eta" in t.limits_exceeded:
             needs.append(
                 f"eta {math.degrees(t.eta):.2f} deg (allowed [{math.degrees(p.eta_min_rad):.1f}, "
                 f"{math.degrees(p.eta_max_rad):.1f}])"
