@@ -47,6 +47,8 @@ from .stats import bootstrap_ci, wilson_interval
 
 EXIT_BAD_MODEL = 2
 BOOTSTRAP_SEED = 0  # the altitude-loss interval's resampling: same results, same interval
+#: The actions of each variant (by action-vector length), in order (the env's docstring).
+ACTION_NAMES = {2: ["elevator", "throttle"], 4: ["aileron", "elevator", "rudder", "throttle"]}
 
 
 # --------------------------------------------------------------------------- file helpers

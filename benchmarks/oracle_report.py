@@ -30,14 +30,20 @@ import numpy as np
 
 try:  # a checkout (PYTHONPATH=.): its own agents/ first, not an older installed copy
     from agents import oracle
-    from agents.evaluate import atomic_write, resolve_policy, with_policy_observation
+    from agents.evaluate import (
+        ACTION_NAMES,
+        atomic_write,
+        resolve_policy,
+        with_policy_observation,
+    )
 except ImportError:  # installed: the repository's agents/ folder is the package gtm_gym_agents
     from gtm_gym_agents import oracle
-    from gtm_gym_agents.evaluate import atomic_write, resolve_policy, with_policy_observation
-
-
-#: The actions of each variant, in the action vector's order (the env's docstring).
-ACTION_NAMES = {2: ["elevator", "throttle"], 4: ["aileron", "elevator", "rudder", "throttle"]}
+    from gtm_gym_agents.evaluate import (
+        ACTION_NAMES,
+        atomic_write,
+        resolve_policy,
+        with_policy_observation,
+    )
 
 
 def policy_trajectory(

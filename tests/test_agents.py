@@ -227,6 +227,108 @@ def test_set_log_std_changes_only_the_noise_and_the_resume_goes_on(runs, tmp_pat
     assert train.main(["--resume", str(run), "--set", "n_timesteps=384"]) == 0
 
 
+def _demo_folder(path: Path, actions: list[list[float]]) -> Path:
+    """A gtm-oracle --out folder with one recovered stall start (seed 3) flying ``actions``,
+    and one start it did not recover (which cloning must skip)."""
+    path.mkdir()
+    rows = [
+        {"env_id": LONG, "scenario": "stall", "seed": 3, "found": True, "actions": actions},
+        {"env_id": LONG, "scenario": "stall", "seed": 4, "found": False, "actions": []},
+    ]
+    (path / "oracle.json").write_text(json.dumps({"command": "", "results": rows}))
+    return path
+
+
+def test_clone_moves_only_the_actor_towards_the_demonstrations(runs, tmp_path, capsys):
+    import torch
+    from stable_baselines3 import PPO
+
+    from agents import clone
+    from gtm_gym.policies import model_path
+
+    run = runs["ppo"]
+    # a target the smoke policy does not fly: a steady 0.3 elevator, the throttle at idle
+    demos = _demo_folder(tmp_path / "demos", [[0.3, -1.0]] * 20)
+    args = [str(run), "--demos", str(demos), "--epochs", "200", "--lr", "3e-3"]
+    args += ["--anchor-episodes", "2", "--batch-size", "8"]
+    assert clone.main([*args, "--out", str(tmp_path / "a")]) == 0
+    rec = json.loads((tmp_path / "a" / "clone.json").read_text())
+    assert rec["n_demo_samples"] == 20 and [s["seed"] for s in rec["starts"]] == [3]
+    # 20 samples of one target with 200 passes: the fit error falls by orders of magnitude
+    # (a factor of 10 is far inside what it does, and a broken fit does not reach it)
+    assert rec["demo_loss_after"] < 0.1 * rec["demo_loss_before"]
+    old = PPO.load(model_path(run), device="cpu")  # best_model.zip, as gtm-eval takes it
+    new = PPO.load(tmp_path / "a" / "model.zip", device="cpu")
+    changed = {
+        name
+        for (name, a), (_, b) in zip(
+            old.policy.state_dict().items(), new.policy.state_dict().items(), strict=True
+        )
+        if not torch.equal(a, b)
+    }
+    assert changed and all(
+        n.startswith(("mlp_extractor.policy_net", "action_net")) for n in changed
+    )
+    # the evaluation takes the clone (no stale best_model.zip beside it)
+    assert not list((tmp_path / "a").glob("best_*"))
+    # same inputs and seed, same clone, byte for byte in its weights
+    assert clone.main([*args, "--out", str(tmp_path / "b")]) == 0
+    again = PPO.load(tmp_path / "b" / "model.zip", device="cpu")
+    for (name, a), (_, b) in zip(
+        new.policy.state_dict().items(), again.policy.state_dict().items(), strict=True
+    ):
+        assert torch.equal(a, b), name
+    capsys.readouterr()
+    # refusals name the argument and write nothing
+    assert clone.main([*args, "--out", str(tmp_path / "a")]) == 2
+    assert "--out" in capsys.readouterr().err
+    assert clone.main([*args[:4], "0", "--out", str(tmp_path / "c")]) == 2
+    assert "--epochs must be a whole number > 0, got 0" in capsys.readouterr().err
+    assert clone.main([str(run), "--demos", str(tmp_path), "--out", str(tmp_path / "c")]) == 2
+    assert "has no oracle.json" in capsys.readouterr().err
+    assert clone.main([str(runs["sac"]), "--demos", str(demos), "--out", str(tmp_path / "c")]) == 2
+    assert "only ppo" in capsys.readouterr().err
+    assert clone.main([*args, "--actions", "flaps", "--out", str(tmp_path / "c")]) == 2
+    assert "--actions 'flaps' is not one of elevator, throttle" in capsys.readouterr().err
+    assert clone.main([*args, "--scenarios", "nose_low", "--out", str(tmp_path / "c")]) == 2
+    assert "no recovered start" in capsys.readouterr().err
+    assert not (tmp_path / "c").exists()
+
+
+def test_clone_of_one_action_keeps_the_others(runs, tmp_path):
+    """--actions throttle: the throttle goes to the demonstrations' idle, the elevator keeps
+    the policy's own action at the demonstrations' states (it is anchored there)."""
+    from agents import clone
+    from gtm_gym.policies import load_policy
+
+    run = runs["ppo"]
+    demos = _demo_folder(tmp_path / "demos", [[0.3, -0.5]] * 20)
+    out = tmp_path / "t"
+    args = [str(run), "--demos", str(demos), "--epochs", "200", "--lr", "3e-3", "--out", str(out)]
+    assert (
+        clone.main([*args, "--anchor-episodes", "0", "--batch-size", "8", "--first-steps", "10"])
+        == 0
+    )
+    rec = json.loads((out / "clone.json").read_text())
+    assert rec["n_demo_samples"] == 10 and rec["actions_cloned"] == ["elevator", "throttle"]
+    old, new = load_policy(run), load_policy(out)
+    samples, _ = clone.demonstrations([demos], run, old.normalizer)
+    before = old.model.predict(samples.obs, deterministic=True)[0]
+    after = new.model.predict(samples.obs, deterministic=True)[0]
+    # the first ten steps fitted: their throttle within 0.05 of the target (a tenth of the
+    # distance from idle), while the smoke policy did not fly it
+    assert np.abs(after[:10, 1] - (-0.5)).max() < 0.05 < np.abs(before[:10, 1] - (-0.5)).max()
+    out2 = tmp_path / "t2"
+    args2 = [*args[:-1], str(out2), "--anchor-episodes", "0", "--batch-size", "8"]
+    assert clone.main([*args2, "--actions", "throttle"]) == 0
+    new2 = load_policy(out2)
+    after2 = new2.model.predict(samples.obs, deterministic=True)[0]
+    assert np.abs(after2[:, 1] - (-0.5)).max() < 0.05
+    # the elevator held at the smoke policy's own, which is not the demonstrations' 0.3
+    assert np.abs(after2[:, 0] - before[:, 0]).max() < 0.05
+    assert np.abs(before[:, 0] - 0.3).min() > 0.1
+
+
 def _refused_resume(run, item, capsys) -> str:
     """The one-line error of a resume of ``run`` with ``--set item`` (exit status 2)."""
     with pytest.raises(SystemExit) as e:
