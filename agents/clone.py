@@ -26,11 +26,17 @@ The policy cloned is the one ``gtm-eval --policy RUN`` flies: ``best_model.zip``
 folder has one, else ``model.zip``. ``OUT`` is RUN's folder without its ``best_*`` files
 (they would be the uncloned policy, and evaluation prefers them), with the new ``model.zip``
 and ``clone.json``: the command, the demonstration folders and starts used, and the two
-losses before and after. Every file is
+losses before and after, and per action the policy's mean action (before the env's clip) over
+the demonstrations' states, before and after, against the targets'. Every file is
 written atomically. Same inputs and ``--seed``, same clone.
 
-Why: on the knife-edge starts (riding 2.5 g out of a steep, fast dive on the corrected fit)
-PPO's noise hides the edge; the oracle shows it (agents/pretrained/README.md).
+What it was for, and what it did (agents/pretrained/README.md, eighteenth session): PPO's
+Gaussian policy can hold a mean far past an action bound (the longitudinal cunis2019 policy's
+throttle averaged 2.9 over the nose_low demonstrations' states: full throttle through the
+dive, where the oracle idles), and its noise then never reaches the other actions. Cloning
+the throttle alone moved that mean inside the box, and a PPO resume from the clone learnt the
+steep, fast nose_low corner (63 % -> 97 %). Cloning the elevator of the oracle's flights hurt
+every time: they ride the load-factor limit, and the copy's errors cross it.
 """
 
 from __future__ import annotations
@@ -216,7 +222,11 @@ def fit(
                 float(_action_error_sq(mean_action(a_obs), a_act)),
             )
 
-    before = losses()
+    def mean_of_means() -> list[float]:
+        with torch.no_grad():
+            return [round(float(v), 4) for v in mean_action(d_obs).mean(0)]
+
+    before, means_before = losses(), mean_of_means()
     n_d, n_a = len(d_obs), len(a_obs)
     # one pass over the demonstrations per epoch, each batch with anchors in the same share
     n_batches = max(1, math.ceil(n_d / batch_size))
@@ -240,6 +250,12 @@ def fit(
         "anchor_loss_before": before[1],
         "demo_loss_after": after[0],
         "anchor_loss_after": after[1],
+        # per action, over the demonstrations' states: the policy's mean action before the
+        # env's clip to [-1, 1] (a mean far past a bound is one PPO's noise never moves off
+        # it), before and after the fit, and the targets' mean
+        "policy_mean_action_before": means_before,
+        "policy_mean_action_after": mean_of_means(),
+        "target_mean_action": [round(float(v), 4) for v in d_act.mean(0)],
     }
 
 
