@@ -80,6 +80,8 @@ ORACLE_DATA: dict[tuple[str, str], tuple[str | tuple[str, ...], str]] = {
             # stall and high_bank, the two scenarios furthest from the goal: seeds 0-19 (the
             # first ten are oracle_full_cunis2019's rows, solved with the same settings)
             "benchmarks/results/oracle_full_cunis2019_20/oracle.csv",
+            # the same two to seed 29 (seeds 0-19 are the _20 rows, copied: same settings)
+            "benchmarks/results/oracle_full_cunis2019_30/oracle.csv",
         ),
         "configs/benchmarks/full_cunis2019.yaml",
     ),
