@@ -12,7 +12,7 @@ env_kwargs:
     flight_path: 0.5
 algo: ppo
 n_envs: 64
-n_timesteps: 29250000
+n_timesteps: 33250000
 seed: 0
 normalize: true
 progress_bar: false
@@ -33,7 +33,7 @@ hyperparams:
   n_epochs: 5
   gamma: 0.998
   gae_lambda: 0.95
-  learning_rate: lin_1e-4
+  learning_rate: lin_5e-5
   clip_range: 0.2
   ent_coef: 0.0
   policy_kwargs:
