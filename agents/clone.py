@@ -26,8 +26,11 @@ The policy cloned is the one ``gtm-eval --policy RUN`` flies: ``best_model.zip``
 folder has one, else ``model.zip``. ``OUT`` is RUN's folder without its ``best_*`` files
 (they would be the uncloned policy, and evaluation prefers them), with the new ``model.zip``
 and ``clone.json``: the command, the demonstration folders and starts used, and the two
-losses before and after, and per action the policy's mean action (before the env's clip) over
-the demonstrations' states, before and after, against the targets'. Every file is
+losses before and after (the anchors' ``null`` without anchors), and per action the policy's
+mean action (before the env's clip) over the demonstrations' states, before and after,
+against the targets', and the share of those states where the mean lies past a bound the
+target is not at (``policy_saturated_*``: there the clip hides every change of the mean, and
+PPO's noise rarely reaches past it). Every file is
 written atomically. Same inputs and ``--seed``, same clone.
 
 What it was for, and what it did (agents/pretrained/README.md, eighteenth session): PPO's
@@ -215,18 +218,25 @@ def fit(
         )
         return policy.action_net(latent)
 
-    def losses() -> tuple[float, float]:
+    def losses() -> tuple[float, float | None]:
         with torch.no_grad():
-            return (
-                float(_action_error_sq(mean_action(d_obs), d_act)),
-                float(_action_error_sq(mean_action(a_obs), a_act)),
-            )
+            anchor_loss = float(_action_error_sq(mean_action(a_obs), a_act)) if len(a_obs) else None
+            return float(_action_error_sq(mean_action(d_obs), d_act)), anchor_loss
+
+    def saturated() -> list[float]:
+        """Per action, the share of demonstration states where the mean is past a bound
+        the target is not at (the clip hides every change of the mean there)."""
+        with torch.no_grad():
+            m = mean_action(d_obs)
+            hi = (m > 1.0) & (d_act < 1.0 - BOUND_TOLERANCE)
+            lo = (m < -1.0) & (d_act > -1.0 + BOUND_TOLERANCE)
+            return [round(float(v), 4) for v in (hi | lo).float().mean(0)]
 
     def mean_of_means() -> list[float]:
         with torch.no_grad():
             return [round(float(v), 4) for v in mean_action(d_obs).mean(0)]
 
-    before, means_before = losses(), mean_of_means()
+    before, means_before, saturated_before = losses(), mean_of_means(), saturated()
     n_d, n_a = len(d_obs), len(a_obs)
     # one pass over the demonstrations per epoch, each batch with anchors in the same share
     n_batches = max(1, math.ceil(n_d / batch_size))
@@ -256,6 +266,8 @@ def fit(
         "policy_mean_action_before": means_before,
         "policy_mean_action_after": mean_of_means(),
         "target_mean_action": [round(float(v), 4) for v in d_act.mean(0)],
+        "policy_saturated_before": saturated_before,
+        "policy_saturated_after": saturated(),
     }
 
 
@@ -423,11 +435,16 @@ def main(argv: list[str] | None = None) -> int:
     except (CloneError, PolicyLoadError) as e:
         print(e, file=sys.stderr)
         return 2
+    anchors_said = (
+        f", anchor loss {rec['anchor_loss_before']:.4g} -> {rec['anchor_loss_after']:.4g}"
+        if rec["n_anchor_samples"]
+        else ""
+    )
     print(
         f"{rec['n_demo_samples']} demonstration steps from {len(rec['starts'])} starts, "
         f"{rec['n_anchor_samples']} anchor steps; demo loss {rec['demo_loss_before']:.4g} -> "
-        f"{rec['demo_loss_after']:.4g}, anchor loss {rec['anchor_loss_before']:.4g} -> "
-        f"{rec['anchor_loss_after']:.4g}; wrote {args.out}"
+        f"{rec['demo_loss_after']:.4g}{anchors_said}; saturated share per action "
+        f"{rec['policy_saturated_before']} -> {rec['policy_saturated_after']}; wrote {args.out}"
     )
     return 0
 

@@ -309,8 +309,12 @@ def test_clone_of_one_action_keeps_the_others(runs, tmp_path):
         clone.main([*args, "--anchor-episodes", "0", "--batch-size", "8", "--first-steps", "10"])
         == 0
     )
-    rec = json.loads((out / "clone.json").read_text())
+    # strict JSON (no NaN for the loss of anchors there are none of)
+    rec = json.loads((out / "clone.json").read_text(), parse_constant=pytest.fail)
     assert rec["n_demo_samples"] == 10 and rec["actions_cloned"] == ["elevator", "throttle"]
+    assert rec["anchor_loss_before"] is None and rec["anchor_loss_after"] is None
+    # the fit brings the throttle inside the box wherever the target is (-0.5 is)
+    assert rec["policy_saturated_after"][1] == 0.0
     old, new = load_policy(run), load_policy(out)
     samples, _ = clone.demonstrations([demos], run, old.normalizer)
     before = old.model.predict(samples.obs, deterministic=True)[0]
