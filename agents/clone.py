@@ -3,7 +3,8 @@
 Run: ``python -m agents.clone RUN --demos DEMOS [DEMOS ...] --out OUT``, where each
 ``DEMOS`` is a ``gtm-oracle --out`` folder (``oracle.json``: the least-loss action sequence
 of every start it recovered). Then ``gtm-eval --policy OUT ...``, or ``gtm-train --resume
-OUT ...`` to go on with PPO from the clone.
+OUT ...`` to go on with PPO from the clone. ``--report`` instead of ``--out`` only measures:
+the policy's loss and saturation on the demonstrations (below), fitting and writing nothing.
 
 What it does:
 
@@ -274,7 +275,7 @@ def fit(
 def clone(
     run: str | Path,
     demos: list[str | Path],
-    out: str | Path,
+    out: str | Path | None,
     *,
     epochs: int = 50,
     lr: float = 1e-4,
@@ -306,10 +307,14 @@ def clone(
         ("--first-steps", 1 if first_steps is None else first_steps, True, False),
     ):
         _positive(name, float(value), whole, zero)
-    run, out = Path(run), Path(out)
+    run = Path(run)
+    report_only = out is None  # the statistics before any fit; nothing fitted or written
+    if report_only:
+        epochs, anchor_episodes = 0, 0
+    out = None if report_only else Path(out)
     if not run.is_dir():
         raise CloneError(f"clone: RUN {run} is not a run or policy folder")
-    if out.exists():
+    if out is not None and out.exists():
         raise CloneError(f"clone: --out {out} exists (choose a new folder)")
     cfg = run_config(model_path(run))
     if cfg.get("algo", "ppo") != "ppo":
@@ -354,12 +359,6 @@ def clone(
         batch_size=batch_size,
         seed=seed,
     )
-    tmp = out.with_name(out.name + ".tmp")
-    shutil.rmtree(tmp, ignore_errors=True)
-    shutil.copytree(
-        run, tmp, ignore=shutil.ignore_patterns("best_*", ".lock", "*.tmp", "clone.json")
-    )
-    save_model(model, tmp / "model.zip")
     record = {
         "command": command,
         "run": str(run),
@@ -372,6 +371,14 @@ def clone(
         "starts": used,
         **stats,
     }
+    if out is None:
+        return record
+    tmp = out.with_name(out.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copytree(
+        run, tmp, ignore=shutil.ignore_patterns("best_*", ".lock", "*.tmp", "clone.json")
+    )
+    save_model(model, tmp / "model.zip")
     atomic_write_text(tmp / "clone.json", json.dumps(record, indent=1))
     tmp.rename(out)
     return record
@@ -383,7 +390,13 @@ def main(argv: list[str] | None = None) -> int:
         "run", help="PPO run or policy folder (config.yaml, model.zip, vecnormalize.pkl)"
     )
     ap.add_argument("--demos", nargs="+", required=True, help="gtm-oracle --out folders")
-    ap.add_argument("--out", required=True, help="new folder for the cloned policy")
+    ap.add_argument("--out", help="new folder for the cloned policy")
+    ap.add_argument(
+        "--report",
+        action="store_true",
+        help="only print the policy's loss and saturation on the demonstrations (no fit, "
+        "nothing written, no --out)",
+    )
     ap.add_argument("--epochs", type=int, default=50, help="passes over the demonstrations")
     ap.add_argument("--lr", type=float, default=1e-4, help="Adam's learning rate")
     ap.add_argument(
@@ -412,6 +425,8 @@ def main(argv: list[str] | None = None) -> int:
         "policy's own at the demonstrations' states",
     )
     args = ap.parse_args(argv)
+    if (args.out is None) != args.report:
+        ap.error("give --out (to clone) or --report (to only measure), not both or neither")
     from gtm_gym.policies import PolicyLoadError
 
     command = "python -m agents.clone " + shlex.join(sys.argv[1:] if argv is None else argv)
@@ -435,6 +450,21 @@ def main(argv: list[str] | None = None) -> int:
     except (CloneError, PolicyLoadError) as e:
         print(e, file=sys.stderr)
         return 2
+    if args.report:
+        from .evaluate import ACTION_NAMES
+
+        names = ACTION_NAMES[len(rec["policy_saturated_before"])]
+        print(
+            f"{rec['n_demo_samples']} demonstration steps from {len(rec['starts'])} starts; "
+            f"demo loss {rec['demo_loss_before']:.4g}; per action: policy mean / target mean, "
+            "share of states with the mean past a bound the target is not at"
+        )
+        for k, name in enumerate(names):
+            print(
+                f"  {name:9s} {rec['policy_mean_action_before'][k]:7.3f} / "
+                f"{rec['target_mean_action'][k]:7.3f}   {rec['policy_saturated_before'][k]:.1%}"
+            )
+        return 0
     anchors_said = (
         f", anchor loss {rec['anchor_loss_before']:.4g} -> {rec['anchor_loss_after']:.4g}"
         if rec["n_anchor_samples"]

@@ -279,6 +279,15 @@ def test_clone_moves_only_the_actor_towards_the_demonstrations(runs, tmp_path, c
     ):
         assert torch.equal(a, b), name
     capsys.readouterr()
+    # --report measures only: the policy's own actions against the targets, nothing written
+    before_files = sorted(p.name for p in tmp_path.iterdir())
+    assert clone.main([str(run), "--demos", str(demos), "--report"]) == 0
+    out = capsys.readouterr().out
+    assert "20 demonstration steps from 1 starts" in out and "throttle" in out
+    assert sorted(p.name for p in tmp_path.iterdir()) == before_files
+    with pytest.raises(SystemExit):
+        clone.main([str(run), "--demos", str(demos), "--report", "--out", str(tmp_path / "c")])
+    capsys.readouterr()
     # refusals name the argument and write nothing
     assert clone.main([*args, "--out", str(tmp_path / "a")]) == 2
     assert "--out" in capsys.readouterr().err
