@@ -172,6 +172,11 @@ def anchors(
     return Samples(np.concatenate(obs_rows), np.concatenate(act_rows))
 
 
+def _at_bounds(target):
+    """Masks of the targets at the upper and at the lower action bound."""
+    return target >= 1.0 - BOUND_TOLERANCE, target <= -1.0 + BOUND_TOLERANCE
+
+
 def _action_error_sq(mean, target):
     """Mean squared error between the action the env flies (the mean clipped to the box) and
     the target, with one-sided targets at the bounds. Beyond a bound the mean still feels
@@ -182,8 +187,7 @@ def _action_error_sq(mean, target):
 
     clipped = mean.clamp(-1.0, 1.0)
     err = (clipped - target) + BEYOND_BOUND_SLOPE * (mean - clipped)
-    at_hi = target >= 1.0 - BOUND_TOLERANCE
-    at_lo = target <= -1.0 + BOUND_TOLERANCE
+    at_hi, at_lo = _at_bounds(target)
     err = torch.where(at_hi & (err > 0), torch.zeros_like(err), err)
     err = torch.where(at_lo & (err < 0), torch.zeros_like(err), err)
     return (err**2).mean()
@@ -229,9 +233,9 @@ def fit(
         the target is not at (the clip hides every change of the mean there)."""
         with torch.no_grad():
             m = mean_action(d_obs)
-            hi = (m > 1.0) & (d_act < 1.0 - BOUND_TOLERANCE)
-            lo = (m < -1.0) & (d_act > -1.0 + BOUND_TOLERANCE)
-            return [round(float(v), 4) for v in (hi | lo).float().mean(0)]
+            at_hi, at_lo = _at_bounds(d_act)
+            past = ((m > 1.0) & ~at_hi) | ((m < -1.0) & ~at_lo)
+            return [round(float(v), 4) for v in past.float().mean(0)]
 
     def mean_of_means() -> list[float]:
         with torch.no_grad():
