@@ -31,8 +31,9 @@ losses before and after (the anchors' ``null`` without anchors), and per action 
 mean action (before the env's clip) over the demonstrations' states, before and after,
 against the targets', and the share of those states where the mean lies past a bound the
 target is not at (``policy_saturated_*``: there the clip hides every change of the mean, and
-PPO's noise rarely reaches past it). Every file is
-written atomically. Same inputs and ``--seed``, same clone.
+PPO's noise rarely reaches past it). Where RUN was itself cloned, its ``clone.json``
+travels on under ``earlier_clones`` (oldest first), so a folder keeps its whole lineage.
+Every file is written atomically. Same inputs and ``--seed``, same clone.
 
 What it was for, and what it did (agents/pretrained/README.md, eighteenth session): PPO's
 Gaussian policy can hold a mean far past an action bound (the longitudinal cunis2019 policy's
@@ -377,6 +378,10 @@ def clone(
     }
     if out is None:
         return record
+    earlier = run / "clone.json"
+    if earlier.is_file():
+        prev = json.loads(earlier.read_text(encoding="utf-8"))
+        record["earlier_clones"] = [*prev.pop("earlier_clones", []), prev]
     tmp = out.with_name(out.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     shutil.copytree(

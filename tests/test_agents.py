@@ -278,6 +278,12 @@ def test_clone_moves_only_the_actor_towards_the_demonstrations(runs, tmp_path, c
         new.policy.state_dict().items(), again.policy.state_dict().items(), strict=True
     ):
         assert torch.equal(a, b), name
+    # a clone of a clone keeps the first one's record (its lineage) under earlier_clones
+    first = json.loads((tmp_path / "a" / "clone.json").read_text())
+    again_args = [str(tmp_path / "a"), *args[1:4], "1", *args[5:]]
+    assert clone.main([*again_args, "--out", str(tmp_path / "d")]) == 0
+    second = json.loads((tmp_path / "d" / "clone.json").read_text())
+    assert second["earlier_clones"] == [first] and second["run"] == str(tmp_path / "a")
     capsys.readouterr()
     # --report measures only: the policy's own actions against the targets, nothing written
     before_files = sorted(p.name for p in tmp_path.iterdir())
