@@ -12,7 +12,7 @@ env_kwargs:
     flight_path: 0.5
 algo: ppo
 n_envs: 64
-n_timesteps: 33250000
+n_timesteps: 37250000
 seed: 0
 normalize: true
 progress_bar: false
