@@ -204,8 +204,9 @@ def fit(
     anchor_weight: float,
     batch_size: int,
     seed: int,
-) -> dict[str, float]:
-    """Train the actor of the SB3 PPO ``model`` in place; the losses before and after."""
+) -> dict:
+    """Train the actor of the SB3 PPO ``model`` in place; the losses and the demonstration
+    statistics (``policy_mean_action_*``, ``policy_saturated_*``) before and after."""
     import torch
 
     torch.manual_seed(seed)
@@ -224,25 +225,24 @@ def fit(
         )
         return policy.action_net(latent)
 
-    def losses() -> tuple[float, float | None]:
-        with torch.no_grad():
-            anchor_loss = float(_action_error_sq(mean_action(a_obs), a_act)) if len(a_obs) else None
-            return float(_action_error_sq(mean_action(d_obs), d_act)), anchor_loss
-
-    def saturated() -> list[float]:
-        """Per action, the share of demonstration states where the mean is past a bound
-        the target is not at (the clip hides every change of the mean there)."""
+    def snapshot() -> dict:
+        """The losses and, per action over the demonstrations' states, the policy's mean
+        action before the env's clip to [-1, 1] (a mean far past a bound is one PPO's noise
+        never moves off it) and the share of states where that mean is past a bound the
+        target is not at (the clip hides every change of the mean there): one pass."""
         with torch.no_grad():
             m = mean_action(d_obs)
             at_hi, at_lo = _at_bounds(d_act)
             past = ((m > 1.0) & ~at_hi) | ((m < -1.0) & ~at_lo)
-            return [round(float(v), 4) for v in past.float().mean(0)]
+            anchor_loss = float(_action_error_sq(mean_action(a_obs), a_act)) if len(a_obs) else None
+            return {
+                "demo_loss": float(_action_error_sq(m, d_act)),
+                "anchor_loss": anchor_loss,
+                "policy_mean_action": [round(float(v), 4) for v in m.mean(0)],
+                "policy_saturated": [round(float(v), 4) for v in past.float().mean(0)],
+            }
 
-    def mean_of_means() -> list[float]:
-        with torch.no_grad():
-            return [round(float(v), 4) for v in mean_action(d_obs).mean(0)]
-
-    before, means_before, saturated_before = losses(), mean_of_means(), saturated()
+    before = snapshot()
     n_d, n_a = len(d_obs), len(a_obs)
     # one pass over the demonstrations per epoch, each batch with anchors in the same share
     n_batches = max(1, math.ceil(n_d / batch_size))
@@ -260,20 +260,17 @@ def fit(
             loss.backward()
             opt.step()
     policy.eval()
-    after = losses()
+    after = snapshot()
     return {
-        "demo_loss_before": before[0],
-        "anchor_loss_before": before[1],
-        "demo_loss_after": after[0],
-        "anchor_loss_after": after[1],
-        # per action, over the demonstrations' states: the policy's mean action before the
-        # env's clip to [-1, 1] (a mean far past a bound is one PPO's noise never moves off
-        # it), before and after the fit, and the targets' mean
-        "policy_mean_action_before": means_before,
-        "policy_mean_action_after": mean_of_means(),
+        "demo_loss_before": before["demo_loss"],
+        "anchor_loss_before": before["anchor_loss"],
+        "demo_loss_after": after["demo_loss"],
+        "anchor_loss_after": after["anchor_loss"],
+        "policy_mean_action_before": before["policy_mean_action"],
+        "policy_mean_action_after": after["policy_mean_action"],
         "target_mean_action": [round(float(v), 4) for v in d_act.mean(0)],
-        "policy_saturated_before": saturated_before,
-        "policy_saturated_after": saturated(),
+        "policy_saturated_before": before["policy_saturated"],
+        "policy_saturated_after": after["policy_saturated"],
     }
 
 
@@ -313,14 +310,19 @@ def clone(
     ):
         _positive(name, float(value), whole, zero)
     run = Path(run)
-    report_only = out is None  # the statistics before any fit; nothing fitted or written
-    if report_only:
+    if out is None:  # --report: the statistics before any fit; nothing fitted or written
         epochs, anchor_episodes = 0, 0
-    out = None if report_only else Path(out)
+    else:
+        out = Path(out)
     if not run.is_dir():
         raise CloneError(f"clone: RUN {run} is not a run or policy folder")
     if out is not None and out.exists():
         raise CloneError(f"clone: --out {out} exists (choose a new folder)")
+    earlier = run / "clone.json"  # read before the work, so a bad one stops it first
+    try:
+        prev = json.loads(earlier.read_text(encoding="utf-8")) if earlier.is_file() else None
+    except ValueError as e:
+        raise CloneError(f"clone: RUN {run} has an unreadable clone.json ({e})") from None
     cfg = run_config(model_path(run))
     if cfg.get("algo", "ppo") != "ppo":
         raise CloneError(f"clone: RUN {run} is a {cfg.get('algo')} run; only ppo is supported")
@@ -378,9 +380,7 @@ def clone(
     }
     if out is None:
         return record
-    earlier = run / "clone.json"
-    if earlier.is_file():
-        prev = json.loads(earlier.read_text(encoding="utf-8"))
+    if prev is not None:
         record["earlier_clones"] = [*prev.pop("earlier_clones", []), prev]
     tmp = out.with_name(out.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)

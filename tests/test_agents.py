@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -307,7 +308,37 @@ def test_clone_moves_only_the_actor_towards_the_demonstrations(runs, tmp_path, c
     assert "--actions 'flaps' is not one of elevator, throttle" in capsys.readouterr().err
     assert clone.main([*args, "--scenarios", "nose_low", "--out", str(tmp_path / "c")]) == 2
     assert "no recovered start" in capsys.readouterr().err
+    (tmp_path / "a" / "clone.json").write_text("{not json")
+    assert clone.main([str(tmp_path / "a"), *args[1:], "--out", str(tmp_path / "c")]) == 2
+    assert "has an unreadable clone.json" in capsys.readouterr().err
     assert not (tmp_path / "c").exists()
+
+
+def test_clone_moves_a_mean_held_past_a_bound(runs, tmp_path):
+    """The case cloning was built for: a throttle mean far past full, where the env's clip
+    hides it (and PPO's noise never reaches idle). The loss's slope beyond the bound moves it
+    back to the target, and clone.json's saturation share says before and after."""
+    import torch
+    from stable_baselines3 import PPO
+
+    from agents import clone
+    from gtm_gym.policies import model_path
+
+    run = tmp_path / "saturated"
+    shutil.copytree(runs["ppo"], run, ignore=shutil.ignore_patterns("best_*"))
+    model = PPO.load(model_path(runs["ppo"]), device="cpu")
+    with torch.no_grad():
+        model.policy.action_net.bias[1] += 5.0  # the throttle mean about +5: full, clipped
+    model.save(run / "model.zip")
+    demos = _demo_folder(tmp_path / "demos", [[0.3, -0.5]] * 20)
+    out = tmp_path / "t"
+    args = [str(run), "--demos", str(demos), "--epochs", "200", "--lr", "3e-3", "--out", str(out)]
+    assert clone.main([*args, "--anchor-episodes", "0", "--batch-size", "8"]) == 0
+    rec = json.loads((out / "clone.json").read_text())
+    assert rec["policy_mean_action_before"][1] > 3.0
+    assert rec["policy_saturated_before"][1] == 1.0 and rec["policy_saturated_after"][1] == 0.0
+    # within 0.05 of the target: a tenth of the distance from idle, a 100th of where it began
+    assert abs(rec["policy_mean_action_after"][1] - (-0.5)) < 0.05
 
 
 def test_clone_of_one_action_keeps_the_others(runs, tmp_path):
@@ -328,7 +359,8 @@ def test_clone_of_one_action_keeps_the_others(runs, tmp_path):
     rec = json.loads((out / "clone.json").read_text(), parse_constant=pytest.fail)
     assert rec["n_demo_samples"] == 10 and rec["actions_cloned"] == ["elevator", "throttle"]
     assert rec["anchor_loss_before"] is None and rec["anchor_loss_after"] is None
-    # the fit brings the throttle inside the box wherever the target is (-0.5 is)
+    # no state left with the throttle mean past a bound the target (-0.5) is not at (the
+    # smoke policy starts inside the box: the next test starts it past full)
     assert rec["policy_saturated_after"][1] == 0.0
     old, new = load_policy(run), load_policy(out)
     samples, _ = clone.demonstrations([demos], run, old.normalizer)
