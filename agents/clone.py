@@ -159,8 +159,8 @@ def anchors(
     while live.any():
         idx = np.flatnonzero(live)
         x = obs[idx] if normalizer is None else normalizer(obs[idx])
+        # SB3's predict already clips a Box action to the space, the env's [-1, 1]
         a, _ = model.predict(np.asarray(x, dtype=np.float32), deterministic=True)
-        a = np.clip(a, -1.0, 1.0)
         obs_rows.append(np.asarray(x, dtype=np.float32))
         act_rows.append(a.astype(np.float32))
         for j, i in enumerate(idx):
