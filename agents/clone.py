@@ -326,7 +326,7 @@ def clone(
     cfg = run_config(model_path(run))
     if cfg.get("algo", "ppo") != "ppo":
         raise CloneError(f"clone: RUN {run} is a {cfg.get('algo')} run; only ppo is supported")
-    loaded = load_policy(run)
+    loaded = load_policy(run, training=True)  # its model is saved and trained on
     model = loaded.model
     env_id = cfg.get("env_id")
     if not isinstance(env_id, str):

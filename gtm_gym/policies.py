@@ -111,8 +111,17 @@ def run_config(model: str | os.PathLike) -> dict:
     return data
 
 
-def load_model(path: str | os.PathLike, algo: str | None = None) -> Any:
-    """An SB3 model from a zip (the algorithm from the run's config.yaml or tried in turn)."""
+#: What an inference load puts in place of the saved learning-rate schedules: a resumed run
+#: pickles its schedule as an object of the training tools (``agents.train.PhaseSchedule``),
+#: and unpickling it would import them; flying a policy never steps its optimiser.
+_INFERENCE_SCHEDULES = {"learning_rate": 0.0, "lr_schedule": lambda _progress: 0.0}
+
+
+def load_model(path: str | os.PathLike, algo: str | None = None, *, training: bool = False) -> Any:
+    """An SB3 model from a zip (the algorithm from the run's config.yaml or tried in turn).
+    Without ``training`` its learning-rate schedules are not unpickled (they are replaced by
+    0): enough to fly it, not to train it on; a model to be trained further and saved (the
+    behaviour clone) needs ``training=True``."""
     path = Path(path)
     if not path.is_file():
         raise PolicyLoadError(f"model file not found: {path}")
@@ -125,7 +134,9 @@ def load_model(path: str | os.PathLike, algo: str | None = None) -> Any:
     for name in names:
         cls = _algo_class(name)  # ImportError (the extra) is not a load error: let it out
         try:
-            return cls.load(str(path), device="cpu")
+            return cls.load(
+                str(path), device="cpu", custom_objects=None if training else _INFERENCE_SCHEDULES
+            )
         except Exception as e:  # whatever this algorithm fails on, try the next one
             errors.append(f"{name}: {e}")
     raise PolicyLoadError(f"cannot load model file {path}: {'; '.join(errors)}")
@@ -204,6 +215,7 @@ def load_policy(
     normalize: bool = True,
     observation_shape: tuple[int, ...] | None = None,
     action_shape: tuple[int, ...] | None = None,
+    training: bool = False,
 ) -> LoadedPolicy:
     """The model and normalisation of a run directory, a policy directory or a model.zip.
 
@@ -213,7 +225,7 @@ def load_policy(
     config.yaml says ``normalize: false``, the model gets raw observations. Given the
     env's ``observation_shape`` and ``action_shape``, a model or a normalisation of other
     shapes (a policy of the other variant) is refused. Every refusal is a
-    :class:`PolicyLoadError` naming the file.
+    :class:`PolicyLoadError` naming the file. ``training``: as :func:`load_model`.
     """
     path = model_path(policy)
     if not path.is_file():
@@ -228,7 +240,7 @@ def load_policy(
             f"no {candidates[-1].name} beside {path}: the policy would see raw observations "
             "(to evaluate it without normalisation anyway: --no-normalize)"
         )
-    model = load_model(path, cfg.get("algo"))
+    model = load_model(path, cfg.get("algo"), training=training)
     trained_on = f" (trained on {cfg['env_id']})" if isinstance(cfg.get("env_id"), str) else ""
     m_obs = getattr(model.observation_space, "shape", None)
     m_act = getattr(model.action_space, "shape", None)

@@ -146,3 +146,17 @@ def test_one_version_source():
     module, name = attr.rsplit(".", 1)
     assert getattr(importlib.import_module(module), name) == gtm_gym.__version__
     assert gtm_gym.__version__.count(".") == 2
+
+
+def test_only_a_training_load_unpickles_the_saved_learning_rate_schedule():
+    """A resumed run saves its learning-rate schedule as an object of the training tools: an
+    inference load puts 0 in its place (nothing of the tools imported, the replay test above),
+    while a training load (the behaviour clone, whose model is trained on) keeps the saved one."""
+    pytest.importorskip("stable_baselines3")
+    if not (PRETRAINED / "model.zip").is_file():
+        pytest.skip("no pretrained longitudinal policy")
+    kept = policies.load_model(PRETRAINED / "model.zip", "ppo", training=True)
+    flown = policies.load_model(PRETRAINED / "model.zip", "ppo")
+    assert type(kept.learning_rate).__name__ == "PhaseSchedule"
+    assert 0.0 < kept.lr_schedule(0.1) <= 3e-4
+    assert flown.lr_schedule(0.1) == 0.0 and flown.learning_rate == 0.0
