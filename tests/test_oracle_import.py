@@ -218,3 +218,34 @@ def test_report_table_flies_the_stored_plan():
     first = table[2].split(" | ")
     assert first[5] == "0.0"  # bank
     assert first[6:8] == [f"{acts[0, 0]:+.2f}", f"{acts[0, 1]:+.2f} |"]
+
+
+def test_stored_longitudinal_demonstrations_replay_to_their_recoveries():
+    """The oracle flights agents.clone learns from (benchmarks/results/*_demos, longitudinal)
+    are the env's own: each stored recovery, replayed through gym.make with its suite's env
+    arguments (the 2.4 g limit, the fit) from its seed, ends in success with its stored
+    altitude loss bit for bit, and every start the CSV calls found is in the JSON."""
+    import json
+
+    import numpy as np
+
+    from agents.oracle import read_results, replay, suite_env_kwargs
+
+    folders = sorted((ROOT / "benchmarks/results").glob("oracle_longitudinal*_demos"))
+    assert len(folders) >= 3, folders
+    for folder in folders:
+        data = json.loads((folder / "oracle.json").read_text())
+        kw = suite_env_kwargs(data["command"], root=ROOT)
+        assert kw["failure"]["nz_max"] == 2.4, folder
+        found = [r for r in data["results"] if r["found"]]
+        csv_found = {
+            (r["scenario"], int(r["seed"]))
+            for r in read_results(folder / "oracle.csv")
+            if r["found"]
+        }
+        assert {(r["scenario"], int(r["seed"])) for r in found} == csv_found, folder
+        for r in found:
+            rp = replay(r["env_id"], r["scenario"], int(r["seed"]), np.array(r["actions"]), kw)
+            where = f"{folder.name} {r['scenario']} seed {r['seed']}"
+            assert rp["metrics"]["termination_reason"] == "success", where
+            assert rp["metrics"]["altitude_loss_m"] == r["replay_altitude_loss_m"], where
