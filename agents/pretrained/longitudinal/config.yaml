@@ -8,7 +8,7 @@ env_kwargs:
     altitude_loss: 3.0
 algo: ppo
 n_envs: 64
-n_timesteps: 15000000
+n_timesteps: 13250000
 seed: 0
 normalize: true
 progress_bar: false
@@ -29,7 +29,7 @@ hyperparams:
   n_epochs: 5
   gamma: 0.998
   gae_lambda: 0.95
-  learning_rate: lin_3e-4
+  learning_rate: lin_5e-5
   clip_range: 0.2
   ent_coef: 0.0
   policy_kwargs:
