@@ -12,6 +12,9 @@ table's oracle columns for that policy (:func:`agents.oracle.compare`), without 
 
     python benchmarks/oracle_summary.py benchmarks/results/oracle_longitudinal \\
         --policy-results runs/results/longitudinal-longitudinal/results.json
+
+Given several results files (two policies on the same suite), each file's columns are over
+the starts every file recovers, so that the loss ratios compare the same flights.
 """
 
 from __future__ import annotations
@@ -47,6 +50,18 @@ def pitch_ranges(rows: list[dict], env_kwargs: dict) -> list[str]:
     ]
 
 
+def _on_starts_all_recover(per_file: list[dict]) -> list[dict]:
+    """Each file's episodes (scenario -> episodes) of only the starts every file recovers."""
+    out: list[dict] = [{} for _ in per_file]
+    for scenario in set.intersection(*(set(eps) for eps in per_file)):
+        keep = set.intersection(
+            *({int(e["seed"]) for e in eps[scenario] if e["recovered"]} for eps in per_file)
+        )
+        for i, eps in enumerate(per_file):
+            out[i][scenario] = [e for e in eps[scenario] if int(e["seed"]) in keep]
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+", help="results folders with oracle.csv")
@@ -54,16 +69,21 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--policy-results",
         metavar="RESULTS_JSON",
-        help="gtm-eval's results.json on the same suite: the oracle columns for that policy",
+        nargs="+",
+        default=[],
+        help="gtm-eval's results.json on the same suite: the oracle columns for that policy "
+        "(several: each over the starts every one recovers)",
     )
     args = ap.parse_args(argv)
-    episodes = None
-    if args.policy_results:
+    per_file = []
+    for name in args.policy_results:
         try:
-            episodes = json.loads(Path(args.policy_results).read_text(encoding="utf-8"))["episodes"]
+            per_file.append(json.loads(Path(name).read_text(encoding="utf-8"))["episodes"])
         except (OSError, ValueError, KeyError, TypeError) as e:
-            print(f"oracle_summary: --policy-results {args.policy_results}: {e}", file=sys.stderr)
+            print(f"oracle_summary: --policy-results {name}: {e}", file=sys.stderr)
             return 2
+    if len(per_file) > 1:
+        per_file = _on_starts_all_recover(per_file)
     for folder in args.folders:
         path = Path(folder) / "oracle.csv"
         if not path.is_file():
@@ -76,7 +96,9 @@ def main(argv=None) -> int:
         if args.pitch:
             command = first_line.removeprefix("# regenerate: ")
             print("\n".join(pitch_ranges(rows, oracle.suite_env_kwargs(command))))
-        if episodes is not None:
+        for name, episodes in zip(args.policy_results, per_file, strict=True):
+            if len(per_file) > 1:
+                print(f"{name}, on the starts every results file recovers:")
             print(oracle.comparison_markdown(oracle.compare(rows, episodes)))
     return 0
 

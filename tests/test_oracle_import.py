@@ -249,3 +249,34 @@ def test_stored_longitudinal_demonstrations_replay_to_their_recoveries():
             where = f"{folder.name} {r['scenario']} seed {r['seed']}"
             assert rp["metrics"]["termination_reason"] == "success", where
             assert rp["metrics"]["altitude_loss_m"] == r["replay_altitude_loss_m"], where
+
+
+def test_summary_compares_several_policies_on_the_starts_all_recover(tmp_path, capsys):
+    """--policy-results A B: each file's columns over the starts every file recovers, so a
+    policy that also recovers a start the other misses is not charged for it in the ratio."""
+    import json
+
+    from agents.oracle import read_results
+    from tests.script_util import ROOT, load_script
+
+    folder = ROOT / "benchmarks/results/oracle_longitudinal"
+    rows = [r for r in read_results(folder / "oracle.csv") if r["scenario"] == "nose_low"]
+    recovered = [r for r in rows if r["replay_termination_reason"] == "success"]
+    paths = []
+    for name, factor, miss in (("a", 2.0, None), ("b", 3.0, int(recovered[0]["seed"]))):
+        eps = [
+            {
+                "seed": int(r["seed"]),
+                "recovered": r in recovered and int(r["seed"]) != miss,
+                "altitude_loss_m": factor * max(1.0, float(r["replay_altitude_loss_m"])),
+            }
+            for r in rows
+        ]
+        paths.append(tmp_path / f"{name}.json")
+        paths[-1].write_text(json.dumps({"episodes": {"nose_low": eps}}))
+    mod = load_script("benchmarks/oracle_summary.py")
+    assert mod.main([str(folder), "--policy-results", *map(str, paths)]) == 0
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("| nose_low |")]
+    cells = [[c.strip() for c in ln.strip().strip("|").split("|")] for ln in lines]
+    assert [c[1] for c in cells] == [str(len(recovered) - 1)] * 2  # the start b misses is out
+    assert [c[4] for c in cells] == ["2.00 [2.00, 2.00]", "3.00 [3.00, 3.00]"]

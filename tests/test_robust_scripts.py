@@ -69,8 +69,10 @@ def test_perturbation_failures_reads_the_drawn_parameters():
         mod.positions(dict(results, env_kwargs={}))
 
 
-def _results(path, recovered: dict[int, bool]):
+def _results(path, recovered: dict[int, bool], loss_m: dict[int, float] | None = None):
     eps = [{"seed": s, "recovered": ok} for s, ok in recovered.items()]
+    for e in eps if loss_m else []:
+        e["altitude_loss_m"] = loss_m[e["seed"]]
     path.write_text(json.dumps({"episodes": {"mixed": eps}}))
     return str(path)
 
@@ -83,6 +85,18 @@ def test_recovered_by_any_counts_the_union(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "failed by all: [2]" in out
     assert "recovered by at least one: 3 of 4" in out
+    assert "recovered by all" not in out  # no losses in these files
+    # with losses: each file's mean over the starts both recover (3 only), not over its own
+    a = _results(
+        tmp_path / "a.json", {0: True, 1: False, 2: False, 3: True}, {0: 2, 1: 0, 2: 0, 3: 4}
+    )
+    b = _results(
+        tmp_path / "b.json", {0: False, 1: True, 2: False, 3: True}, {0: 0, 1: 9, 2: 0, 3: 6}
+    )
+    assert mod.main([a, b]) == 0
+    out = capsys.readouterr().out
+    assert "recovered by all: 1; mean altitude loss over them:" in out
+    assert f"{a}: 4.00 m" in out and f"{b}: 6.00 m" in out
     c = _results(tmp_path / "c.json", {0: True, 1: True})
     assert mod.main([a, c]) == 2
     assert "ran other starts" in capsys.readouterr().err
