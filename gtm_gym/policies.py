@@ -113,7 +113,8 @@ def run_config(model: str | os.PathLike) -> dict:
 
 #: What an inference load puts in place of the saved learning-rate schedules: a resumed run
 #: pickles its schedule as an object of the training tools (``agents.train.PhaseSchedule``),
-#: and unpickling it would import them; flying a policy never steps its optimiser.
+#: and unpickling it would import them; flying a policy never steps its optimiser. Both keys:
+#: SB3 saves both, and a key given here is not unpickled (``lr_schedule`` is rebuilt at load).
 _INFERENCE_SCHEDULES = {"learning_rate": 0.0, "lr_schedule": lambda _progress: 0.0}
 
 
