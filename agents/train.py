@@ -15,7 +15,8 @@ The run directory ``runs/<name>-<YYYYmmdd-HHMMSS>/`` gets: config.yaml (resolved
 command.txt (one line per command that trained it: a ``--resume`` appends its own),
 TensorBoard logs, model.zip, vecnormalize.pkl, best_model.zip (+ best_vecnormalize.pkl: the
 first validation point with the highest success, ties going to the lower mean altitude
-loss), metrics.csv (the evaluation curve), each written atomically;
+loss; a resume of a folder without one, such as a clone's, ranks only its own points),
+metrics.csv (the evaluation curve), each written atomically;
 model.zip and vecnormalize.pkl are also written at each validation, a checkpoint that
 ``--resume`` continues from even after a SIGKILL; ``--resume RUN --set n_timesteps=N`` trains
 on to N steps (a linear learning rate goes on towards 0 at the new total), and ``--set
@@ -285,7 +286,13 @@ def make_eval_callback(
             super().__init__()
             self.freq = int(ev["freq"])
             self.next_eval = self.freq
-            self.best = max((validation_rank(r) for r in rows), default=(-1.0, -math.inf))
+            # the best model to beat is the folder's best_model.zip; a folder without one (a
+            # clone's, a copied policy's) keeps the earlier rows, but their best model is not
+            # there, so the first validation of this run is its best so far
+            have_best = (run_dir / "best_model.zip").is_file()
+            self.best = max(
+                (validation_rank(r) for r in rows if have_best), default=(-1.0, -math.inf)
+            )
 
         def _on_training_start(self) -> None:
             # the next multiple of freq after the current count: a resumed run does not

@@ -191,6 +191,26 @@ def test_resume_continues(runs, tmp_path):
     )
 
 
+def test_a_resume_without_a_best_model_ranks_only_its_own_validations(runs, tmp_path):
+    """A clone's folder (or a copied policy's) keeps the earlier run's metrics.csv but not
+    its best_model.zip: the resumed run's best is then the best of its own validations, not
+    its final model by default because an earlier row that is no longer there ranks higher."""
+    import shutil
+
+    pytest.importorskip("rerun")  # recordings/best marks a validation that became the best
+    run = tmp_path / "clone_like"
+    shutil.copytree(runs["ppo"], run)
+    for name in ("best_model.zip", "best_vecnormalize.pkl"):
+        (run / name).unlink()
+    shutil.rmtree(run / "recordings" / "best", ignore_errors=True)
+    rows = train.read_metrics(run / "metrics.csv")
+    rows[0].update(success_rate=1.0, mean_altitude_loss=0.0)  # beyond any real validation
+    train.write_metrics(run / "metrics.csv", rows)
+    assert train.main(["--resume", str(run), "--set", "n_timesteps=384"]) == 0
+    assert (run / "best_model.zip").is_file()
+    assert (run / "recordings" / "best").is_dir()  # written by a validation of this run
+
+
 def test_set_log_std_changes_only_the_noise_and_the_resume_goes_on(runs, tmp_path, capsys):
     import shutil
 
