@@ -5,10 +5,14 @@ env_kwargs:
   reward_weights:
     failure: 20.0
     success: 20.0
-    altitude_loss: 3.0
+    altitude_loss: 20.0
+    load_factor: 0.0
+  failure:
+    nz_max: 2.4
+    overspeed_mps: 73.0
 algo: ppo
 n_envs: 64
-n_timesteps: 13250000
+n_timesteps: 21250000
 seed: 0
 normalize: true
 progress_bar: false
