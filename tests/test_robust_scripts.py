@@ -248,3 +248,30 @@ def test_pitch_authority_of_each_fit_from_a_nose_high_start():
     fx19, _ = mod.pitch_up_force("cunis2019")
     assert fx18 > thrust_max_n
     assert abs(fx19) < 0.05 * thrust_max_n
+
+
+def test_peak_airspeed_of_a_stored_oracle_recovery(capsys):
+    # nose_low seed 0 of the 2018 longitudinal oracle rides the overspeed limit (75 m/s) less
+    # its 1 mm/s node margin; its replay loses the stored replay altitude
+    mod = load_script("benchmarks/peak_airspeed.py")
+    folder = ROOT / "benchmarks/results/oracle_longitudinal"
+    assert mod.main([str(folder), "--scenario", "nose_low", "--seeds", "0"]) == 0
+    out = capsys.readouterr().out
+    line = next(ln for ln in out.splitlines() if ln.startswith("seed 0:"))
+    loss_m, peak_mps = (float(x.split()[0]) for x in line.split("oracle ")[1].split(", peak "))
+    stored = next(
+        r
+        for r in json.loads((folder / "oracle.json").read_text())["results"]
+        if r["scenario"] == "nose_low" and r["seed"] == 0
+    )
+    assert loss_m == pytest.approx(stored["replay_altitude_loss_m"], abs=0.005)
+    assert 74.99 < peak_mps <= 75.0
+    assert "within 0.5 m/s of the limit: 1 of 1" in out
+    assert mod.main([str(folder), "--scenario", "spiral"]) == 2  # no stored spiral starts
+    # the shipped policy recovers this start, below the limit
+    policy = str(ROOT / "agents/pretrained/longitudinal")
+    args = [str(folder), "--scenario", "nose_low", "--seeds", "0", "--policy", policy]
+    assert mod.main(args) == 0
+    flown = capsys.readouterr().out.split("; policy ")[1]
+    assert flown.startswith("success ")
+    assert float(flown.split("peak ")[1].split()[0]) < 75.0
