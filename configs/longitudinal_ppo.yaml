@@ -1,7 +1,8 @@
 # PPO on the longitudinal environment, sized for a 2-core CPU (9 500 steps/s beside another
 # training run, 2026-12-14; NUMBA_NUM_THREADS=1). The first 3M steps of
 # agents/pretrained/longitudinal (same seed: reproduced exactly 2026-12-14), which was then
-# resumed to 15M with nose_low weighted twice and altitude_loss 2-3 (agents/pretrained/README.md).
+# resumed to 15M with nose_low weighted twice and altitude_loss 2-3, cloned from the oracle and
+# resumed in later sessions to 21.25M (agents/pretrained/README.md).
 env_id: GTMStallRecoveryLongitudinal-v0
 env_kwargs:
   scenario: mixed
