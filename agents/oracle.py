@@ -760,6 +760,42 @@ def _decision_controls(setup: _Setup, U: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- replay
+# per-step flight quantities of a flown episode (replay, fly_policy), from info["flight"]
+_TRAJECTORY_KEYS = (
+    "t",
+    "altitude_m",
+    "alpha_deg",
+    "nz",
+    "eta_deg",
+    "thrust_n",
+    "V_mps",
+    "theta_deg",
+    "q_dps",
+    "phi_deg",
+)
+
+
+def _record(tr: dict[str, list], t: float, f: dict) -> None:
+    """Append one step's flight quantities ``f`` (an ``info["flight"]``) at time ``t``."""
+    for k, v in zip(
+        _TRAJECTORY_KEYS,
+        (
+            t,
+            f["altitude_m"],
+            math.degrees(f["alpha_rad"]),
+            f["nz_g"],
+            math.degrees(f["eta_rad"]),
+            f["thrust_n"],
+            f["V_mps"],
+            math.degrees(f["theta_rad"]),
+            math.degrees(f["q_rad_s"]),
+            math.degrees(f.get("phi_rad", 0.0)),  # longitudinal: no bank
+        ),
+        strict=True,
+    ):
+        tr[k].append(v)
+
+
 def replay(
     env_id: str,
     scenario: str | None,
@@ -777,36 +813,8 @@ def replay(
     env = gym.make(env_id, **kw)
     env.reset(seed=seed, options={"state": state} if state else None)
     u = env.unwrapped
-    tr: dict[str, list] = {
-        k: []
-        for k in (
-            "t",
-            "altitude_m",
-            "alpha_deg",
-            "nz",
-            "eta_deg",
-            "thrust_n",
-            "V_mps",
-            "theta_deg",
-            "q_dps",
-            "phi_deg",
-        )
-    }
-
-    def rec(t, f):
-        tr["t"].append(t)
-        tr["altitude_m"].append(f["altitude_m"])
-        tr["alpha_deg"].append(math.degrees(f["alpha_rad"]))
-        tr["nz"].append(f["nz_g"])
-        tr["eta_deg"].append(math.degrees(f["eta_rad"]))
-        tr["thrust_n"].append(f["thrust_n"])
-        tr["V_mps"].append(f["V_mps"])
-        tr["theta_deg"].append(math.degrees(f["theta_rad"]))
-        tr["q_dps"].append(math.degrees(f["q_rad_s"]))
-        tr["phi_deg"].append(math.degrees(f.get("phi_rad", 0.0)))  # longitudinal: no bank
-
-    f0 = dict(zip(_g_names(), u.flight.tolist(), strict=True))
-    rec(0.0, f0)
+    tr: dict[str, list] = {k: [] for k in _TRAJECTORY_KEYS}
+    _record(tr, 0.0, dict(zip(_g_names(), u.flight.tolist(), strict=True)))
     k = 0
     metrics = None
     used = []
@@ -815,7 +823,7 @@ def replay(
         used.append(np.asarray(a, dtype=np.float64))
         _, _, term, trunc, info = env.step(np.asarray(a, dtype=np.float64))
         k += 1
-        rec(info["time_s"], info["flight"])
+        _record(tr, info["time_s"], info["flight"])
         if term or trunc:
             metrics = info["episode_metrics"]
             break
@@ -824,6 +832,36 @@ def replay(
         "metrics": metrics,
         "trajectory": {k: np.array(v) for k, v in tr.items()},
         "actions": np.array(used),
+    }
+
+
+def fly_policy(
+    predict: Callable, normalizer, env_id: str, scenario: str, seed: int, env_kwargs: dict
+) -> dict:
+    """One deterministic episode of a controller (``predict`` on the observation batch,
+    after ``normalizer`` if any: :func:`agents.evaluate.resolve_policy`'s pair) from the
+    start ``seed`` of ``scenario``: the same metrics, trajectory and actions (clipped to the
+    action space, as the env applies them) as :func:`replay`."""
+    env = gym.make(env_id, scenario=scenario, **env_kwargs)
+    obs, info = env.reset(seed=seed)
+    tr: dict[str, list] = {k: [] for k in _TRAJECTORY_KEYS}
+    _record(tr, 0.0, info["flight"])
+    actions = []
+    while True:
+        o = obs[None, :]
+        if normalizer is not None:
+            o = normalizer(o)
+        a = np.clip(np.asarray(predict(o), dtype=np.float64).reshape(-1), -1.0, 1.0)
+        actions.append(a)
+        obs, _, term, trunc, info = env.step(a)
+        _record(tr, info["time_s"], info["flight"])
+        if term or trunc:
+            break
+    env.close()
+    return {
+        "metrics": info["episode_metrics"],
+        "trajectory": {k: np.array(v) for k, v in tr.items()},
+        "actions": np.array(actions),
     }
 
 

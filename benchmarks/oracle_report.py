@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -46,55 +45,9 @@ except ImportError:  # installed: the repository's agents/ folder is the package
     )
 
 
-def policy_trajectory(
-    predict, normalizer, env_id: str, scenario: str, seed: int, env_kwargs: dict
-) -> dict:
-    """One deterministic episode of a policy: metrics, per-step flight quantities and the
-    actions of each step (clipped to the action space, as the env applies them)."""
-    env = gym.make(env_id, scenario=scenario, **env_kwargs)
-    obs, info = env.reset(seed=seed)
-    f = info["flight"]
-    keys = ("t", "altitude_m", "alpha_deg", "nz", "eta_deg", "phi_deg")
-    tr = {k: [] for k in keys}
-    actions = []
-
-    def rec(t, f):
-        for k, v in zip(
-            keys,
-            (
-                t,
-                f["altitude_m"],
-                math.degrees(f["alpha_rad"]),
-                f["nz_g"],
-                math.degrees(f["eta_rad"]),
-                math.degrees(f.get("phi_rad", 0.0)),  # the longitudinal env has no bank
-            ),
-            strict=True,
-        ):
-            tr[k].append(v)
-
-    rec(0.0, f)
-    while True:
-        o = obs[None, :]
-        if normalizer is not None:
-            o = normalizer(o)
-        a = np.clip(np.asarray(predict(o), dtype=np.float64).reshape(-1), -1.0, 1.0)
-        actions.append(a)
-        obs, _, term, trunc, info = env.step(a)
-        rec(info["time_s"], info["flight"])
-        if term or trunc:
-            break
-    env.close()
-    return {
-        "metrics": info["episode_metrics"],
-        "trajectory": {k: np.array(v) for k, v in tr.items()},
-        "actions": np.array(actions),
-    }
-
-
 def flight_table(runs: dict[str, dict], action_names: list[str], every: int = 5) -> str:
     """Markdown: each run's flight every ``every`` agent steps (state after the step, and
-    the actions of that step); a run is :func:`policy_trajectory`'s or
+    the actions of that step); a run is :func:`agents.oracle.fly_policy`'s or
     :func:`agents.oracle.replay`'s result."""
     head = "| run | t (s) | altitude (m) | alpha (deg) | nz (g) | bank (deg) | "
     head += " | ".join(action_names) + " |"
@@ -180,8 +133,8 @@ def main(argv=None) -> int:
     for r in rows:
         sc, seed = r["scenario"], int(r["seed"])
         kw = dict(r.get("env_kwargs") or suite_kw)
-        pol = policy_trajectory(predict, norm, env_id, sc, seed, {**kw, **extra})
-        base = policy_trajectory(bpredict, None, env_id, sc, seed, kw)
+        pol = oracle.fly_policy(predict, norm, env_id, sc, seed, {**kw, **extra})
+        base = oracle.fly_policy(bpredict, None, env_id, sc, seed, kw)
         policy_eps.setdefault(sc, []).append(dict(pol["metrics"], seed=seed))
         base_eps.setdefault(sc, []).append(dict(base["metrics"], seed=seed))
         if r["found"]:

@@ -252,26 +252,28 @@ def test_pitch_authority_of_each_fit_from_a_nose_high_start():
 
 def test_peak_airspeed_of_a_stored_oracle_recovery(capsys):
     # nose_low seed 0 of the 2018 longitudinal oracle rides the overspeed limit (75 m/s) less
-    # its 1 mm/s node margin; its replay loses the stored replay altitude
+    # its 1 mm/s node margin; its replay loses the stored replay altitude; the shipped policy
+    # recovers the same start below the limit
     mod = load_script("benchmarks/peak_airspeed.py")
     folder = ROOT / "benchmarks/results/oracle_longitudinal"
-    assert mod.main([str(folder), "--scenario", "nose_low", "--seeds", "0"]) == 0
-    out = capsys.readouterr().out
-    line = next(ln for ln in out.splitlines() if ln.startswith("seed 0:"))
-    loss_m, peak_mps = (float(x.split()[0]) for x in line.split("oracle ")[1].split(", peak "))
+    policy = str(ROOT / "agents/pretrained/longitudinal")
+    limit, rows = mod.peaks(folder, "nose_low", [policy], {0})
+    assert limit == 75.0 and [r["seed"] for r in rows] == [0]
     stored = next(
         r
         for r in json.loads((folder / "oracle.json").read_text())["results"]
         if r["scenario"] == "nose_low" and r["seed"] == 0
     )
-    assert loss_m == pytest.approx(stored["replay_altitude_loss_m"], abs=0.005)
-    assert 74.99 < peak_mps <= 75.0
-    assert "within 0.5 m/s of the limit: 1 of 1" in out
-    assert mod.main([str(folder), "--scenario", "spiral"]) == 2  # no stored spiral starts
-    # the shipped policy recovers this start, below the limit
-    policy = str(ROOT / "agents/pretrained/longitudinal")
+    o, p = rows[0]["oracle"], rows[0]["policies"][0]
+    assert o["loss_m"] == pytest.approx(stored["replay_altitude_loss_m"], abs=1e-9)
+    assert limit - 0.01 < o["peak_mps"] <= limit
+    assert p["recovered"] and p["peak_mps"] < limit
+    # the printout: the near-limit count, and a policy compared with itself changes nothing
+    assert mod.main([str(folder), "--scenario", "nose_low", "--seeds", "0"]) == 0
+    assert "within 0.5 m/s of the limit: 1 of 1" in capsys.readouterr().out
     args = [str(folder), "--scenario", "nose_low", "--seeds", "0", "--policy", policy]
-    assert mod.main(args) == 0
-    flown = capsys.readouterr().out.split("; policy ")[1]
-    assert flown.startswith("success ")
-    assert float(flown.split("peak ")[1].split()[0]) < 75.0
+    assert mod.main([*args, "--policy", policy]) == 0
+    assert "+0.00 to +0.00 m/s (median +0.00), loss +0.0% to +0.0%; loses more on seeds none" in (
+        capsys.readouterr().out
+    )
+    assert mod.main([str(folder), "--scenario", "spiral"]) == 2  # no stored spiral starts
