@@ -289,10 +289,8 @@ def make_eval_callback(
             # the best model to beat is the folder's best_model.zip; a folder without one (a
             # clone's, a copied policy's) keeps the earlier rows, but their best model is not
             # there, so the first validation of this run is its best so far
-            have_best = (run_dir / "best_model.zip").is_file()
-            self.best = max(
-                (validation_rank(r) for r in rows if have_best), default=(-1.0, -math.inf)
-            )
+            ranks = map(validation_rank, rows) if (run_dir / "best_model.zip").is_file() else ()
+            self.best = max(ranks, default=(-1.0, -math.inf))
 
         def _on_training_start(self) -> None:
             # the next multiple of freq after the current count: a resumed run does not
