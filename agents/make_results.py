@@ -85,6 +85,16 @@ ORACLE_DATA: dict[tuple[str, str], tuple[str | tuple[str, ...], str]] = {
         ),
         "configs/benchmarks/full_cunis2019.yaml",
     ),
+    # partial, and mostly upper bounds: on the 2018 fit IPOPT converges on few 6-DoF starts
+    ("6-DoF", "cunis2018"): (
+        (
+            # the first seeds of stall, high_bank and deep_stall (and seeds 0-1 of the rest)
+            "benchmarks/results/oracle_full_warm/oracle.csv",
+            # nose_low, spiral and nose_high seeds 0-1 again with elastic load-factor limits
+            "benchmarks/results/oracle_full_warm_elastic/oracle.csv",
+        ),
+        "configs/benchmarks/full.yaml",
+    ),
 }
 
 
