@@ -796,6 +796,29 @@ def _record(tr: dict[str, list], t: float, f: dict) -> None:
         tr[k].append(v)
 
 
+def _fly(env: gym.Env, seed: int, options: dict | None, act: Callable) -> dict:
+    """One episode of ``env`` from ``reset(seed, options)``, ``act(k, obs)`` giving step k's
+    action: the env's metrics, the trajectory (:data:`_TRAJECTORY_KEYS`) and the actions
+    applied. Closes the env."""
+    obs, info = env.reset(seed=seed, options=options)
+    tr: dict[str, list] = {k: [] for k in _TRAJECTORY_KEYS}
+    _record(tr, 0.0, info["flight"])
+    used = []
+    while True:
+        a = np.asarray(act(len(used), obs), dtype=np.float64)
+        used.append(a)
+        obs, _, term, trunc, info = env.step(a)
+        _record(tr, info["time_s"], info["flight"])
+        if term or trunc:
+            break
+    env.close()
+    return {
+        "metrics": info["episode_metrics"],
+        "trajectory": {k: np.array(v) for k, v in tr.items()},
+        "actions": np.array(used),
+    }
+
+
 def replay(
     env_id: str,
     scenario: str | None,
@@ -811,28 +834,12 @@ def replay(
     if scenario not in (None, CUSTOM):
         kw["scenario"] = scenario
     env = gym.make(env_id, **kw)
-    env.reset(seed=seed, options={"state": state} if state else None)
-    u = env.unwrapped
-    tr: dict[str, list] = {k: [] for k in _TRAJECTORY_KEYS}
-    _record(tr, 0.0, dict(zip(_g_names(), u.flight.tolist(), strict=True)))
-    k = 0
-    metrics = None
-    used = []
-    while True:
-        a = actions[min(k, len(actions) - 1)] if len(actions) else np.zeros(u.action_space.shape)
-        used.append(np.asarray(a, dtype=np.float64))
-        _, _, term, trunc, info = env.step(np.asarray(a, dtype=np.float64))
-        k += 1
-        _record(tr, info["time_s"], info["flight"])
-        if term or trunc:
-            metrics = info["episode_metrics"]
-            break
-    env.close()
-    return {
-        "metrics": metrics,
-        "trajectory": {k: np.array(v) for k, v in tr.items()},
-        "actions": np.array(used),
-    }
+    hold = np.zeros(env.action_space.shape)
+
+    def act(k: int, _obs) -> np.ndarray:
+        return actions[min(k, len(actions) - 1)] if len(actions) else hold
+
+    return _fly(env, seed, {"state": state} if state else None, act)
 
 
 def fly_policy(
@@ -842,33 +849,12 @@ def fly_policy(
     after ``normalizer`` if any: :func:`agents.evaluate.resolve_policy`'s pair) from the
     start ``seed`` of ``scenario``: the same metrics, trajectory and actions (clipped to the
     action space, as the env applies them) as :func:`replay`."""
-    env = gym.make(env_id, scenario=scenario, **env_kwargs)
-    obs, info = env.reset(seed=seed)
-    tr: dict[str, list] = {k: [] for k in _TRAJECTORY_KEYS}
-    _record(tr, 0.0, info["flight"])
-    actions = []
-    while True:
-        o = obs[None, :]
-        if normalizer is not None:
-            o = normalizer(o)
-        a = np.clip(np.asarray(predict(o), dtype=np.float64).reshape(-1), -1.0, 1.0)
-        actions.append(a)
-        obs, _, term, trunc, info = env.step(a)
-        _record(tr, info["time_s"], info["flight"])
-        if term or trunc:
-            break
-    env.close()
-    return {
-        "metrics": info["episode_metrics"],
-        "trajectory": {k: np.array(v) for k, v in tr.items()},
-        "actions": np.array(actions),
-    }
 
+    def act(_k: int, obs: np.ndarray) -> np.ndarray:
+        o = obs[None, :] if normalizer is None else normalizer(obs[None, :])
+        return np.clip(np.asarray(predict(o), dtype=np.float64).reshape(-1), -1.0, 1.0)
 
-def _g_names():
-    from gtm_gym.envs.layout import G_NAMES
-
-    return G_NAMES
+    return _fly(gym.make(env_id, scenario=scenario, **env_kwargs), seed, None, act)
 
 
 # --------------------------------------------------------------------------- solve

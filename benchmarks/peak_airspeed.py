@@ -52,9 +52,15 @@ def peaks(
     start airspeed and pitch, the oracle's :func:`_peak` and each policy's (``policies``)."""
     stored = json.loads((Path(folder) / "oracle.json").read_text(encoding="utf-8"))
     kw = oracle.suite_env_kwargs(stored["command"])
-    found = [r for r in stored["results"] if r["scenario"] == scenario and r["outcome"] == "found"]
     found = sorted(
-        (r for r in found if seeds is None or int(r["seed"]) in seeds), key=lambda r: int(r["seed"])
+        (
+            r
+            for r in stored["results"]
+            if r["scenario"] == scenario
+            and r["outcome"] == "found"
+            and (seeds is None or int(r["seed"]) in seeds)
+        ),
+        key=lambda r: int(r["seed"]),
     )
     if not found:
         return float("nan"), []
