@@ -1491,13 +1491,16 @@ def run_suite(
 ) -> list[dict]:
     """Solve every start of a suite (or the first ``max_starts`` per scenario, or only the
     ``seeds`` listed), writing ``oracle.csv`` / ``oracle.json`` in ``out`` after each start
-    (atomically). ``ipopt_options``: IPOPT options for every solve
-    (:func:`ipopt_warm_options`)."""
+    (atomically). With ``resume``, the starts already in ``out`` are kept, except those whose
+    solve raised (status ``error``), which are solved again. ``ipopt_options``: IPOPT options
+    for every solve (:func:`ipopt_warm_options`)."""
     env_id, env_kwargs = suite["env_id"], dict(suite.get("env_kwargs") or {})
     rows: list[dict] = []
     actions: dict = {}
     if resume and (out / "oracle.json").is_file():
         for r in json.loads((out / "oracle.json").read_text(encoding="utf-8"))["results"]:
+            if r.get("status") == "error":
+                continue  # the solve raised (a gcc build out of memory, say): solve it again
             actions[(str(r["scenario"]), int(r["seed"]))] = r.pop("actions")
             rows.append(r)
     have = {(str(r["scenario"]), int(r["seed"])) for r in rows}
@@ -1589,8 +1592,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument(
         "--jit",
         action="store_true",
-        help="compile the model's step with gcc (about a minute per process, "
-        "then faster iterations)",
+        help="compile the model's step with gcc (longitudinal: about 3 min per process, "
+        "then 6.8x faster iterations; 6-DoF: gcc ran out of 23 GB on the Hessian, "
+        "benchmarks/results/oracle.md)",
     )
     ap.add_argument(
         "--mu-init",

@@ -6,6 +6,7 @@ take minutes run only with ``GTM_GYM_SLOW=1``; a fast subset runs in CI.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 
@@ -557,3 +558,20 @@ def test_gtm_oracle_seeds_option(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(oracle, "_map_tasks", lambda t, w, done: tasks.extend(t) or "test")
     oracle.run_suite(suite, tmp_path, seeds=[2])
     assert [(t[1], t[2]) for t in tasks] == [("stall", 2), ("nose_low", 2)]
+
+
+def test_resume_solves_errored_starts_again(tmp_path, monkeypatch):
+    # a start whose solve raised is kept out of the resumed set; a found one stays solved
+    suite = {"env_id": LONG, "env_kwargs": {}, "scenarios": {"stall": [0, 1]}}
+    stored = [
+        {"scenario": "stall", "seed": 0, "outcome": "found", "status": "Solve_Succeeded"},
+        {"scenario": "stall", "seed": 1, "outcome": oracle.NONE_FOUND, "status": "error"},
+    ]
+    (tmp_path / "oracle.json").write_text(
+        json.dumps({"command": "", "results": [dict(r, actions=[]) for r in stored]})
+    )
+    tasks: list = []
+    monkeypatch.setattr(oracle, "_map_tasks", lambda t, w, done: tasks.extend(t) or "test")
+    rows = oracle.run_suite(suite, tmp_path)
+    assert [(t[1], t[2]) for t in tasks] == [("stall", 1)]
+    assert [(r["seed"], r["status"]) for r in rows] == [(0, "Solve_Succeeded")]
