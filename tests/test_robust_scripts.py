@@ -250,6 +250,27 @@ def test_pitch_authority_of_each_fit_from_a_nose_high_start():
     assert abs(fx19) < 0.05 * thrust_max_n
 
 
+def test_roll_authority_of_each_fit_from_level_trim(capsys):
+    """MODEL_NOTES 7b: the 2018 fit's roll damping C_l,p_hat is 51 times the 2019 fit's at
+    trim. Full aileron alone then rolls the 2018 aircraft at a few deg/s (10 s at 35 m/s:
+    2.7 deg/s measured), the 2019 one at well over 100 deg/s; and on 2018 the pro-roll rudder
+    (sideslip through the dihedral effect) rolls faster than the aileron."""
+    mod = load_script("benchmarks/roll_authority.py")
+    r18 = mod.roll("cunis2018", 35.0, 0.0, 10.0)
+    r19 = mod.roll("cunis2019", 35.0, 0.0, 3.0)
+    assert r18["end"] == "" and r18["t_s"] == pytest.approx(10.0)
+    assert 1.0 < r18["rate_dps"] < 5.0
+    assert r19["bank_1s_deg"] > 60.0 and r19["rate_dps"] > 100.0
+    r18_rudder = max(
+        (mod.roll("cunis2018", 35.0, z, 10.0) for z in (-1.0, 1.0)), key=lambda r: r["rate_dps"]
+    )
+    assert r18_rudder["rate_dps"] > 2.0 * r18["rate_dps"]
+    assert mod.main(["--speeds", "35", "--seconds", "2"]) == 0
+    assert "| cunis2018 | 35 | +0 |" in capsys.readouterr().out
+    assert mod.main(["--speeds", "x"]) == 2
+    assert "--speeds must be comma-separated numbers" in capsys.readouterr().err
+
+
 def test_peak_airspeed_of_a_stored_oracle_recovery(capsys):
     # nose_low seed 0 of the 2018 longitudinal oracle rides the overspeed limit (75 m/s) less
     # its 1 mm/s node margin; its replay loses the stored replay altitude; the shipped policy
