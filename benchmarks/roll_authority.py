@@ -17,7 +17,6 @@ policy's recoveries from there roll while diving and lose 80-320 m; agents/pretr
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 
 import gymnasium as gym
@@ -26,58 +25,47 @@ import numpy as np
 import gtm_gym  # noqa: F401  (registers the ids)
 from gtm_gym.envs import trimmed_level_start
 
+try:  # a checkout (PYTHONPATH=.): its own agents/ first, not an older installed copy
+    from agents import oracle
+except ImportError:  # installed: the repository's agents/ folder is the package gtm_gym_agents
+    from gtm_gym_agents import oracle
+
 ENV_ID = "GTMStallRecovery-v0"
 FITS = ("cunis2018", "cunis2019")
 
 
 def roll(aero: str, speed_mps: float, rudder: float, seconds: float) -> dict:
     """Full right-rolling aileron from level trim at ``speed_mps`` with ``rudder`` (action)
-    held: bank (deg) after 1 s and at the end, the time flown (s), the mean roll rate over
-    it (deg/s, bank unwrapped) and how the episode ended ("" if it did not)."""
+    held, through :func:`agents.oracle.replay`: bank (deg) after 1 s and at the end, the
+    time flown (s), the mean roll rate over it (deg/s, bank unwrapped) and how the episode
+    ended ("" at the time limit)."""
     # no success end: the trim starts inside the success conditions
-    env = gym.make(
-        ENV_ID,
-        aero=aero,
-        action_mode="absolute",
-        max_episode_seconds=seconds,
-        success={"hold_s": 60.0},
-    )
+    kw = {
+        "aero": aero,
+        "action_mode": "absolute",
+        "max_episode_seconds": seconds,
+        "success": {"hold_s": 60.0},
+    }
+    env = gym.make(ENV_ID, **kw)
     env.reset(seed=0)
     model, _ = env.unwrapped.episode_model()
-    state, trim_action = trimmed_level_start(model, speed_mps)
-    env.reset(seed=0, options={"state": state})
-    dt = env.unwrapped.dt
-    # which aileron stop rolls right: one step of each sign, the larger roll rate wins
-    action = np.asarray(trim_action, dtype=np.float32).copy()
-    signs = {}
-    for s in (-1.0, 1.0):
-        env.reset(seed=0, options={"state": state})
-        action[0], action[2] = s, 0.0
-        _, _, _, _, info = env.step(action)
-        signs[s] = info["flight"]["p_rad_s"]
-    action[0] = max(signs, key=lambda s: signs[s])
-    action[2] = rudder
-    env.reset(seed=0, options={"state": state})
-    bank_prev, unwrapped, bank_1s, k, end = 0.0, 0.0, float("nan"), 0, ""
-    while True:
-        _, _, term, trunc, info = env.step(action)
-        k += 1
-        bank = math.degrees(info["flight"]["phi_rad"])
-        unwrapped += (bank - bank_prev + 180.0) % 360.0 - 180.0
-        bank_prev = bank
-        if abs(k * dt - 1.0) < 1e-9:
-            bank_1s = unwrapped
-        if term or trunc:
-            end = "" if trunc else info["termination_reason"]
-            break
     env.close()
-    t = k * dt
+    state, trim_action = trimmed_level_start(model, speed_mps)
+    action = np.asarray(trim_action, dtype=np.float64).copy()
+    # a negative deflection gives a positive moment (the report's signs, MODEL_NOTES 5):
+    # aileron -1 rolls right
+    action[0], action[2] = -1.0, rudder
+    r = oracle.replay(ENV_ID, None, 0, action[None, :], kw, state)
+    tr = r["trajectory"]
+    bank = np.unwrap(tr["phi_deg"], period=360.0)  # starts level: 0 deg
+    t = float(tr["t"][-1])
+    reason = r["metrics"]["termination_reason"]
     return {
-        "bank_1s_deg": bank_1s,
-        "bank_end_deg": unwrapped,
+        "bank_1s_deg": float(np.interp(1.0, tr["t"], bank)) if t >= 1.0 else float("nan"),
+        "bank_end_deg": float(bank[-1]),
         "t_s": t,
-        "rate_dps": unwrapped / t,
-        "end": end,
+        "rate_dps": float(bank[-1]) / t,
+        "end": "" if reason == "time_limit" else reason,
     }
 
 
