@@ -13,7 +13,9 @@ a 2.5 g pull. With ``--starts`` it also resets the env of every failed episode (
 scenario, the results' env arguments) and prints the start: airspeed, alpha, pitch, flight
 path, pitch rate, bank and altitude, so a cluster of failures in one corner of a scenario's
 draw shows (the longitudinal cunis2019 nose_low failures all start faster than 45 m/s on a
-flight path steeper than -43 deg: agents/pretrained/README.md).
+flight path steeper than -43 deg: agents/pretrained/README.md). ``--all-starts`` prints
+every episode's start, recovered or not, with its altitude loss (the 2018 6-DoF policy's
+high_bank losses by start bank: agents/pretrained/README.md).
 """
 
 from __future__ import annotations
@@ -57,16 +59,17 @@ def failure_states(results: dict) -> dict[str, dict[str, dict]]:
     return out
 
 
-def failure_starts(results: dict) -> dict[str, list[dict]]:
-    """scenario -> one row per failed episode: its seed, reason and start (the reset's
-    ``info["flight"]`` in :data:`START_FIELDS` units), in the results' order."""
+def failure_starts(results: dict, every: bool = False) -> dict[str, list[dict]]:
+    """scenario -> one row per failed episode (with ``every``, per episode): its seed,
+    reason, altitude loss (m) and start (the reset's ``info["flight"]`` in
+    :data:`START_FIELDS` units), in the results' order."""
     import gymnasium as gym
 
     import gtm_gym  # noqa: F401 (registers the envs)
 
     out: dict[str, list[dict]] = {}
     for scenario, episodes in (results.get("episodes") or {}).items():
-        failed = [e for e in episodes if not e["recovered"]]
+        failed = [e for e in episodes if every or not e["recovered"]]
         if not failed:
             continue
         kw = dict(results.get("env_kwargs") or {})
@@ -76,7 +79,11 @@ def failure_starts(results: dict) -> dict[str, list[dict]]:
         for e in failed:
             _, info = env.reset(seed=int(e["seed"]))
             f = info["flight"]
-            row = {"seed": int(e["seed"]), "reason": e["termination_reason"]}
+            row = {
+                "seed": int(e["seed"]),
+                "reason": e["termination_reason"],
+                "altitude_loss_m": float(e.get("altitude_loss_m", float("nan"))),
+            }
             row.update({name: float(f[key]) * scale for name, key, scale in START_FIELDS})
             rows.append(row)
         env.close()
@@ -89,6 +96,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("results", help="a gtm-eval results.json")
     ap.add_argument(
         "--starts", action="store_true", help="also print every failed episode's start state"
+    )
+    ap.add_argument(
+        "--all-starts",
+        action="store_true",
+        help="also print every episode's start state and altitude loss, recovered or not",
     )
     args = ap.parse_args(argv)
     path = Path(args.results)
@@ -107,13 +119,15 @@ def main(argv: list[str] | None = None) -> int:
                 for f, (lo, mid, hi) in ((f, r[f]) for f in FIELDS)
             )
             print(f"  {reason:15s} {r['count']:3d}  (min / median / max) {cells}")
-    if args.starts:
-        for scenario, rows in failure_starts(results).items():
-            print(f"{scenario}: the failed episodes' starts")
-            print("  seed   reason          " + " ".join(f"{n:>10s}" for n, _, _ in START_FIELDS))
+    if args.starts or args.all_starts:
+        which = "" if args.all_starts else "failed "
+        names = [n for n, _, _ in START_FIELDS] + ["loss_m"]
+        for scenario, rows in failure_starts(results, args.all_starts).items():
+            print(f"{scenario}: the {which}episodes' starts")
+            print("  seed   reason          " + " ".join(f"{n:>10s}" for n in names))
             for r in rows:
-                cells = " ".join(f"{r[n]:10.2f}" for n, _, _ in START_FIELDS)
-                print(f"  {r['seed']:<6d} {r['reason']:15s} {cells}")
+                x = [r[n] for n, _, _ in START_FIELDS] + [r["altitude_loss_m"]]
+                print(f"  {r['seed']:<6d} {r['reason']:15s} " + " ".join(f"{v:10.2f}" for v in x))
     return 0
 
 

@@ -227,6 +227,15 @@ def test_failure_states_prints_the_failed_starts(tmp_path, capsys):
     assert mod.main([str(path), "--starts"]) == 0
     out = capsys.readouterr().out
     assert "nose_low: the failed episodes' starts" in out and f"{row['V_mps']:10.2f}" in out
+    # every episode, recovered or not, with its altitude loss
+    eps[0]["altitude_loss_m"] = 12.5
+    rows = mod.failure_starts(results, every=True)["nose_low"]
+    assert [(r["seed"], r["reason"]) for r in rows] == [(0, "success"), (7, "load_factor")]
+    assert rows[0]["altitude_loss_m"] == 12.5 and np.isnan(rows[1]["altitude_loss_m"])
+    path.write_text(json.dumps({"policy": "p", **results}))
+    assert mod.main([str(path), "--all-starts"]) == 0
+    out = capsys.readouterr().out
+    assert "nose_low: the episodes' starts" in out and "     12.50" in out
 
 
 def test_pitch_authority_of_each_fit_from_a_nose_high_start():

@@ -1,10 +1,11 @@
 # On the 2018 fit this scenario is a race against the 30 s episode: its roll damping is about
-# 50 times the wind-tunnel data's, so full aileron rolls the aircraft at 2.7-3.2 deg/s (35-45 m/s),
-# and with pro-roll rudder at 9-14 deg/s (30-40 m/s) until the sideslip leaves the data's
-# envelope within 3-6 s (the corrected 2019 fit: 188-224 deg/s; benchmarks/roll_authority.py). From banks
-# above about 110 deg the shipped 2018 policy runs out of time or rolls while diving at idle
-# thrust, losing 80-320 m (agents/pretrained/README.md). The draw is kept: it is the same upset on both
-# fits, and the gap is the 2018 fit's, which the docs name.
+# 50 times the wind-tunnel data's, so full aileron rolls the aircraft at 2.7-3.2 deg/s
+# (35-45 m/s), and with pro-roll rudder at 9-14 deg/s (30-40 m/s) until the sideslip leaves
+# the data's envelope within 3-6 s (the corrected 2019 fit: 188-224 deg/s;
+# benchmarks/roll_authority.py). From banks above about 110 deg the shipped 2018 policy runs
+# out of time or rolls while diving at idle thrust, losing 80-320 m
+# (agents/pretrained/README.md). The draw is kept: it is the same upset on both fits, and the
+# gap is the 2018 fit's, which the docs name.
 name: high_bank
 description: >
   Bank 45-180 deg either way, inverted included (FAA/ICAO upset: bank beyond
