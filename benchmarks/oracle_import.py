@@ -18,6 +18,15 @@ replaces only the rows of the scenarios the run solved (its ``--scenarios``) and
 ``--scenarios``); the two commands must agree but for ``--out`` and ``--scenarios``, so
 ``DST``'s command regenerates every row. Rows of other scenarios stay as they were made
 (by the code of their run).
+
+    python benchmarks/oracle_import.py /work/oracle_runs/mixed_5_9 \
+        benchmarks/results/oracle_full_warm --merge
+
+adds a run's rows to ``DST``'s, replacing only the rows of the same starts: for a suite split
+over processes or machines (``--seeds``, ``--max-starts``, ``--scenarios`` and ``--workers``
+choose the starts and how many are solved at once, never how one is solved, so only they may
+differ). Every row must be a start that ``DST``'s command selects (a scenario new to ``DST``
+joins its ``--scenarios``), so that command still regenerates every row.
 """
 
 from __future__ import annotations
@@ -30,8 +39,10 @@ from pathlib import Path
 
 try:  # a checkout run with PYTHONPATH=. first (the installed package may be another checkout's)
     from agents import oracle
+    from agents.evaluate import load_suite
 except ImportError:
     from gtm_gym_agents import oracle
+    from gtm_gym_agents.evaluate import load_suite
 
 
 def _without_out(command: str) -> tuple[list[str], str | None]:
@@ -90,6 +101,69 @@ def _replace_scenarios(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str]
     return rows, actions, command
 
 
+#: Options that choose which starts a run solves, and on how many processes; never how one
+#: start is solved (rows made under different values of these are the same rows).
+SELECTION_OPTIONS = ("--scenarios", "--max-starts", "--seeds", "--workers")
+
+
+def _selected(args: list[str]) -> tuple[list[str], dict[str, str]]:
+    """The options of a command's arguments without :data:`SELECTION_OPTIONS`, and those."""
+    chosen = {}
+    for flag in SELECTION_OPTIONS:
+        args, value = _without(args, flag)
+        if value is not None:
+            chosen[flag] = value
+    return args, chosen
+
+
+def _merge(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str] | str:
+    """DST's rows with SRC's added (a start in both: SRC's row), and DST's command (a
+    scenario new to it added to its ``--scenarios``); or an error."""
+    if not (dst_dir / "oracle.json").is_file():
+        return f"{dst_dir} has no oracle.json to merge into"
+    old = json.loads((dst_dir / "oracle.json").read_text(encoding="utf-8"))
+    src_opts, _ = _selected(_without_out(src["command"])[0])
+    dst_opts, dst_sel = _selected(_without_out(old["command"])[0])
+    if src_opts != dst_opts:
+        return (
+            f"the commands differ beyond {', '.join(('--out', *SELECTION_OPTIONS))}: "
+            f"{src['command']!r} and {old['command']!r}"
+        )
+    if "--suite" not in dst_opts:
+        return f"{dst_dir}'s command names no --suite: {old['command']!r}"
+    try:
+        suite = load_suite(dst_opts[dst_opts.index("--suite") + 1])
+    except (OSError, ValueError) as e:
+        return f"{dst_dir}'s suite: {e}"
+    names = dst_sel["--scenarios"].split(",") if "--scenarios" in dst_sel else None
+    max_starts = int(dst_sel["--max-starts"]) if "--max-starts" in dst_sel else None
+    only = {int(x) for x in dst_sel["--seeds"].split(",")} if "--seeds" in dst_sel else None
+    added = []
+    for r in src["results"]:
+        name, seed = str(r["scenario"]), int(r["seed"])
+        listed = [int(x) for x in suite["scenarios"].get(name, [])]
+        chosen = listed[:max_starts] if max_starts else listed
+        if seed not in chosen or (only is not None and seed not in only):
+            return (
+                f"{name} seed {seed} is not a start {dst_dir}'s command selects "
+                f"({old['command']!r}): that command would not regenerate it"
+            )
+        if names is not None and name not in names and name not in added:
+            added.append(name)
+    command = old["command"]
+    if added:  # new scenarios: DST's command runs them too from now on
+        args = shlex.split(command)
+        i = args.index("--scenarios")
+        args[i + 1] = ",".join([*names, *added])
+        command = " ".join(shlex.quote(a) for a in args)
+    by_key, actions = {}, {}
+    for r in [*old["results"], *src["results"]]:
+        key = (str(r["scenario"]), int(r["seed"]))
+        actions[key] = r.pop("actions")
+        by_key[key] = r
+    return list(by_key.values()), actions, command
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("src", help="folder of the run (oracle.json)")
@@ -104,16 +178,35 @@ def main(argv=None) -> int:
         action="store_true",
         help="replace only the rows of SRC's --scenarios, keep DST's others and its command",
     )
+    ap.add_argument(
+        "--merge",
+        action="store_true",
+        help="add SRC's rows to DST's (a start in both: SRC's row); the commands may differ "
+        "only in --out, --scenarios, --max-starts, --seeds and --workers",
+    )
     args = ap.parse_args(argv)
+    if sum((args.replace, args.replace_scenarios, args.merge)) > 1:
+        print(
+            "oracle_import: --replace, --replace-scenarios and --merge exclude each other",
+            file=sys.stderr,
+        )
+        return 2
     src = json.loads((Path(args.src) / "oracle.json").read_text(encoding="utf-8"))
     dst_dir = Path(args.dst)
-    if args.replace_scenarios:
-        if args.replace:
-            print(
-                "oracle_import: --replace and --replace-scenarios exclude each other",
-                file=sys.stderr,
-            )
+    if args.merge:
+        got = _merge(src, dst_dir)
+        if isinstance(got, str):
+            print(f"oracle_import: {got}", file=sys.stderr)
             return 2
+        rows, actions, command = got
+        oracle._write_results(dst_dir, rows, actions, command)
+        print(
+            f"{len(src['results'])} rows from {args.src} merged; {len(rows)} rows in "
+            f"{dst_dir}; command: {command}"
+        )
+        print(oracle.coverage_summary(rows))
+        return 0
+    if args.replace_scenarios:
         got = _replace_scenarios(src, dst_dir)
         if isinstance(got, str):
             print(f"oracle_import: {got}", file=sys.stderr)

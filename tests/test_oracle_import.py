@@ -92,6 +92,52 @@ def test_replace_scenarios_keeps_the_other_rows_and_the_command(tmp_path, capsys
     assert len(data["results"]) == 4
 
 
+def test_merge_adds_the_rows_of_a_split_run_under_the_folders_command(tmp_path, capsys):
+    """--merge adds a run's rows to the folder's (a start in both: the run's row) when the two
+    commands differ only in which starts they select and on how many processes; a row the
+    folder's command would not solve (a seed past its --max-starts) and a run with another
+    solver option are refused, the folder unchanged; a new scenario joins its --scenarios."""
+    import json
+
+    mod = _load()
+    suite = ROOT / "configs" / "benchmarks" / "full.yaml"  # seeds 0-49 of each scenario
+    opts = f"--suite {suite} --max-iter 300 --max-wall 1200"
+    dst_cmd = (
+        f"gtm-oracle {opts} --out {tmp_path / 'dst'} --workers 2 --max-starts 10 "
+        "--scenarios stall,deep_stall"
+    )
+    _run(tmp_path / "dst", dst_cmd, [("stall", 0, 1.0), ("deep_stall", 0, 2.0)])
+    part = f"gtm-oracle {opts} --out {tmp_path / 'b'} --workers 1 --max-starts 10"
+    _run(
+        tmp_path / "b",
+        f"{part} --seeds 5,9,0 --scenarios mixed,stall",
+        [("mixed", 5, 50.0), ("mixed", 9, 90.0), ("stall", 0, 10.0)],
+    )
+    assert mod.main([str(tmp_path / "b"), str(tmp_path / "dst"), "--merge"]) == 0
+    data = json.loads((tmp_path / "dst" / "oracle.json").read_text())
+    assert data["command"] == dst_cmd.replace("stall,deep_stall", "stall,deep_stall,mixed")
+    got = {(r["scenario"], r["seed"]): (r["wall_time_s"], r["actions"]) for r in data["results"]}
+    assert got == {
+        ("stall", 0): (10.0, [[10.0]]),
+        ("deep_stall", 0): (2.0, [[2.0]]),
+        ("mixed", 5): (50.0, [[50.0]]),
+        ("mixed", 9): (90.0, [[90.0]]),
+    }
+    csv_text = (tmp_path / "dst" / "oracle.csv").read_text()
+    assert csv_text.splitlines()[0] == f"# regenerate: {data['command']}"
+    # seed 10 is past the folder's --max-starts 10 (seeds 0-9): its command would not solve it
+    _run(tmp_path / "far", f"{part} --seeds 10 --scenarios stall", [("stall", 10, 1.0)])
+    assert mod.main([str(tmp_path / "far"), str(tmp_path / "dst"), "--merge"]) == 2
+    assert "stall seed 10 is not a start" in capsys.readouterr().err
+    # another iteration cap changes how a start is solved: refused
+    _run(tmp_path / "it", part.replace("300", "600"), [("stall", 1, 1.0)])
+    assert mod.main([str(tmp_path / "it"), str(tmp_path / "dst"), "--merge"]) == 2
+    assert "the commands differ beyond --out, --scenarios" in capsys.readouterr().err
+    assert json.loads((tmp_path / "dst" / "oracle.json").read_text()) == data
+    assert mod.main([str(tmp_path / "it"), str(tmp_path / "dst"), "--merge", "--replace"]) == 2
+    assert "exclude each other" in capsys.readouterr().err
+
+
 def test_summary_gives_the_replayed_loss_of_the_found_starts_only():
     from agents.oracle import coverage_summary
 
