@@ -65,11 +65,29 @@ def _without(args: list[str], flag: str) -> tuple[list[str], str | None]:
     return args, value
 
 
+def _read(folder: Path) -> dict | str:
+    """A folder's ``oracle.json`` (a ``gtm-oracle --out`` folder), or why it cannot be read."""
+    path = folder / "oracle.json"
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as e:
+        return f"{path}: {e.strerror or e}"
+    except ValueError as e:
+        return f"{path}: not JSON ({e})"
+    if not isinstance(data, dict) or not isinstance(data.get("results"), list):
+        return f"{path}: no 'results' list (not a gtm-oracle --out folder)"
+    if not isinstance(data.get("command"), str):
+        return f"{path}: no 'command' string (not a gtm-oracle --out folder)"
+    return data
+
+
 def _replace_scenarios(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str] | str:
     """DST's rows with SRC's scenarios replaced by SRC's rows, and DST's command; or an error."""
     if not (dst_dir / "oracle.json").is_file():
         return f"{dst_dir} has no oracle.json to update"
-    old = json.loads((dst_dir / "oracle.json").read_text(encoding="utf-8"))
+    old = _read(dst_dir)
+    if isinstance(old, str):
+        return old
     src_opts, src_sc = _without(_without_out(src["command"])[0], "--scenarios")
     dst_opts, dst_sc = _without(_without_out(old["command"])[0], "--scenarios")
     if src_opts != dst_opts:
@@ -121,7 +139,9 @@ def _merge(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str] | str:
     scenario new to it added to its ``--scenarios``); or an error."""
     if not (dst_dir / "oracle.json").is_file():
         return f"{dst_dir} has no oracle.json to merge into"
-    old = json.loads((dst_dir / "oracle.json").read_text(encoding="utf-8"))
+    old = _read(dst_dir)
+    if isinstance(old, str):
+        return old
     src_opts, _ = _selected(_without_out(src["command"])[0])
     dst_opts, dst_sel = _selected(_without_out(old["command"])[0])
     if src_opts != dst_opts:
@@ -191,7 +211,10 @@ def main(argv=None) -> int:
             file=sys.stderr,
         )
         return 2
-    src = json.loads((Path(args.src) / "oracle.json").read_text(encoding="utf-8"))
+    src = _read(Path(args.src))
+    if isinstance(src, str):
+        print(f"oracle_import: {src}", file=sys.stderr)
+        return 2
     dst_dir = Path(args.dst)
     if args.merge:
         got = _merge(src, dst_dir)
@@ -227,7 +250,10 @@ def main(argv=None) -> int:
     command = " ".join(shlex.quote(a) for a in opts[:i] + ["--out", str(args.dst)] + opts[i:])
     rows, actions = [], {}
     if (dst_dir / "oracle.json").is_file():
-        old = json.loads((dst_dir / "oracle.json").read_text(encoding="utf-8"))
+        old = _read(dst_dir)
+        if isinstance(old, str):
+            print(f"oracle_import: {old}", file=sys.stderr)
+            return 2
         if _without_out(old["command"])[0] == opts:
             for r in old["results"]:
                 actions[(str(r["scenario"]), int(r["seed"]))] = r.pop("actions")

@@ -326,3 +326,21 @@ def test_summary_compares_several_policies_on_the_starts_all_recover(tmp_path, c
     cells = [[c.strip() for c in ln.strip().strip("|").split("|")] for ln in lines]
     assert [c[1] for c in cells] == [str(len(recovered) - 1)] * 2  # the start b misses is out
     assert [c[4] for c in cells] == ["2.00 [2.00, 2.00]", "3.00 [3.00, 3.00]"]
+
+
+def test_import_names_an_unreadable_folder(tmp_path, capsys):
+    """A source or results folder without a readable oracle.json is a one-line error naming
+    the file (exit 2), not a traceback, in every mode."""
+    mod = _load()
+    assert mod.main([str(tmp_path / "none"), str(tmp_path / "dst")]) == 2
+    assert f"{tmp_path / 'none' / 'oracle.json'}: No such file" in capsys.readouterr().err
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "oracle.json").write_text("{")
+    assert mod.main([str(tmp_path / "bad"), str(tmp_path / "dst")]) == 2
+    assert "oracle.json: not JSON" in capsys.readouterr().err
+    _run(
+        tmp_path / "src", "gtm-oracle --suite s.yaml --out x --scenarios stall", [("stall", 0, 1.0)]
+    )
+    for mode in ("--merge", "--replace-scenarios"):
+        assert mod.main([str(tmp_path / "src"), str(tmp_path / "bad"), mode]) == 2
+        assert "oracle.json: not JSON" in capsys.readouterr().err
