@@ -27,6 +27,8 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from gtm_gym.policies import PolicyLoadError
+
 try:  # a checkout (PYTHONPATH=.): its own agents/ first, not an older installed copy
     from agents import oracle
     from agents.evaluate import (
@@ -111,8 +113,12 @@ def main(argv=None) -> int:
             ap.error(f"--table expects SCENARIO:SEED, got {item!r}")
         tables.add((sc, int(seed)))
     folder = Path(args.results)
-    data = json.loads((folder / "oracle.json").read_text(encoding="utf-8"))
-    rows = data["results"]
+    try:
+        data = json.loads((folder / "oracle.json").read_text(encoding="utf-8"))
+        rows = data["results"]
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        print(f"oracle_report: cannot read {folder / 'oracle.json'}: {e}", file=sys.stderr)
+        return 2
     if not rows:
         print("no results", file=sys.stderr)
         return 1
@@ -122,7 +128,11 @@ def main(argv=None) -> int:
     # start's either way)
     policy_kw = with_policy_observation(args.policy, suite_kw)
     extra = {k: v for k, v in policy_kw.items() if k not in suite_kw}
-    predict, norm, desc = resolve_policy(args.policy, env_id, policy_kw)
+    try:
+        predict, norm, desc = resolve_policy(args.policy, env_id, policy_kw)
+    except PolicyLoadError as e:
+        print(f"oracle_report: --policy {args.policy}: {e}", file=sys.stderr)
+        return 2
     bpredict, _, _ = resolve_policy("baseline", env_id, suite_kw)
     n_act = gym.make(env_id, **suite_kw).action_space.shape[0]
     action_names = ACTION_NAMES[n_act]

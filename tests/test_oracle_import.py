@@ -344,3 +344,14 @@ def test_import_names_an_unreadable_folder(tmp_path, capsys):
     for mode in ("--merge", "--replace-scenarios"):
         assert mod.main([str(tmp_path / "src"), str(tmp_path / "bad"), mode]) == 2
         assert "oracle.json: not JSON" in capsys.readouterr().err
+
+
+def test_report_names_an_unreadable_folder_or_policy(tmp_path, capsys):
+    """oracle_report.py: a folder without a readable oracle.json, or a --policy that does not
+    load, is a one-line error (exit 2) naming it, before anything is flown."""
+    mod = load_script("benchmarks/oracle_report.py")
+    assert mod.main([str(tmp_path / "none"), "--plots", "0"]) == 2
+    assert f"cannot read {tmp_path / 'none' / 'oracle.json'}" in capsys.readouterr().err
+    folder = ROOT / "benchmarks" / "results" / "oracle_full_warm"
+    assert mod.main([str(folder), "--policy", str(tmp_path / "none"), "--plots", "0"]) == 2
+    assert f"--policy {tmp_path / 'none'}: model file not found" in capsys.readouterr().err
