@@ -18,6 +18,7 @@ these intervals are for: compare a re-run's seeds against them, not one run agai
 
 from __future__ import annotations
 
+import argparse
 import csv
 import json
 import subprocess
@@ -173,11 +174,28 @@ def plot(agg: dict, path: Path) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = list(sys.argv[1:] if argv is None else argv)
-    if len(args) != 1:
-        print("usage: python -m agents.multiseed GROUP_DIR", file=sys.stderr)
+    ap = argparse.ArgumentParser(
+        prog="python -m agents.multiseed",
+        description="Re-aggregate a multi-seed group: aggregate.json, aggregate.md and the "
+        "seeds' learning curve, from its seed_*/metrics.csv.",
+    )
+    ap.add_argument("group", help="group directory (gtm-train --seeds ... made it)")
+    args = ap.parse_args(argv)
+    if not Path(args.group).is_dir():
+        print(f"multiseed: {args.group} is not a directory", file=sys.stderr)
         return 2
-    agg = aggregate(args[0])
+    try:
+        agg = aggregate(args.group)
+    except KeyError as e:
+        print(
+            f"multiseed: {args.group}: a seed's metrics.csv has no {e} column "
+            "(not written by gtm-train)",
+            file=sys.stderr,
+        )
+        return 2
+    except (OSError, ValueError) as e:
+        print(f"multiseed: {e}", file=sys.stderr)
+        return 2
     print(markdown(agg))
     return 0
 

@@ -54,8 +54,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("results", help="a gtm-eval results.json (a suite with randomize=)")
     ap.add_argument("--top", type=int, default=8, help="parameters to print")
     args = ap.parse_args(argv)
-    with open(args.results, encoding="utf-8") as f:
-        results = json.load(f)
+    try:
+        with open(args.results, encoding="utf-8") as f:
+            results = json.load(f)
+    except (OSError, ValueError) as e:
+        print(f"perturbation_failures: error: cannot read {args.results}: {e}", file=sys.stderr)
+        return 2
     try:
         keys, x, failed = positions(results)
     except ValueError as e:

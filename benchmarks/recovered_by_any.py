@@ -44,8 +44,12 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     per_file = []
     for path in args.results:
-        with open(path, encoding="utf-8") as f:
-            results = json.load(f)
+        try:
+            with open(path, encoding="utf-8") as f:
+                results = json.load(f)
+        except (OSError, ValueError) as e:
+            print(f"recovered_by_any: error: cannot read {path}: {e}", file=sys.stderr)
+            return 2
         per_file.append((path, outcomes(results), losses(results)))
     ran = {name: set(o) for name, o in per_file[0][1].items()}
     for path, o, _ in per_file[1:]:

@@ -14,10 +14,11 @@ of the policy's ``config.yaml``: its scenarios, seeds and env arguments).
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import gtm_gym  # noqa: F401  (registers the ids)
-from gtm_gym.policies import load_policy, model_path, run_config
+from gtm_gym.policies import PolicyLoadError, load_policy, model_path, run_config
 
 try:  # a checkout (PYTHONPATH=.): its own agents/ first, not an older installed copy
     from agents.evaluate import load_suite, run_episodes, summarize, with_policy_observation
@@ -41,7 +42,13 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=int, default=100, help="mixed upsets per fit")
     ap.add_argument("--training-validation", action="store_true")
     args = ap.parse_args(argv)
-    policy = load_policy(args.policy)
+    if args.episodes < 1:
+        ap.error(f"--episodes must be >= 1, got {args.episodes}")
+    try:
+        policy = load_policy(args.policy)
+    except PolicyLoadError as e:
+        print(f"robust_validation: error: {args.policy}: {e}", file=sys.stderr)
+        return 2
     if args.training_validation:
         cfg = run_config(model_path(args.policy))
         ev = cfg["eval"]

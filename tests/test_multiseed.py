@@ -77,3 +77,23 @@ def test_gtm_train_seeds_end_to_end(tmp_path):
     assert "seed: 0" in cfgs[0] and "seed: 1" in cfgs[1]
     agg = json.loads((group / "aggregate.json").read_text())
     assert agg["runs"] == ["seed_0", "seed_1"] and agg["final_timesteps"] >= 256
+
+
+def test_reaggregate_cli_names_bad_input(tmp_path, capsys):
+    """`python -m agents.multiseed` answers --help with its usage, and a missing group, one
+    without seeds or a metrics.csv of other columns with a one-line error (exit 2)."""
+    with pytest.raises(SystemExit) as e:
+        multiseed.main(["--help"])
+    assert e.value.code == 0 and "group directory" in capsys.readouterr().out
+    assert multiseed.main([str(tmp_path / "none")]) == 2
+    assert "is not a directory" in capsys.readouterr().err
+    assert multiseed.main([str(tmp_path)]) == 2
+    assert "no seed_*/metrics.csv" in capsys.readouterr().err
+    (tmp_path / "seed_0").mkdir()
+    (tmp_path / "seed_0" / "metrics.csv").write_text("a,b\n1,2\n")
+    assert multiseed.main([str(tmp_path)]) == 2
+    assert "has no 'timesteps' column" in capsys.readouterr().err
+    # a group gtm-train made: the table, exit 0
+    (tmp_path / "g").mkdir()
+    assert multiseed.main([str(_fake_group(tmp_path / "g", [0.2, 0.5]))]) == 0
+    assert "| mean altitude loss | iqm |" in capsys.readouterr().out

@@ -307,3 +307,18 @@ def test_peak_airspeed_of_a_stored_oracle_recovery(capsys):
         capsys.readouterr().out
     )
     assert mod.main([str(folder), "--scenario", "spiral"]) == 2  # no stored spiral starts
+
+
+def test_result_scripts_name_an_unreadable_input(tmp_path, capsys):
+    """The scripts that read a gtm-eval results.json or a policy answer a missing or broken
+    one with a one-line error naming it (exit 2), not a traceback."""
+    bad = tmp_path / "results.json"
+    bad.write_text("{")
+    for script in ("recovered_by_any", "perturbation_failures"):
+        mod = load_script(f"benchmarks/{script}.py")
+        for path in (tmp_path / "none.json", bad):
+            assert mod.main([str(path)]) == 2, (script, path)
+            assert f"{script}: error: cannot read {path}" in capsys.readouterr().err
+    mod = load_script("benchmarks/robust_validation.py")
+    assert mod.main([str(tmp_path / "none")]) == 2
+    assert "model file not found" in capsys.readouterr().err
