@@ -54,7 +54,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("png", help="output PNG")
     ap.add_argument("--title", default=None)
     args = ap.parse_args(argv)
-    plot_metrics(args.metrics, args.png, args.title)
+    if not Path(args.metrics).is_file():
+        print(f"plot_metrics: error: no such file: {args.metrics}", file=sys.stderr)
+        return 2
+    try:
+        plot_metrics(args.metrics, args.png, args.title)
+    except KeyError as e:
+        print(f"plot_metrics: error: {args.metrics} has no {e} column", file=sys.stderr)
+        return 2
+    except (OSError, ValueError) as e:
+        print(f"plot_metrics: error: {e}", file=sys.stderr)
+        return 2
     return 0
 
 

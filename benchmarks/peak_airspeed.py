@@ -22,6 +22,8 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from gtm_gym.policies import PolicyLoadError
+
 try:  # a checkout (PYTHONPATH=.): its own agents/ first, not an older installed copy
     from agents import oracle
     from agents.evaluate import resolve_policy, with_policy_observation
@@ -105,8 +107,18 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--seeds", help="comma-separated subset of the stored starts")
     a = ap.parse_args(argv)
-    seeds = {int(s) for s in a.seeds.split(",")} if a.seeds else None
-    limit, rows = peaks(a.results, a.scenario, a.policy, seeds)
+    try:
+        seeds = {int(s) for s in a.seeds.split(",")} if a.seeds else None
+    except ValueError:
+        ap.error(f"--seeds must be comma-separated integers, got {a.seeds!r}")
+    try:
+        limit, rows = peaks(a.results, a.scenario, a.policy, seeds)
+    except (OSError, ValueError, KeyError) as e:
+        print(f"peak_airspeed: error: {a.results}: {e}", file=sys.stderr)
+        return 2
+    except PolicyLoadError as e:
+        print(f"peak_airspeed: error: --policy: {e}", file=sys.stderr)
+        return 2
     if not rows:
         print(f"no stored recoveries of scenario {a.scenario!r} in {a.results}", file=sys.stderr)
         return 2

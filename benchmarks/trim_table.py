@@ -30,4 +30,7 @@ def table(speeds=SPEEDS) -> str:
 
 
 if __name__ == "__main__":
+    import argparse
+
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # --help
     print(table())

@@ -310,8 +310,9 @@ def test_peak_airspeed_of_a_stored_oracle_recovery(capsys):
 
 
 def test_result_scripts_name_an_unreadable_input(tmp_path, capsys):
-    """The scripts that read a gtm-eval results.json or a policy answer a missing or broken
-    one with a one-line error naming it (exit 2), not a traceback."""
+    """The scripts that read a gtm-eval results.json, an oracle folder, a metrics.csv or a
+    policy answer a missing or broken one with a one-line error naming it (exit 2), not a
+    traceback (and plot_metrics writes no PNG then)."""
     bad = tmp_path / "results.json"
     bad.write_text("{")
     for script in ("recovered_by_any", "perturbation_failures"):
@@ -322,3 +323,18 @@ def test_result_scripts_name_an_unreadable_input(tmp_path, capsys):
     mod = load_script("benchmarks/robust_validation.py")
     assert mod.main([str(tmp_path / "none")]) == 2
     assert "model file not found" in capsys.readouterr().err
+    mod = load_script("benchmarks/peak_airspeed.py")
+    assert mod.main([str(tmp_path / "none"), "--scenario", "stall"]) == 2
+    assert f"peak_airspeed: error: {tmp_path / 'none'}" in capsys.readouterr().err
+    folder = str(ROOT / "benchmarks/results/oracle_longitudinal")
+    args = [folder, "--scenario", "nose_low", "--seeds", "0", "--policy", str(tmp_path / "p")]
+    assert mod.main(args) == 2
+    assert "--policy: model file not found" in capsys.readouterr().err
+    from agents import plot_metrics
+
+    assert plot_metrics.main([str(tmp_path / "none.csv"), str(tmp_path / "x.png")]) == 2
+    assert "no such file" in capsys.readouterr().err
+    (tmp_path / "m.csv").write_text("a,b\n1,2\n")
+    assert plot_metrics.main([str(tmp_path / "m.csv"), str(tmp_path / "x.png")]) == 2
+    assert "has no 'timesteps' column" in capsys.readouterr().err
+    assert not (tmp_path / "x.png").exists()
