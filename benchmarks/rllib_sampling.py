@@ -14,8 +14,12 @@ import argparse
 import os
 import time
 
-import ray
-from ray.rllib.algorithms.ppo import PPOConfig
+try:
+    import ray
+    from ray.rllib.algorithms.ppo import PPOConfig
+except ImportError as e:  # the optional extra is not installed
+    msg = f"rllib_sampling: needs gtm-gym[rllib] (pip install -e '.[rllib]'): {e}"
+    raise SystemExit(msg) from None
 
 
 def rate(
