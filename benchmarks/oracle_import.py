@@ -216,29 +216,17 @@ def main(argv=None) -> int:
         print(f"oracle_import: {src}", file=sys.stderr)
         return 2
     dst_dir = Path(args.dst)
-    if args.merge:
-        got = _merge(src, dst_dir)
+    if args.merge or args.replace_scenarios:
+        got = _merge(src, dst_dir) if args.merge else _replace_scenarios(src, dst_dir)
         if isinstance(got, str):
             print(f"oracle_import: {got}", file=sys.stderr)
             return 2
         rows, actions, command = got
         oracle._write_results(dst_dir, rows, actions, command)
+        what = "merged" if args.merge else "replace their scenarios' rows"
         print(
-            f"{len(src['results'])} rows from {args.src} merged; {len(rows)} rows in "
+            f"{len(src['results'])} rows from {args.src} {what}; {len(rows)} rows in "
             f"{dst_dir}; command: {command}"
-        )
-        print(oracle.coverage_summary(rows))
-        return 0
-    if args.replace_scenarios:
-        got = _replace_scenarios(src, dst_dir)
-        if isinstance(got, str):
-            print(f"oracle_import: {got}", file=sys.stderr)
-            return 2
-        rows, actions, command = got
-        oracle._write_results(dst_dir, rows, actions, command)
-        print(
-            f"{len(src['results'])} rows from {args.src} replace their scenarios' rows; "
-            f"{len(rows)} rows in {dst_dir}; command: {command}"
         )
         print(oracle.coverage_summary(rows))
         return 0
