@@ -1420,6 +1420,60 @@ def suite_env_kwargs(command: str, root: str | os.PathLike = ".") -> dict:
     return dict(suite.get("env_kwargs") or {})
 
 
+#: Options of a ``gtm-oracle`` command that choose which starts it solves, where it writes
+#: and on how many processes, never how one start is solved: rows made under other values of
+#: these are the same rows.
+SELECTION_OPTIONS = ("--out", "--scenarios", "--max-starts", "--seeds", "--workers")
+
+
+def split_command(command: str) -> tuple[list[str], dict[str, str]]:
+    """A ``gtm-oracle`` command's solver options (its arguments less
+    :data:`SELECTION_OPTIONS`, in order) and its selection options (flag -> value)."""
+    args = shlex.split(command.removeprefix("gtm-oracle "))
+    chosen = {}
+    for flag in SELECTION_OPTIONS:
+        if flag in args:
+            i = args.index(flag)
+            chosen[flag] = args[i + 1] if i + 1 < len(args) else ""
+            del args[i : i + 2]
+    return args, chosen
+
+
+def selected_starts(suite: dict, selection: dict[str, str]) -> list[tuple[str, int]]:
+    """The (scenario, seed) starts of ``suite`` that a command's selection options
+    (:func:`split_command`) choose, scenario by scenario in its order."""
+    names = (selection.get("--scenarios") or ",".join(suite["scenarios"])).split(",")
+    n = int(selection["--max-starts"]) if selection.get("--max-starts") else None
+    only = {int(x) for x in selection["--seeds"].split(",")} if selection.get("--seeds") else None
+    starts = []
+    for name in names:
+        listed = [int(x) for x in suite["scenarios"].get(name, [])]
+        chosen = listed[:n] if n else listed
+        starts.extend((name, seed) for seed in chosen if only is None or seed in only)
+    return starts
+
+
+def resume_command(stored: str, command: str, suite: dict) -> str:
+    """The command to store for a run of ``command`` resumed into a folder made by
+    ``stored``: ``stored`` itself when it selects every start ``command`` does (a resume of
+    part of it), ``stored`` with ``command``'s new scenarios added when the two differ only in
+    ``--scenarios``, else ``command``. Raises ValueError when their solver options differ:
+    the folder's rows were solved another way, and one header cannot regenerate both."""
+    (theirs, their_sel), (mine, my_sel) = split_command(stored), split_command(command)
+    if theirs != mine:
+        raise ValueError(f"the folder holds rows of another command ({stored!r})")
+    if set(selected_starts(suite, my_sel)) <= set(selected_starts(suite, their_sel)):
+        return stored
+    same = [f for f in ("--max-starts", "--seeds") if my_sel.get(f) != their_sel.get(f)] == []
+    if same and "--scenarios" in their_sel and "--scenarios" in my_sel:
+        names = their_sel["--scenarios"].split(",")
+        names += [n for n in my_sel["--scenarios"].split(",") if n not in names]
+        args = shlex.split(stored)
+        args[args.index("--scenarios") + 1] = ",".join(names)
+        return " ".join(shlex.quote(a) for a in args)
+    return command
+
+
 def read_results(path: str | os.PathLike) -> list[dict]:
     """Rows of an ``oracle.csv`` (numbers parsed; the comment line skipped)."""
     text = Path(path).read_text(encoding="utf-8")
@@ -1561,6 +1615,22 @@ def _num(v) -> str:
         return "-"
 
 
+def _command_to_store(out: Path, command: str, suite: dict, no_resume: bool) -> tuple[str, str]:
+    """The command a run into ``out`` stores as the folder's first line (a resume keeps one
+    that regenerates every row: :func:`resume_command`), and an error ("" if none)."""
+    stored_path = out / "oracle.json"
+    if no_resume or not stored_path.is_file():
+        return command, ""
+    try:
+        stored = json.loads(stored_path.read_text(encoding="utf-8"))["command"]
+        return resume_command(str(stored), command, suite), ""
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        return command, (
+            f"cannot resume into {out}: {e}; resume it with its command's solver options, "
+            "or use --no-resume or another --out"
+        )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="gtm-oracle", description=__doc__.splitlines()[0])
     ap.add_argument("--suite", required=True, help="benchmark YAML (configs/benchmarks/*.yaml)")
@@ -1684,11 +1754,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                 file=sys.stderr,
             )
             return 2
-    unmodelled = unmodelled_arguments(suite.get("env_kwargs") or {})
-    if unmodelled:
-        print(f"gtm-oracle: error: {unmodelled}", file=sys.stderr)
-        return 2
     command = "gtm-oracle " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:]))
+    unmodelled = unmodelled_arguments(suite.get("env_kwargs") or {})
+    command, error = _command_to_store(Path(args.out), command, suite, args.no_resume)
+    error = unmodelled or error
+    if error:
+        print(f"gtm-oracle: error: {error}", file=sys.stderr)
+        return 2
     run_suite(
         suite,
         Path(args.out),
@@ -1723,7 +1795,10 @@ __all__ = [
     "ipopt_warm_options",
     "read_results",
     "replay",
+    "resume_command",
     "run_suite",
+    "selected_starts",
+    "split_command",
     "solve",
     "suite_env_kwargs",
     "unmodelled_arguments",

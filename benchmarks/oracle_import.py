@@ -119,21 +119,6 @@ def _replace_scenarios(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str]
     return rows, actions, command
 
 
-#: Options that choose which starts a run solves, and on how many processes; never how one
-#: start is solved (rows made under different values of these are the same rows).
-SELECTION_OPTIONS = ("--scenarios", "--max-starts", "--seeds", "--workers")
-
-
-def _selected(args: list[str]) -> tuple[list[str], dict[str, str]]:
-    """The options of a command's arguments without :data:`SELECTION_OPTIONS`, and those."""
-    chosen = {}
-    for flag in SELECTION_OPTIONS:
-        args, value = _without(args, flag)
-        if value is not None:
-            chosen[flag] = value
-    return args, chosen
-
-
 def _merge(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str] | str:
     """DST's rows with SRC's added (a start in both: SRC's row), and DST's command (a
     scenario new to it added to its ``--scenarios``); or an error."""
@@ -142,11 +127,13 @@ def _merge(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str] | str:
     old = _read(dst_dir)
     if isinstance(old, str):
         return old
-    src_opts, _ = _selected(_without_out(src["command"])[0])
-    dst_opts, dst_sel = _selected(_without_out(old["command"])[0])
+    (src_opts, _), (dst_opts, dst_sel) = (
+        oracle.split_command(src["command"]),
+        oracle.split_command(old["command"]),
+    )
     if src_opts != dst_opts:
         return (
-            f"the commands differ beyond {', '.join(('--out', *SELECTION_OPTIONS))}: "
+            f"the commands differ beyond {', '.join(oracle.SELECTION_OPTIONS)}: "
             f"{src['command']!r} and {old['command']!r}"
         )
     if "--suite" not in dst_opts:
@@ -155,15 +142,13 @@ def _merge(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str] | str:
         suite = load_suite(dst_opts[dst_opts.index("--suite") + 1])
     except (OSError, ValueError) as e:
         return f"{dst_dir}'s suite: {e}"
-    names = dst_sel["--scenarios"].split(",") if "--scenarios" in dst_sel else None
-    max_starts = int(dst_sel["--max-starts"]) if "--max-starts" in dst_sel else None
-    only = {int(x) for x in dst_sel["--seeds"].split(",")} if "--seeds" in dst_sel else None
+    # DST's selection with every scenario: a scenario new to it joins its --scenarios
+    chosen = set(oracle.selected_starts(suite, {**dst_sel, "--scenarios": ""}))
+    names = dst_sel["--scenarios"].split(",") if dst_sel.get("--scenarios") else None
     added = []
     for r in src["results"]:
         name, seed = str(r["scenario"]), int(r["seed"])
-        listed = [int(x) for x in suite["scenarios"].get(name, [])]
-        chosen = listed[:max_starts] if max_starts else listed
-        if seed not in chosen or (only is not None and seed not in only):
+        if (name, seed) not in chosen:
             return (
                 f"{name} seed {seed} is not a start {dst_dir}'s command selects "
                 f"({old['command']!r}): that command would not regenerate it"

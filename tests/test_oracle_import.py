@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 from script_util import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -355,3 +356,46 @@ def test_report_names_an_unreadable_folder_or_policy(tmp_path, capsys):
     folder = ROOT / "benchmarks" / "results" / "oracle_full_warm"
     assert mod.main([str(folder), "--policy", str(tmp_path / "none"), "--plots", "0"]) == 2
     assert f"--policy {tmp_path / 'none'}: model file not found" in capsys.readouterr().err
+
+
+def test_a_resume_keeps_a_header_that_regenerates_every_row(tmp_path, capsys):
+    """gtm-oracle resumed into a folder stores, as its first line, a command that regenerates
+    every row: the folder's own when the run solves part of its selection, the folder's with
+    the run's new scenarios added, else the run's. A run with other solver options is refused
+    before it solves anything (rows solved two ways under one header)."""
+    import json
+
+    from agents import oracle
+    from agents.evaluate import load_suite
+
+    suite = load_suite(ROOT / "configs" / "benchmarks" / "full.yaml")  # seeds 0-49 each
+    base = "gtm-oracle --suite configs/benchmarks/full.yaml --out o --max-iter 300"
+    stored = f"{base} --workers 2 --max-starts 10 --scenarios stall,high_bank"
+    part = f"{base} --workers 1 --max-starts 10 --scenarios stall"
+    assert oracle.resume_command(stored, part, suite) == stored
+    assert oracle.resume_command(stored, f"{part} --seeds 3,4", suite) == stored
+    mixed = part.replace("--scenarios stall", "--scenarios mixed,stall")
+    assert oracle.resume_command(stored, mixed, suite) == stored.replace(
+        "stall,high_bank", "stall,high_bank,mixed"
+    )
+    wider = part.replace("--max-starts 10", "--max-starts 20")
+    assert oracle.resume_command(stored, wider, suite) == wider
+    assert oracle.selected_starts(suite, oracle.split_command(f"{part} --seeds 3,12")[1]) == [
+        ("stall", 3)
+    ]
+    with pytest.raises(ValueError, match="holds rows of another command"):
+        oracle.resume_command(stored, part.replace("300", "600"), suite)
+    # every stored results folder resumes with its own command
+    for path in sorted((ROOT / "benchmarks" / "results").glob("oracle*/oracle.json")):
+        cmd = json.loads(path.read_text())["command"]
+        own = load_suite(ROOT / oracle.split_command(cmd)[0][1])
+        assert oracle.resume_command(cmd, cmd, own) == cmd, path
+    # the CLI refuses other solver options, before any solve
+    (tmp_path / "o").mkdir()
+    (tmp_path / "o" / "oracle.json").write_text(
+        json.dumps({"command": stored.replace("--out o", f"--out {tmp_path / 'o'}"), "results": []})
+    )
+    args = ["--suite", str(ROOT / "configs/benchmarks/full.yaml"), "--out", str(tmp_path / "o")]
+    assert oracle.main([*args, "--max-iter", "600", "--scenarios", "stall"]) == 2
+    err = capsys.readouterr().err
+    assert "cannot resume into" in err and "holds rows of another command" in err
