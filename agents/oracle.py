@@ -1453,25 +1453,55 @@ def selected_starts(suite: dict, selection: dict[str, str]) -> list[tuple[str, i
     return starts
 
 
+def with_scenarios(command: str, names: Sequence[str]) -> str:
+    """``command`` with ``names`` appended to its ``--scenarios`` (those it lacks)."""
+    args = shlex.split(command)
+    i = args.index("--scenarios") + 1
+    have = args[i].split(",")
+    args[i] = ",".join([*have, *(n for n in names if n not in have)])
+    return " ".join(shlex.quote(a) for a in args)
+
+
 def resume_command(stored: str, command: str, suite: dict) -> str:
     """The command to store for a run of ``command`` resumed into a folder made by
-    ``stored``: ``stored`` itself when it selects every start ``command`` does (a resume of
-    part of it), ``stored`` with ``command``'s new scenarios added when the two differ only in
-    ``--scenarios``, else ``command``. Raises ValueError when their solver options differ:
-    the folder's rows were solved another way, and one header cannot regenerate both."""
+    ``stored``, one that regenerates every row: ``stored`` itself when it selects every start
+    ``command`` does (a resume of part of it), ``stored`` with ``command``'s new scenarios
+    added when the two differ only in ``--scenarios``, ``command`` when it selects every start
+    ``stored`` does. Raises ValueError when their solver options differ (the rows were solved
+    another way) or when neither selection holds the other's."""
     (theirs, their_sel), (mine, my_sel) = split_command(stored), split_command(command)
     if theirs != mine:
         raise ValueError(f"the folder holds rows of another command ({stored!r})")
-    if set(selected_starts(suite, my_sel)) <= set(selected_starts(suite, their_sel)):
+    my_starts, their_starts = (set(selected_starts(suite, x)) for x in (my_sel, their_sel))
+    if my_starts <= their_starts:
         return stored
-    same = [f for f in ("--max-starts", "--seeds") if my_sel.get(f) != their_sel.get(f)] == []
-    if same and "--scenarios" in their_sel and "--scenarios" in my_sel:
-        names = their_sel["--scenarios"].split(",")
-        names += [n for n in my_sel["--scenarios"].split(",") if n not in names]
-        args = shlex.split(stored)
-        args[args.index("--scenarios") + 1] = ",".join(names)
-        return " ".join(shlex.quote(a) for a in args)
-    return command
+    if all(my_sel.get(f) == their_sel.get(f) for f in ("--max-starts", "--seeds")) and all(
+        "--scenarios" in x for x in (my_sel, their_sel)
+    ):
+        return with_scenarios(stored, my_sel["--scenarios"].split(","))
+    if their_starts <= my_starts:
+        return command
+    raise ValueError(
+        f"no one command selects both this run's starts and the folder's ({stored!r}); widen "
+        "this run's selection to hold the folder's, or run it into another --out"
+    )
+
+
+def read_folder(folder: str | os.PathLike) -> dict:
+    """A ``gtm-oracle --out`` folder's ``oracle.json`` (``command`` and ``results``). Raises
+    ValueError naming the file when it is missing, not JSON or not such a result."""
+    path = Path(folder) / "oracle.json"
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise ValueError(f"{path}: {e.strerror or e}") from None
+    except ValueError as e:
+        raise ValueError(f"{path}: not JSON ({e})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("results"), list):
+        raise ValueError(f"{path}: no 'results' list (not a gtm-oracle --out folder)")
+    if not isinstance(data.get("command"), str):
+        raise ValueError(f"{path}: no 'command' string (not a gtm-oracle --out folder)")
+    return data
 
 
 def read_results(path: str | os.PathLike) -> list[dict]:
@@ -1618,13 +1648,11 @@ def _num(v) -> str:
 def _command_to_store(out: Path, command: str, suite: dict, no_resume: bool) -> tuple[str, str]:
     """The command a run into ``out`` stores as the folder's first line (a resume keeps one
     that regenerates every row: :func:`resume_command`), and an error ("" if none)."""
-    stored_path = out / "oracle.json"
-    if no_resume or not stored_path.is_file():
+    if no_resume or not (out / "oracle.json").is_file():
         return command, ""
     try:
-        stored = json.loads(stored_path.read_text(encoding="utf-8"))["command"]
-        return resume_command(str(stored), command, suite), ""
-    except (OSError, ValueError, KeyError, TypeError) as e:
+        return resume_command(read_folder(out)["command"], command, suite), ""
+    except ValueError as e:
         return command, (
             f"cannot resume into {out}: {e}; resume it with its command's solver options, "
             "or use --no-resume or another --out"
@@ -1793,6 +1821,7 @@ __all__ = [
     "coverage_summary",
     "comparison_markdown",
     "ipopt_warm_options",
+    "read_folder",
     "read_results",
     "replay",
     "resume_command",
@@ -1802,4 +1831,5 @@ __all__ = [
     "solve",
     "suite_env_kwargs",
     "unmodelled_arguments",
+    "with_scenarios",
 ]

@@ -32,7 +32,6 @@ joins its ``--scenarios``), so that command still regenerates every row.
 from __future__ import annotations
 
 import argparse
-import json
 import shlex
 import sys
 from pathlib import Path
@@ -66,19 +65,11 @@ def _without(args: list[str], flag: str) -> tuple[list[str], str | None]:
 
 
 def _read(folder: Path) -> dict | str:
-    """A folder's ``oracle.json`` (a ``gtm-oracle --out`` folder), or why it cannot be read."""
-    path = folder / "oracle.json"
+    """A folder's ``oracle.json`` (:func:`agents.oracle.read_folder`), or why it cannot be read."""
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as e:
-        return f"{path}: {e.strerror or e}"
+        return oracle.read_folder(folder)
     except ValueError as e:
-        return f"{path}: not JSON ({e})"
-    if not isinstance(data, dict) or not isinstance(data.get("results"), list):
-        return f"{path}: no 'results' list (not a gtm-oracle --out folder)"
-    if not isinstance(data.get("command"), str):
-        return f"{path}: no 'command' string (not a gtm-oracle --out folder)"
-    return data
+        return str(e)
 
 
 def _replace_scenarios(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str] | str:
@@ -101,10 +92,7 @@ def _replace_scenarios(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str]
     command = old["command"]
     outside = [n for n in names if dst_sc is not None and n not in dst_sc.split(",")]
     if outside:  # new scenarios: DST's command runs them too from now on
-        args = shlex.split(command)
-        i = args.index("--scenarios")
-        args[i + 1] = ",".join([*dst_sc.split(","), *outside])
-        command = " ".join(shlex.quote(a) for a in args)
+        command = oracle.with_scenarios(command, outside)
     got = {str(r["scenario"]) for r in src["results"]}
     if not got <= set(names):
         return f"the source has rows of scenarios {sorted(got - set(names))} it was not run on"
@@ -122,8 +110,6 @@ def _replace_scenarios(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str]
 def _merge(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str] | str:
     """DST's rows with SRC's added (a start in both: SRC's row), and DST's command (a
     scenario new to it added to its ``--scenarios``); or an error."""
-    if not (dst_dir / "oracle.json").is_file():
-        return f"{dst_dir} has no oracle.json to merge into"
     old = _read(dst_dir)
     if isinstance(old, str):
         return old
@@ -155,12 +141,7 @@ def _merge(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str] | str:
             )
         if names is not None and name not in names and name not in added:
             added.append(name)
-    command = old["command"]
-    if added:  # new scenarios: DST's command runs them too from now on
-        args = shlex.split(command)
-        i = args.index("--scenarios")
-        args[i + 1] = ",".join([*names, *added])
-        command = " ".join(shlex.quote(a) for a in args)
+    command = oracle.with_scenarios(old["command"], added) if added else old["command"]
     by_key, actions = {}, {}
     for r in [*old["results"], *src["results"]]:
         key = (str(r["scenario"]), int(r["seed"]))

@@ -20,7 +20,6 @@ plots (altitude, alpha, load factor, elevator) into the results folder.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -114,11 +113,11 @@ def main(argv=None) -> int:
         tables.add((sc, int(seed)))
     folder = Path(args.results)
     try:
-        data = json.loads((folder / "oracle.json").read_text(encoding="utf-8"))
-        rows = data["results"]
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        print(f"oracle_report: cannot read {folder / 'oracle.json'}: {e}", file=sys.stderr)
+        data = oracle.read_folder(folder)
+    except ValueError as e:
+        print(f"oracle_report: cannot read {e}", file=sys.stderr)
         return 2
+    rows = data["results"]
     if not rows:
         print("no results", file=sys.stderr)
         return 1

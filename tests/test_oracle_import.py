@@ -361,8 +361,9 @@ def test_report_names_an_unreadable_folder_or_policy(tmp_path, capsys):
 def test_a_resume_keeps_a_header_that_regenerates_every_row(tmp_path, capsys):
     """gtm-oracle resumed into a folder stores, as its first line, a command that regenerates
     every row: the folder's own when the run solves part of its selection, the folder's with
-    the run's new scenarios added, else the run's. A run with other solver options is refused
-    before it solves anything (rows solved two ways under one header)."""
+    the run's new scenarios added, the run's when it holds the folder's selection; a run with
+    other solver options, or whose selection and the folder's hold neither the other, is
+    refused before it solves anything (one header could not regenerate every row)."""
     import json
 
     from agents import oracle
@@ -378,8 +379,11 @@ def test_a_resume_keeps_a_header_that_regenerates_every_row(tmp_path, capsys):
     assert oracle.resume_command(stored, mixed, suite) == stored.replace(
         "stall,high_bank", "stall,high_bank,mixed"
     )
-    wider = part.replace("--max-starts 10", "--max-starts 20")
+    wider = f"{base} --workers 1 --max-starts 20 --scenarios high_bank,stall"
     assert oracle.resume_command(stored, wider, suite) == wider
+    # more seeds of one scenario only: neither command regenerates the other's rows
+    with pytest.raises(ValueError, match="no one command selects both"):
+        oracle.resume_command(stored, part.replace("--max-starts 10", "--max-starts 20"), suite)
     assert oracle.selected_starts(suite, oracle.split_command(f"{part} --seeds 3,12")[1]) == [
         ("stall", 3)
     ]
