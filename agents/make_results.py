@@ -345,8 +345,9 @@ def oracle_table(reports: dict) -> list[str]:
             f"Recovery oracle, {variant} on {fit} ({sources}; `gtm-oracle`): {n_solved} of "
             f"{n_all} starts of `{suite_path}` solved{partial}. Oracle success over the starts "
             "solved; policy success on the starts the oracle recovers; mean ratio of the "
-            "policy's altitude loss to the oracle's over the starts both recover (the oracle's "
-            "floored at 1 m), and the two mean losses over those starts. 95 % intervals in "
+            "policy's altitude loss to the oracle's over the starts both recover (each loss "
+            "floored at 1 m: two flights that both lose less count 1), and the two mean "
+            "losses over those starts. 95 % intervals in "
             "brackets: Wilson for success, a seeded bootstrap over the starts for the ratio "
             "(with 10-20 starts they are wide: read them before a difference between two "
             'policies). "k a guess\'s flight": recoveries where IPOPT found nothing '

@@ -1161,6 +1161,19 @@ def _result(
 
 
 # --------------------------------------------------------------------------- tables
+# Altitude losses below this count as this in the loss ratio, the policy's and the oracle's
+# alike: a metre is below what the scenarios' draws and the 2018/2019 fits' differences
+# resolve, so two flights that both lose less than it are equally good (ratio 1), and a
+# near-zero optimum neither inflates a ratio nor lets a sub-metre flight count as "better
+# than the oracle".
+LOSS_RATIO_FLOOR_M = 1.0
+
+
+def loss_ratio(policy_loss_m: float, oracle_loss_m: float) -> float:
+    """Policy over oracle altitude loss, each floored at :data:`LOSS_RATIO_FLOOR_M`."""
+    return max(policy_loss_m, LOSS_RATIO_FLOOR_M) / max(oracle_loss_m, LOSS_RATIO_FLOOR_M)
+
+
 def compare(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict]]) -> dict:
     """The three results-table columns per scenario, from oracle rows and policy episodes.
 
@@ -1170,8 +1183,9 @@ def compare(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict
     both count. Returns scenario -> ``oracle_success`` (fraction of the starts the oracle
     ran that it recovered), ``policy_success_on_oracle_recovered`` with its Wilson 95 %
     interval ``policy_success_ci``, ``loss_ratio_mean`` (mean over starts both recovered of
-    policy / oracle altitude loss, the oracle's loss floored at 1 m so that a near-zero
-    optimum does not dominate) with its seeded bootstrap 95 % interval over those starts
+    policy / oracle altitude loss, both floored at 1 m by :func:`loss_ratio` so that a
+    near-zero optimum does not dominate and two sub-metre losses count as equal) with its
+    seeded bootstrap 95 % interval over those starts
     ``loss_ratio_ci``, the two mean losses over the same starts (``policy_loss_mean_m``,
     ``oracle_loss_mean_m``, unfloored) and the counts (``oracle_by_guess``: the oracle's
     recoveries whose ``source`` is a guess's flight).
@@ -1188,10 +1202,11 @@ def compare(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict
         if not starts:
             continue
         rec = [s for s in starts if _truthy(by_start[(scenario, s)]["found"])]
-        pol_ok = [s for s in rec if bool(pol[s]["recovered"])]
-        pol_loss = [float(pol[s]["altitude_loss_m"]) for s in pol_ok]
-        ora_loss = [float(by_start[(scenario, s)]["replay_altitude_loss_m"]) for s in pol_ok]
-        ratios = [p / max(1.0, o) for p, o in zip(pol_loss, ora_loss, strict=True)]
+        pairs = _both_recovered(by_start, pol, scenario, rec)
+        pol_ok = [s for s, _, _ in pairs]
+        pol_loss = [p for _, p, _ in pairs]
+        ora_loss = [o for _, _, o in pairs]
+        ratios = [loss_ratio(p, o) for _, p, o in pairs]
         out[scenario] = {
             "starts": len(starts),
             "oracle_recovered": len(rec),
@@ -1213,6 +1228,44 @@ def compare(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict
             "policy_loss_mean_m": float(np.mean(pol_loss)) if pol_loss else None,
             "oracle_loss_mean_m": float(np.mean(ora_loss)) if ora_loss else None,
         }
+    return out
+
+
+def _both_recovered(
+    by_start: dict, pol: dict, scenario: str, recovered: Sequence[int]
+) -> list[tuple[int, float, float]]:
+    """(seed, policy loss m, oracle replay loss m) of the oracle's ``recovered`` starts of
+    ``scenario`` that the policy recovers too."""
+    return [
+        (
+            s,
+            float(pol[s]["altitude_loss_m"]),
+            float(by_start[(scenario, s)]["replay_altitude_loss_m"]),
+        )
+        for s in recovered
+        if bool(pol[s]["recovered"])
+    ]
+
+
+def largest_ratios(
+    oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict]], n: int
+) -> dict[str, list[tuple[int, float, float, float]]]:
+    """Per scenario, the ``n`` starts both recover with the largest :func:`loss_ratio`, as
+    (seed, policy loss m, oracle loss m, ratio), largest first: the starts that make a
+    mean ratio of :func:`compare`."""
+    by_start = {(str(r["scenario"]), int(r["seed"])): r for r in oracle_rows}
+    out = {}
+    for scenario, episodes in policy_results.items():
+        pol = {int(m["seed"]): m for m in episodes}
+        rec = sorted(
+            seed
+            for (sc, seed), r in by_start.items()
+            if sc == scenario and seed in pol and _truthy(r["found"])
+        )
+        pairs = _both_recovered(by_start, pol, scenario, rec)
+        ranked = sorted(((s, p, o, loss_ratio(p, o)) for s, p, o in pairs), key=lambda t: -t[3])
+        if ranked:
+            out[scenario] = ranked[:n]
     return out
 
 

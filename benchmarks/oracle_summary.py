@@ -11,8 +11,10 @@ With ``--policy-results results.json`` (``gtm-eval``'s, on the same suite), also
 table's oracle columns for that policy (:func:`agents.oracle.compare`), without replaying:
 
     python benchmarks/oracle_summary.py benchmarks/results/oracle_longitudinal \\
-        --policy-results runs/results/longitudinal-longitudinal/results.json
+        --policy-results runs/results/longitudinal-longitudinal/results.json --largest 3
 
+(``--largest N``: also each scenario's N starts with the largest loss ratio, the starts that
+make its mean.)
 Given several results files (two policies on the same suite), each file's columns are over
 the starts every file recovers, so that the loss ratios compare the same flights.
 """
@@ -74,7 +76,17 @@ def main(argv=None) -> int:
         help="gtm-eval's results.json on the same suite: the oracle columns for that policy "
         "(several: each over the starts every one recovers)",
     )
+    ap.add_argument(
+        "--largest",
+        metavar="N",
+        type=int,
+        default=0,
+        help="with --policy-results: also the N starts per scenario with the largest "
+        "policy / oracle loss ratio (each loss floored at 1 m)",
+    )
     args = ap.parse_args(argv)
+    if args.largest < 0:
+        ap.error(f"--largest must be >= 0, got {args.largest}")
     per_file = []
     for name in args.policy_results:
         try:
@@ -100,6 +112,11 @@ def main(argv=None) -> int:
             if len(per_file) > 1:
                 print(f"{name}, on the starts every results file recovers:")
             print(oracle.comparison_markdown(oracle.compare(rows, episodes)))
+            for sc, ranked in oracle.largest_ratios(rows, episodes, args.largest).items():
+                starts = ", ".join(
+                    f"seed {s} {p:.1f} m against {o:.1f} m ({r:.2f})" for s, p, o, r in ranked
+                )
+                print(f"{sc}, largest ratios (policy against oracle loss): {starts}")
     return 0
 
 

@@ -296,8 +296,8 @@ def test_compare_columns():
 
 def test_compare_ratio_interval_brackets_the_mean_and_is_reproducible():
     """The bootstrap interval of the mean ratio lies between the smallest and largest ratio
-    and around their mean, the same on every call (seeded); the oracle's loss is floored at
-    1 m for the ratio only (the mean losses are the raw ones)."""
+    and around their mean, the same on every call (seeded); both losses are floored at 1 m
+    for the ratio only (the mean losses are the raw ones)."""
     oracle_loss = [0.0, 2.0, 4.0, 8.0, 10.0, 5.0]
     policy_loss = [3.0, 3.0, 6.0, 8.0, 20.0, 10.0]
     rows = [
@@ -310,13 +310,35 @@ def test_compare_ratio_interval_brackets_the_mean_and_is_reproducible():
         ]
     }
     c = oracle.compare(rows, pol)["s"]
-    ratios = [p / max(1.0, o) for p, o in zip(policy_loss, oracle_loss, strict=True)]
+    ratios = [max(1.0, p) / max(1.0, o) for p, o in zip(policy_loss, oracle_loss, strict=True)]
     assert c["loss_ratio_mean"] == pytest.approx(sum(ratios) / len(ratios))
     lo, hi = c["loss_ratio_ci"]
     assert min(ratios) <= lo < c["loss_ratio_mean"] < hi <= max(ratios)
     assert oracle.compare(rows, pol)["s"]["loss_ratio_ci"] == (lo, hi)
     assert c["oracle_loss_mean_m"] == pytest.approx(sum(oracle_loss) / 6)
     assert c["policy_success_ci"] == (pytest.approx(0.6097, abs=1e-3), 1.0)  # Wilson, 6 of 6
+
+
+def test_compare_counts_two_sub_metre_losses_as_equal():
+    """Both losses are floored at 1 m: a start where both lose under a metre counts 1 (not 0
+    or a fraction, as a floor on the oracle's alone gave), a sub-metre optimum does not blow
+    the ratio up, and a policy that truly loses less than the oracle still counts below 1."""
+    pairs = [(0.0, 0.0), (0.4, 0.0), (0.3, 0.9), (3.0, 0.2), (1.0, 2.0)]  # (policy, oracle) m
+    rows = [
+        {"scenario": "s", "seed": i, "found": True, "outcome": "found", "replay_altitude_loss_m": o}
+        for i, (_, o) in enumerate(pairs)
+    ]
+    pol = {
+        "s": [
+            {"seed": i, "recovered": True, "altitude_loss_m": p} for i, (p, _) in enumerate(pairs)
+        ]
+    }
+    assert [oracle.loss_ratio(p, o) for p, o in pairs] == [1.0, 1.0, 1.0, 3.0, 0.5]
+    assert oracle.compare(rows, pol)["s"]["loss_ratio_mean"] == pytest.approx(6.5 / 5)
+    # the starts that make the mean, largest first; a start the policy fails is not one
+    pol["s"].append({"seed": 9, "recovered": False, "altitude_loss_m": 50.0})
+    rows.append({**rows[0], "seed": 9})
+    assert oracle.largest_ratios(rows, pol, 2) == {"s": [(3, 3.0, 0.2, 3.0), (0, 0.0, 0.0, 1.0)]}
 
 
 def test_gtm_oracle_cli_rejects_bad_arguments(tmp_path, capsys):

@@ -3,7 +3,8 @@
 # the oracle's altitude, its first action pushed the nose down (elevator +0.56 from frozen
 # stall seed 20, which the oracle recovers without loss, holding the nose up through 13-27 deg
 # of alpha at full thrust). Its first second of elevator cloned from these, the policy shipped
-# since the nineteenth session loses 1.08x.
+# since the nineteenth session loses 1.08x (1.27x with both losses floored at 1 m, the
+# ratio since the twenty-sixth session; benchmarks/results/oracle.md).
 # Seeds 40000+, disjoint from every set a policy is judged on (see
 # configs/demos/longitudinal_cunis2019.yaml); the load-factor limit 2.4 g as there.
 #   gtm-oracle --suite configs/demos/longitudinal_cunis2019_stall.yaml \
