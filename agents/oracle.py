@@ -1264,7 +1264,7 @@ def largest_ratios(
         )
         pairs = _both_recovered(by_start, pol, scenario, rec)
         ranked = sorted(((s, p, o, loss_ratio(p, o)) for s, p, o in pairs), key=lambda t: -t[3])
-        if ranked:
+        if ranked and n > 0:
             out[scenario] = ranked[:n]
     return out
 

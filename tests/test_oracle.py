@@ -339,6 +339,7 @@ def test_compare_counts_two_sub_metre_losses_as_equal():
     pol["s"].append({"seed": 9, "recovered": False, "altitude_loss_m": 50.0})
     rows.append({**rows[0], "seed": 9})
     assert oracle.largest_ratios(rows, pol, 2) == {"s": [(3, 3.0, 0.2, 3.0), (0, 0.0, 0.0, 1.0)]}
+    assert oracle.largest_ratios(rows, pol, 0) == {}  # none asked: no scenario listed
 
 
 def test_gtm_oracle_cli_rejects_bad_arguments(tmp_path, capsys):
