@@ -1162,10 +1162,9 @@ def _result(
 
 # --------------------------------------------------------------------------- tables
 # Altitude losses below this count as this in the loss ratio, the policy's and the oracle's
-# alike: a metre is below what the scenarios' draws and the 2018/2019 fits' differences
-# resolve, so two flights that both lose less than it are equally good (ratio 1), and a
-# near-zero optimum neither inflates a ratio nor lets a sub-metre flight count as "better
-# than the oracle".
+# alike, so that near-zero losses (starts from which both flights climb) neither dominate a
+# mean ratio nor let a sub-metre flight count as better than the oracle: two flights that
+# both lose less than a metre count 1. (1 m is the floor the oracle's loss always had.)
 LOSS_RATIO_FLOOR_M = 1.0
 
 
