@@ -1191,17 +1191,8 @@ def compare(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict
     """
     from .stats import bootstrap_ci, wilson_interval
 
-    by_start = {}
-    for r in oracle_rows:
-        by_start[(str(r["scenario"]), int(r["seed"]))] = r
     out = {}
-    for scenario, episodes in policy_results.items():
-        pol = {int(m["seed"]): m for m in episodes}
-        starts = sorted(seed for (sc, seed) in by_start if sc == scenario and seed in pol)
-        if not starts:
-            continue
-        rec = [s for s in starts if _truthy(by_start[(scenario, s)]["found"])]
-        pairs = _both_recovered(by_start, pol, scenario, rec)
+    for scenario, by_start, starts, rec, pairs in _paired_starts(oracle_rows, policy_results):
         pol_ok = [s for s, _, _ in pairs]
         pol_loss = [p for _, p, _ in pairs]
         ora_loss = [o for _, _, o in pairs]
@@ -1230,20 +1221,28 @@ def compare(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict
     return out
 
 
-def _both_recovered(
-    by_start: dict, pol: dict, scenario: str, recovered: Sequence[int]
-) -> list[tuple[int, float, float]]:
-    """(seed, policy loss m, oracle replay loss m) of the oracle's ``recovered`` starts of
-    ``scenario`` that the policy recovers too."""
-    return [
-        (
-            s,
-            float(pol[s]["altitude_loss_m"]),
-            float(by_start[(scenario, s)]["replay_altitude_loss_m"]),
-        )
-        for s in recovered
-        if bool(pol[s]["recovered"])
-    ]
+def _paired_starts(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict]]):
+    """Per scenario with starts in both: (scenario, oracle row by (scenario, seed), the seeds in
+    both, those the oracle recovered, and (seed, policy loss m, oracle replay loss m) of those
+    the policy recovers too). The start selection :func:`compare` and
+    :func:`largest_ratios` share."""
+    by_start = {(str(r["scenario"]), int(r["seed"])): r for r in oracle_rows}
+    for scenario, episodes in policy_results.items():
+        pol = {int(m["seed"]): m for m in episodes}
+        starts = sorted(seed for (sc, seed) in by_start if sc == scenario and seed in pol)
+        if not starts:
+            continue
+        rec = [s for s in starts if _truthy(by_start[(scenario, s)]["found"])]
+        pairs = [
+            (
+                s,
+                float(pol[s]["altitude_loss_m"]),
+                float(by_start[(scenario, s)]["replay_altitude_loss_m"]),
+            )
+            for s in rec
+            if bool(pol[s]["recovered"])
+        ]
+        yield scenario, by_start, starts, rec, pairs
 
 
 def largest_ratios(
@@ -1252,16 +1251,8 @@ def largest_ratios(
     """Per scenario, the ``n`` starts both recover with the largest :func:`loss_ratio`, as
     (seed, policy loss m, oracle loss m, ratio), largest first: the starts that make a
     mean ratio of :func:`compare`."""
-    by_start = {(str(r["scenario"]), int(r["seed"])): r for r in oracle_rows}
     out = {}
-    for scenario, episodes in policy_results.items():
-        pol = {int(m["seed"]): m for m in episodes}
-        rec = sorted(
-            seed
-            for (sc, seed), r in by_start.items()
-            if sc == scenario and seed in pol and _truthy(r["found"])
-        )
-        pairs = _both_recovered(by_start, pol, scenario, rec)
+    for scenario, _, _, _, pairs in _paired_starts(oracle_rows, policy_results):
         ranked = sorted(((s, p, o, loss_ratio(p, o)) for s, p, o in pairs), key=lambda t: -t[3])
         if ranked and n > 0:
             out[scenario] = ranked[:n]

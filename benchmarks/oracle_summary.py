@@ -15,6 +15,7 @@ table's oracle columns for that policy (:func:`agents.oracle.compare`), without 
 
 (``--largest N``: also each scenario's N starts with the largest loss ratio, the starts that
 make its mean.)
+
 Given several results files (two policies on the same suite), each file's columns are over
 the starts every file recovers, so that the loss ratios compare the same flights.
 """
