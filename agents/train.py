@@ -241,7 +241,13 @@ class _StopRequest:
     """Ctrl-C / SIGTERM handler. While learning, the first signal asks the callback to stop
     at the next env step: a KeyboardInterrupt raised at an arbitrary point inside SB3, torch
     or TensorBoard's writer can leave a lock held and hang the exit. Outside learning, or on
-    a second signal, it raises KeyboardInterrupt at once."""
+    a second signal, it raises KeyboardInterrupt at once.
+
+    A KeyboardInterrupt raised while Python runs a callback whose exceptions it ignores (a
+    weakref callback of importlib's module locks, during the first seconds' imports) is
+    printed as "Exception ignored" and lost: the signal is therefore also recorded, the
+    message is silenced (``quiet_unraisable``) and the set-up raises it again once the
+    model is built."""
 
     def __init__(self) -> None:
         self.learning = False
@@ -251,7 +257,19 @@ class _StopRequest:
         if self.learning and not self.requested:
             self.requested = True
             return
+        self.requested = True
         raise KeyboardInterrupt
+
+    @staticmethod
+    def quiet_unraisable(default):
+        """An ``sys.unraisablehook`` that drops the KeyboardInterrupts the handler raised
+        where they cannot propagate (recorded in ``requested``) and passes the rest on."""
+
+        def hook(unraisable) -> None:
+            if unraisable.exc_type is not KeyboardInterrupt:
+                default(unraisable)
+
+        return hook
 
 
 def make_eval_callback(
@@ -609,11 +627,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     stop = _StopRequest()  # per run: an interrupted earlier main() in this process is forgotten
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
+    default_unraisable = sys.unraisablehook
+    sys.unraisablehook = stop.quiet_unraisable(default_unraisable)
     try:
         return _main(args, argv, stop)
     except KeyboardInterrupt:  # before training started (imports, env, model): nothing to save
         print("gtm-train: interrupted before training started; nothing saved", file=sys.stderr)
         return EXIT_INTERRUPTED
+    finally:
+        sys.unraisablehook = default_unraisable
 
 
 def _main(args, argv, stop: _StopRequest) -> int:
@@ -667,6 +689,7 @@ def _main(args, argv, stop: _StopRequest) -> int:
         lock.acquire()
     try:
         built = None if args.engine == "rllib" else _build(cfg, run_dir, args.resume, new_lr)
+        _raise_if_swallowed(stop, built)
         created = not args.resume
         if created:
             try:
@@ -687,6 +710,15 @@ def _main(args, argv, stop: _StopRequest) -> int:
     finally:
         if lock is not None:
             lock.release()
+
+
+def _raise_if_swallowed(stop: _StopRequest, built) -> None:
+    """A Ctrl-C that Python dropped during the imports (see _StopRequest) stops the run
+    here, before its folder exists."""
+    if stop.requested:
+        if built is not None:
+            built[0].close()
+        raise KeyboardInterrupt
 
 
 def _has_checkpoint(run_dir: Path) -> bool:

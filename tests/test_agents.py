@@ -723,12 +723,43 @@ def test_pretrained_policies_load(variant):
 def test_stop_request_defers_only_the_first_signal_while_learning():
     stop = train._StopRequest()
     with pytest.raises(KeyboardInterrupt):
-        stop(2, None)  # before learning: interrupt at once
+        stop(2, None)  # before learning: interrupt at once, and remembered
+    assert stop.requested
+    stop = train._StopRequest()
     stop.learning = True
     stop(2, None)  # first Ctrl-C while learning: a request the callback reads
     assert stop.requested
     with pytest.raises(KeyboardInterrupt):
         stop(2, None)  # the second one does not wait
+
+
+def test_stop_request_keeps_an_interrupt_python_ignores():
+    """A Ctrl-C that lands in a weakref callback (importlib's module locks, during the
+    imports) is dropped by Python with an "Exception ignored" message: the handler records
+    it, the hook keeps it quiet and passes other ignored exceptions on."""
+    import gc
+    import weakref
+
+    stop = train._StopRequest()
+    passed_on = []
+    before = sys.unraisablehook
+    sys.unraisablehook = stop.quiet_unraisable(lambda u: passed_on.append(u.exc_type))
+
+    class Target:
+        pass
+
+    def fail(_ref):
+        raise ValueError("not an interrupt")
+
+    try:
+        a, b = Target(), Target()
+        refs = [weakref.ref(a, lambda _ref: stop(2, None)), weakref.ref(b, fail)]
+        del a, b
+        gc.collect()
+    finally:
+        sys.unraisablehook = before
+    assert len(refs) == 2 and stop.requested
+    assert passed_on == [ValueError]
 
 
 def test_summary_and_tables_carry_intervals():
