@@ -7,17 +7,17 @@ Copies every row (and its action sequence) of ``SRC/oracle.json`` into ``DST`` a
 the stored command's ``--out`` to ``DST``, so the first line of ``DST/oracle.csv`` stays
 the command that regenerates (or, resumed, completes) the data there. The rows already in
 ``DST`` are kept only if they were made by the same command (the same options but
-``--out``); otherwise they are replaced (``--replace`` required: data of two settings is
-never mixed under one command). Written atomically.
+``--out`` and ``--workers``); otherwise they are replaced (``--replace`` required: data of two
+settings is never mixed under one command). Written atomically.
 
     python benchmarks/oracle_import.py /work/oracle_runs/deep2018 \
         benchmarks/results/oracle_longitudinal --replace-scenarios
 
 replaces only the rows of the scenarios the run solved (its ``--scenarios``) and keeps
 ``DST``'s other rows and its command (a scenario new to ``DST`` is added to that command's
-``--scenarios``); the two commands must agree but for ``--out`` and ``--scenarios``, so
-``DST``'s command regenerates every row. Rows of other scenarios stay as they were made
-(by the code of their run).
+``--scenarios``); the two commands must agree but for ``--out``, ``--workers`` and
+``--scenarios``, so ``DST``'s command regenerates every row. Rows of other scenarios stay as
+they were made (by the code of their run).
 
     python benchmarks/oracle_import.py /work/oracle_runs/mixed_5_9 \
         benchmarks/results/oracle_full_warm --merge
@@ -44,24 +44,14 @@ except ImportError:
     from gtm_gym_agents.evaluate import load_suite
 
 
-def _without_out(command: str) -> tuple[list[str], str | None]:
-    args = shlex.split(command)
-    out = None
-    if "--out" in args:
-        i = args.index("--out")
-        out = args[i + 1]
-        del args[i : i + 2]
-    return args, out
-
-
-def _without(args: list[str], flag: str) -> tuple[list[str], str | None]:
-    args = list(args)
-    if flag not in args:
-        return args, None
-    i = args.index(flag)
-    value = args[i + 1]
-    del args[i : i + 2]
-    return args, value
+def _same_solves(a: str, b: str, free: tuple[str, ...]) -> bool:
+    """Whether two ``gtm-oracle`` commands solve alike: the same solver options and the same
+    selection options but those in ``free`` (``--out`` and ``--workers``, which choose where
+    and how many at once, never how a start is solved, are always free)."""
+    (a_opts, a_sel), (b_opts, b_sel) = oracle.split_command(a), oracle.split_command(b)
+    ignored = {"--out", "--workers", *free}
+    kept = [f for f in oracle.SELECTION_OPTIONS if f not in ignored]
+    return a_opts == b_opts and all(a_sel.get(f) == b_sel.get(f) for f in kept)
 
 
 def _read(folder: Path) -> dict | str:
@@ -79,13 +69,13 @@ def _replace_scenarios(src: dict, dst_dir: Path) -> tuple[list[dict], dict, str]
     old = _read(dst_dir)
     if isinstance(old, str):
         return old
-    src_opts, src_sc = _without(_without_out(src["command"])[0], "--scenarios")
-    dst_opts, dst_sc = _without(_without_out(old["command"])[0], "--scenarios")
-    if src_opts != dst_opts:
+    if not _same_solves(src["command"], old["command"], ("--scenarios",)):
         return (
-            f"the commands differ beyond --out and --scenarios: {src['command']!r} "
+            f"the commands differ beyond --out, --workers and --scenarios: {src['command']!r} "
             f"and {old['command']!r}"
         )
+    src_sc = oracle.split_command(src["command"])[1].get("--scenarios")
+    dst_sc = oracle.split_command(old["command"])[1].get("--scenarios")
     if src_sc is None:
         return "the source command has no --scenarios (use --replace for a whole run)"
     names = src_sc.split(",")
@@ -196,19 +186,19 @@ def main(argv=None) -> int:
         )
         print(oracle.coverage_summary(rows))
         return 0
-    opts, _ = _without_out(src["command"])
-    if "--out" not in shlex.split(src["command"]):
+    src_args = shlex.split(src["command"])
+    if "--out" not in src_args[:-1]:
         print("oracle_import: the source command has no --out", file=sys.stderr)
         return 2
-    i = shlex.split(src["command"]).index("--out")
-    command = " ".join(shlex.quote(a) for a in opts[:i] + ["--out", str(args.dst)] + opts[i:])
+    src_args[src_args.index("--out") + 1] = str(args.dst)
+    command = " ".join(shlex.quote(a) for a in src_args)
     rows, actions = [], {}
     if (dst_dir / "oracle.json").is_file():
         old = _read(dst_dir)
         if isinstance(old, str):
             print(f"oracle_import: {old}", file=sys.stderr)
             return 2
-        if _without_out(old["command"])[0] == opts:
+        if _same_solves(old["command"], src["command"], ()):
             for r in old["results"]:
                 actions[(str(r["scenario"]), int(r["seed"]))] = r.pop("actions")
                 rows.append(r)

@@ -83,14 +83,49 @@ def test_replace_scenarios_keeps_the_other_rows_and_the_command(tmp_path, capsys
     # other options (another iteration cap): refused, the folder unchanged
     _run(tmp_path / "other", src_cmd.replace("300", "600"), [("deep_stall", 0, 5.0)])
     assert mod.main([str(tmp_path / "other"), str(tmp_path / "dst"), "--replace-scenarios"]) == 2
-    assert "differ beyond --out and --scenarios" in capsys.readouterr().err
+    assert "differ beyond --out, --workers and --scenarios" in capsys.readouterr().err
     assert json.loads((tmp_path / "dst" / "oracle.json").read_text()) == data
+    # another --workers solves each start alike: accepted, the folder's command kept
+    w2 = src_cmd.replace("--workers 1", "--workers 2")
+    _run(tmp_path / "w2", w2, [("deep_stall", 0, 6.0), ("deep_stall", 1, 7.0)])
+    assert mod.main([str(tmp_path / "w2"), str(tmp_path / "dst"), "--replace-scenarios"]) == 0
+    data = json.loads((tmp_path / "dst" / "oracle.json").read_text())
+    assert data["command"] == dst_cmd
+    assert sorted((r["scenario"], r["seed"], r["wall_time_s"]) for r in data["results"]) == [
+        ("deep_stall", 0, 6.0),
+        ("deep_stall", 1, 7.0),
+        ("stall", 0, 1.0),
+    ]
     # a scenario the folder's command does not run yet: added, and to the command
     _run(tmp_path / "nl", src_cmd.replace("deep_stall", "nose_low"), [("nose_low", 0, 5.0)])
     assert mod.main([str(tmp_path / "nl"), str(tmp_path / "dst"), "--replace-scenarios"]) == 0
     data = json.loads((tmp_path / "dst" / "oracle.json").read_text())
     assert data["command"] == dst_cmd.replace("stall,deep_stall", "stall,deep_stall,nose_low")
     assert len(data["results"]) == 4
+
+
+def test_import_keeps_the_rows_of_the_same_command_on_other_workers(tmp_path, capsys):
+    """The default mode adds a run's rows to a folder made by the same command but --out and
+    --workers (how many starts are solved at once), under the run's command with --out set to
+    the folder; a folder of another selection needs --replace, which drops its rows."""
+    import json
+
+    mod = _load()
+    opts = "--suite s.yaml --max-iter 300 --scenarios stall"
+    _run(tmp_path / "dst", f"gtm-oracle {opts} --out old --workers 2", [("stall", 0, 1.0)])
+    src_cmd = f"gtm-oracle {opts} --workers 1 --out {tmp_path / 'src'}"
+    _run(tmp_path / "src", src_cmd, [("stall", 1, 2.0)])
+    assert mod.main([str(tmp_path / "src"), str(tmp_path / "dst")]) == 0
+    data = json.loads((tmp_path / "dst" / "oracle.json").read_text())
+    assert data["command"] == src_cmd.replace(str(tmp_path / "src"), str(tmp_path / "dst"))
+    assert sorted(r["seed"] for r in data["results"]) == [0, 1]
+    other = f"gtm-oracle {opts} --workers 1 --seeds 3 --out {tmp_path / 'o'}"
+    _run(tmp_path / "o", other, [("stall", 3, 3.0)])
+    assert mod.main([str(tmp_path / "o"), str(tmp_path / "dst")]) == 2
+    assert "holds rows of another command" in capsys.readouterr().err
+    assert mod.main([str(tmp_path / "o"), str(tmp_path / "dst"), "--replace"]) == 0
+    data = json.loads((tmp_path / "dst" / "oracle.json").read_text())
+    assert [r["seed"] for r in data["results"]] == [3]
 
 
 def test_merge_adds_the_rows_of_a_split_run_under_the_folders_command(tmp_path, capsys):
