@@ -758,11 +758,14 @@ def _build(cfg: dict, run_dir: Path, resume: bool, new_lr: bool = False):
                 vecnorm.training = True
             # the saved values, unless the resume's config sets others (the buffer is built
             # from them at load)
-            overrides = {
+            overrides: dict = {
                 k: float(cfg["hyperparams"][k])
                 for k in DISCOUNT_HYPERPARAMS
                 if k in cfg["hyperparams"]
             }
+            # the config's seed: the load reseeds the envs, torch and the action space with
+            # the model's, so a resume's --set seed=N was recorded in config.yaml but unused
+            overrides["seed"] = int(cfg["seed"])
             model = algo_cls.load(
                 str(run_dir / "model.zip"),
                 env=venv,

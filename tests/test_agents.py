@@ -495,6 +495,28 @@ def test_resume_with_a_new_discount(runs, tmp_path, capsys):
     assert sorted(p.name for p in run.iterdir()) == before
 
 
+def test_resume_uses_the_seed_it_is_given(runs, tmp_path):
+    """``--set seed=N`` on a resume seeds the continued training (the envs, torch and the
+    action space; it was recorded in config.yaml and ignored: SB3's load reseeded with the
+    saved model's seed): two resumes with seed 1 give the same weights, and other weights
+    than a resume with the run's own seed."""
+    import shutil
+
+    import torch
+    from stable_baselines3 import PPO
+
+    weights = {}
+    for name, sets in (("own", []), ("one_a", ["--set", "seed=1"]), ("one_b", ["--set", "seed=1"])):
+        run = tmp_path / name
+        shutil.copytree(runs["ppo"], run)
+        assert train.main(["--resume", str(run), "--set", "n_timesteps=384", *sets]) == 0
+        model = PPO.load(run / "model.zip")
+        weights[name] = torch.cat([p.flatten() for p in model.policy.parameters()])
+        assert model.seed == (1 if sets else 0)
+    assert torch.equal(weights["one_a"], weights["one_b"])
+    assert not torch.equal(weights["one_a"], weights["own"])
+
+
 def test_best_model_rule_breaks_success_ties_by_altitude_loss():
     # the rule that picks best_model.zip: success first, then the lower mean altitude loss
     rows = [
