@@ -1,6 +1,6 @@
 # Oracle demonstrations of the longitudinal cunis2018 stall and nose_high scenarios (issue 15;
 # agents/clone.py, agents/pretrained/README.md). With both losses floored at 1 m (the loss
-# ratio since the twenty-sixth session) the shipped 2018 policy loses 1.40x the oracle's
+# ratio since the twenty-sixth session) the 2018 policy shipped then lost 1.40x the oracle's
 # altitude on stall and 1.34x on nose_high, each from one to three starts: stall seed 34 (its
 # first second pulls the nose up from 21 deg of alpha, 19.3 m lost; the oracle pushes to full
 # nose-down first and loses nothing) and nose_high seeds 36, 44 and 29 (7.0, 3.4 and 13.5 m

@@ -1,12 +1,13 @@
 name: final_long18
 env_id: GTMStallRecoveryLongitudinal-v0
 env_kwargs:
-  scenario: configs/scenarios/longitudinal_nose_low_x2.yaml
+  scenario: configs/scenarios/longitudinal_corners.yaml
   reward_weights:
     failure: 20.0
     success: 20.0
     altitude_loss: 20.0
     load_factor: 0.0
+    alpha_excess: 2.0
   failure:
     nz_max: 2.4
     overspeed_mps: 73.0
