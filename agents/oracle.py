@@ -1192,8 +1192,7 @@ def compare(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict
     from .stats import bootstrap_ci, wilson_interval
 
     out = {}
-    for scenario, by_start, starts, rec, pairs in _paired_starts(oracle_rows, policy_results):
-        pol_ok = [s for s, _, _ in pairs]
+    for scenario, starts, rec, pairs in _paired_starts(oracle_rows, policy_results):
         pol_loss = [p for _, p, _ in pairs]
         ora_loss = [o for _, _, o in pairs]
         ratios = [loss_ratio(p, o) for _, p, o in pairs]
@@ -1202,15 +1201,11 @@ def compare(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict
             "oracle_recovered": len(rec),
             # recoveries that are a controller's flight (IPOPT found nothing better): the
             # loss ratio of the policy over its own flight is 1 by construction there
-            "oracle_by_guess": sum(
-                str(by_start[(scenario, s)].get("source", "")) in GUESS_SOURCES for s in rec
-            ),
-            "oracle_infeasible_by_probe": sum(
-                by_start[(scenario, s)]["outcome"] == INFEASIBLE for s in starts
-            ),
+            "oracle_by_guess": sum(str(r.get("source", "")) in GUESS_SOURCES for r in rec),
+            "oracle_infeasible_by_probe": sum(r["outcome"] == INFEASIBLE for r in starts),
             "oracle_success": len(rec) / len(starts),
-            "policy_success_on_oracle_recovered": (len(pol_ok) / len(rec)) if rec else None,
-            "policy_success_ci": wilson_interval(len(pol_ok), len(rec)) if rec else None,
+            "policy_success_on_oracle_recovered": (len(pairs) / len(rec)) if rec else None,
+            "policy_success_ci": wilson_interval(len(pairs), len(rec)) if rec else None,
             "loss_ratio_mean": float(np.mean(ratios)) if ratios else None,
             # over starts, not over episodes of one start: how much the figure would move
             # with another draw of the same number of starts
@@ -1222,27 +1217,28 @@ def compare(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict
 
 
 def _paired_starts(oracle_rows: Sequence[dict], policy_results: dict[str, Sequence[dict]]):
-    """Per scenario with starts in both: (scenario, oracle row by (scenario, seed), the seeds in
-    both, those the oracle recovered, and (seed, policy loss m, oracle replay loss m) of those
+    """Per scenario with starts in both: (scenario, the oracle rows of the starts in both by
+    seed, those the oracle recovered, and (seed, policy loss m, oracle replay loss m) of those
     the policy recovers too). The start selection :func:`compare` and
     :func:`largest_ratios` share."""
     by_start = {(str(r["scenario"]), int(r["seed"])): r for r in oracle_rows}
     for scenario, episodes in policy_results.items():
         pol = {int(m["seed"]): m for m in episodes}
-        starts = sorted(seed for (sc, seed) in by_start if sc == scenario and seed in pol)
-        if not starts:
+        seeds = sorted(seed for (sc, seed) in by_start if sc == scenario and seed in pol)
+        if not seeds:
             continue
-        rec = [s for s in starts if _truthy(by_start[(scenario, s)]["found"])]
+        starts = [by_start[(scenario, s)] for s in seeds]
+        rec = [r for r in starts if _truthy(r["found"])]
         pairs = [
             (
-                s,
-                float(pol[s]["altitude_loss_m"]),
-                float(by_start[(scenario, s)]["replay_altitude_loss_m"]),
+                int(r["seed"]),
+                float(pol[int(r["seed"])]["altitude_loss_m"]),
+                float(r["replay_altitude_loss_m"]),
             )
-            for s in rec
-            if bool(pol[s]["recovered"])
+            for r in rec
+            if bool(pol[int(r["seed"])]["recovered"])
         ]
-        yield scenario, by_start, starts, rec, pairs
+        yield scenario, starts, rec, pairs
 
 
 def largest_ratios(
@@ -1252,7 +1248,7 @@ def largest_ratios(
     (seed, policy loss m, oracle loss m, ratio), largest first: the starts that make a
     mean ratio of :func:`compare`."""
     out = {}
-    for scenario, _, _, _, pairs in _paired_starts(oracle_rows, policy_results):
+    for scenario, _, _, pairs in _paired_starts(oracle_rows, policy_results):
         ranked = sorted(((s, p, o, loss_ratio(p, o)) for s, p, o in pairs), key=lambda t: -t[3])
         if ranked and n > 0:
             out[scenario] = ranked[:n]
