@@ -775,12 +775,14 @@ def test_stop_request_keeps_an_interrupt_python_ignores():
 
     try:
         a, b = Target(), Target()
+        # the weakrefs must outlive their targets for the callbacks to run
         refs = [weakref.ref(a, lambda _ref: stop(2, None)), weakref.ref(b, fail)]
         del a, b
         gc.collect()
+        del refs
     finally:
         sys.unraisablehook = before
-    assert len(refs) == 2 and stop.requested
+    assert stop.requested
     assert passed_on == [ValueError]
 
 
